@@ -1,0 +1,1 @@
+"""hands stage of adfg-warp."""

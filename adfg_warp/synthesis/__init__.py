@@ -1,0 +1,1 @@
+"""synthesis stage of adfg-warp."""

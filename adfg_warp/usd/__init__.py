@@ -1,0 +1,1 @@
+"""usd stage of adfg-warp."""
