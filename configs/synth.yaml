@@ -19,14 +19,14 @@ filter:                   # keep grasps with every metric at or below its thresh
   d_f: 0.002
   d_ip: 0.002
   d_sp: 0.002
-weights:                  # λ of each loss term (see docs/kernels.md for what each term measures)
-  functional: 100.0       # λF · CD(A_H_F, A_O_F)   [1/m²]
-  grasp: 10.0             # λG · CD(A_H_G, A_O_G)
-  force_closure: 0.1      # λFC · ‖G c‖
-  hand_in_object: 100.0   # Σ relu(−SDF_object(hand surface points)) [1/m]
-  object_in_hand: 100.0   # λIP · Σ −min(SDF_handpart(P_O), 0)
-  self_penetration: 100.0 # λSP · Σ −min(SDF_part_i(P_part_j), 0)
-  contact: 1.0            # mean |SDF| at contact candidates
+weights:                  # λ of each loss term; names and units as in configs/losses.yaml (adfg_warp.losses)
+  lambda_f: 1000.0        # functional Chamfer CD(A_H_F, A_O_F) [m²]
+  lambda_g: 100.0         # grasp Chamfer CD(A_H_G, A_O_G) [m²]
+  lambda_fc: 1.0          # force closure ‖G c‖
+  lambda_contact: 10.0    # mean |SDF| of contact candidates [m]
+  lambda_ip: 100.0        # hand-primitive SDF at object points, Σ −min(SDF, 0) [m] (the paper's L_IP)
+  lambda_pen: 100.0       # object grid SDF at hand surface points, Σ relu(−SDF) [m]
+  lambda_sp: 10.0         # self-penetration between hand parts [m]
 batch:
   unit_grasps_cpu: 64     # grasps per work unit (the resume granularity) on the CPU
   unit_grasps_cuda: 16384 # and on a GPU

@@ -1,0 +1,55 @@
+"""CLI sub-command ``adfg-warp synth``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def _synth(args: argparse.Namespace) -> dict:
+    from adfg_warp.device import resolve_device
+    from adfg_warp.synthesis.pipeline import SynthRequest, load_synth_config, parse_categories, run_synth
+
+    config = load_synth_config(args.config, args.overrides)
+    if args.steps is not None:
+        config["optimize"]["steps"] = args.steps
+    subset = None
+    if args.scale_subset:
+        subset = tuple(int(s) for s in args.scale_subset.split(","))
+    req = SynthRequest(
+        out=Path(args.out), config=config, device=resolve_device(args.device), seed=args.seed, hand=args.hand,
+        categories=parse_categories(args.category), objects=args.objects, scales=args.scales, scale_subset=subset,
+        grasps=args.grasps, mesh_dir=Path(args.mesh_dir) if args.mesh_dir else None,
+        keep_rejected=args.keep_rejected, overwrite=args.overwrite, progress=not args.no_progress,
+    )
+    summary = run_synth(req)
+    if args.preview:
+        from adfg_warp.synthesis.preview import render_preview
+
+        summary["preview"] = render_preview(req.out, args.preview, device=req.device)
+    if not args.json:
+        print(f"{summary['out']}: {summary['grasps_run']} grasps synthesized, {summary['accepted']} accepted, "
+              f"{summary['dataset_grasps']} in the dataset ({summary['grasps_per_s']} grasps/s)"
+              + (f"; preview {summary['preview']}" if args.preview else ""))
+    return summary
+
+
+def register(subparsers, common: argparse.ArgumentParser) -> None:
+    p = subparsers.add_parser("synth", parents=[common], help="synthesize functional grasps into an HDF5 dataset",
+                              description="Synthesize functional grasps (axis-alignment init, batched Warp "
+                                          "optimization, filters) into a resumable HDF5 dataset.")
+    p.add_argument("--hand", default="shadow", help="shadow, allegro or PATH.yaml (default: shadow)")
+    p.add_argument("--category", default="drill", help="category, comma list, or 'all' (default: drill)")
+    p.add_argument("--objects", type=int, default=1, help="procedural objects per category (default: 1)")
+    p.add_argument("--mesh-dir", default=None, help="use assets prepared by `adfg-warp assets ingest` instead")
+    p.add_argument("--scales", type=int, default=15, help="scales in the category's size range (default: 15)")
+    p.add_argument("--scale-subset", default=None, metavar="I,J,...",
+                   help="synthesize only these scale indices of the grid (default: all)")
+    p.add_argument("--grasps", type=int, default=8, help="grasps per (object, scale) (default: 8)")
+    p.add_argument("--steps", type=int, default=None, help="optimization steps (default: config, 200)")
+    p.add_argument("--out", default="grasps.h5", help="HDF5 dataset to write or resume (default: grasps.h5)")
+    p.add_argument("--keep-rejected", action="store_true", help="store rejected grasps too")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing dataset instead of resuming")
+    p.add_argument("--preview", default=None, metavar="PNG", help="render accepted grasps to this PNG")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.set_defaults(handler=_synth)

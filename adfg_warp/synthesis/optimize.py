@@ -1,0 +1,305 @@
+"""Batched grasp synthesis on one device: axis-alignment initialization, Adam on the Warp energy, metrics, filters.
+
+Data flow of one batch (all grasps at once, every grasp with its own object entry)::
+
+    q0 = initialize(...)                     axis alignment + approach search (grid SDF) + jitter
+    for step in range(steps):                FK → HandBatch → GraspEnergy (tape) → per-grasp grads → Adam
+    metrics = GraspEnergy.metrics(batch)     d_F, d_G, d_IP (exact), d_SP
+    filter → records                         dict of per-grasp arrays (the dataset's /grasps fields)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from adfg_warp.dataset.store import REJECT_REASONS
+from adfg_warp.errors import ConfigError
+from adfg_warp.hands.fk import HandFK
+from adfg_warp.hands.layout import JOINT_START, make_q, rot6d_to_matrix
+from adfg_warp.hands.model import HandModel
+from adfg_warp.hands.spec import HandSpec
+from adfg_warp.kernels import optim as optim_kernels
+from adfg_warp.losses import TERM_NAMES, GraspEnergy, HandBatch, HandGeometry, LossWeights
+from adfg_warp.objects.asset import ObjectAsset, PartLabel
+from adfg_warp.objects.categories import load_category
+from adfg_warp.objects.frame import face_areas_normals, part_axes
+from adfg_warp.objects.model import ObjectModel
+from adfg_warp.synthesis.align import align_rotation, axis_angle_matrix
+
+LOSS_TERMS = TERM_NAMES
+"""Order of the ``loss_terms`` columns stored per grasp."""
+
+
+@dataclass
+class SynthContext:
+    """Static data of one synthesis batch: hand, objects on the device, per-object axes and functional finger."""
+
+    hand: HandModel
+    spec: HandSpec
+    geometry: HandGeometry
+    objects: ObjectModel
+    assets: list[ObjectAsset]
+    config: dict
+    device: str
+    object_gf: np.ndarray
+    """Object GF axes [O, 3] (grasping-part centroid → functional-part centroid, unit)."""
+    object_fa: np.ndarray
+    """Object FA axes [O, 3] (mean inward normal of the functional part, unit)."""
+    object_func_centre: np.ndarray
+    """Functional-part centroids [O, 3] [m]."""
+    object_finger: np.ndarray
+    """Functional finger index (into ``hand.functional_fingers``) per object [O]."""
+
+    @classmethod
+    def build(cls, hand: HandModel, spec: HandSpec, assets: list[ObjectAsset], config: dict, device: str):
+        oc = config["objects"]
+        objects = ObjectModel.build(assets, device, point_count=int(oc["point_count"]), sdf_res=int(oc["sdf_res"]))
+        gf, fa, centre, finger = [], [], [], []
+        for asset in assets:
+            g, f = part_axes(asset)
+            gf.append(g)
+            fa.append(f)
+            areas, _, centroids = face_areas_normals(asset.vertices, asset.faces)
+            func = asset.face_labels == PartLabel.FUNCTIONAL
+            centre.append(np.average(centroids[func], axis=0, weights=areas[func]))
+            name = load_category(asset.category).functional_finger
+            if name not in hand.functional_fingers:
+                raise ConfigError(f"category {asset.category!r} wants functional finger {name!r}, which hand "
+                                  f"{spec.name!r} does not define (it has {', '.join(hand.functional_fingers)})")
+            finger.append(hand.functional_fingers.index(name))
+        return cls(hand=hand, spec=spec, geometry=HandGeometry.from_hand_model(hand, device), objects=objects,
+                   assets=assets, config=config, device=device, object_gf=np.array(gf), object_fa=np.array(fa),
+                   object_func_centre=np.array(centre), object_finger=np.array(finger, np.int32))
+
+
+def loss_weights(config: dict) -> LossWeights:
+    """The :class:`LossWeights` of a synthesis config's ``weights`` section."""
+    return LossWeights(**{k: float(v) for k, v in config["weights"].items()})
+
+
+def pregrasp_joints(hand: HandModel, flex: float) -> np.ndarray:
+    """Joint angles [dof] of the pre-grasp: 0 clamped to the limits, inward-flexion joints moved ``flex`` of the way
+    from there towards their closing limit."""
+    lower, upper = hand.joint_lower.numpy(), hand.joint_upper.numpy()
+    sign = hand.dof_flex_sign.numpy()
+    q = np.clip(0.0, lower, upper)
+    target = np.where(sign > 0, upper, lower)
+    return np.where(sign != 0, q + flex * (target - q), q).astype(np.float32)
+
+
+def _batch(fk: HandFK, grasp_object: wp.array, grasp_finger: wp.array) -> HandBatch:
+    surface, _ = fk.points("surface")
+    anchor_func, _ = fk.points("anchor_func")
+    anchor_grasp, _ = fk.points("anchor_grasp")
+    contact, _ = fk.points("contact")
+    return HandBatch(grasp_object=grasp_object, surface_points=surface, link_X_world=fk.link_q,
+                     anchor_func=anchor_func, anchor_grasp=anchor_grasp, contact_points=contact,
+                     grasp_finger=grasp_finger)
+
+
+def _hand_axes(ctx: SynthContext, joints: np.ndarray):
+    """Hand-frame GF start/end per GF option, FA point/direction per finger, and the palm normal, at ``joints``."""
+    hand = ctx.hand
+    q = make_q(np.zeros((1, 3)), np.eye(3)[None], joints[None])
+    fk = HandFK(hand, 1, requires_grad=False)
+    fk.forward(wp.array(q, dtype=float, device=ctx.device))
+    start = fk.points("gf_start")[0].numpy()[0]
+    end = fk.points("gf_end")[0].numpy()[0]
+    fa_p, fa_n = (a.numpy()[0] for a in fk.points("fa"))
+    grasp = fk.points("anchor_grasp")[0].numpy()[0]
+    root = hand.anchor_grasp_link.numpy() == 0
+    palm = grasp[root].mean(axis=0) if root.any() else grasp.mean(axis=0)
+    centre = start.mean(axis=0)
+    normal = centre - palm
+    normal /= max(np.linalg.norm(normal), 1e-9)
+    return start, end, fa_p, fa_n, normal
+
+
+def initialize(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndarray, seed: int) -> tuple:
+    """Axis-alignment initialization (ScaleADFG): returns ``(q0 [B, 9+dof], finger [B], option [B])``.
+
+    Per grasp: the category's functional finger; a GF option of that finger (cycled by ``grasp_index``, so a thumb
+    with three options uses all three); R aligning the hand GF exactly with the object GF and the hand FA with the
+    object FA in the plane orthogonal to GF, jittered about GF and tilted slightly; the functional contact placed on
+    the functional part's centroid, then the hand retreated along its palm normal to the first candidate distance
+    whose grid-SDF penetration is below ``init.contact_margin`` (the candidates are evaluated in one batch).
+    """
+    ic = ctx.config["init"]
+    rng = np.random.default_rng(seed)
+    B = len(object_index)
+    joints = pregrasp_joints(ctx.hand, float(ic["flex"]))
+    start, end, fa_p, fa_n, palm_normal = _hand_axes(ctx, joints)
+    gf_finger = ctx.hand.gf_finger.numpy()
+    finger = ctx.object_finger[object_index]
+    option = np.empty(B, np.int32)
+    for b in range(B):
+        choices = np.flatnonzero(gf_finger == finger[b])
+        option[b] = choices[grasp_index[b] % len(choices)]
+    gf_h = end[option] - start[option]
+    fa_h = fa_n[finger]
+    gf_o = ctx.object_gf[object_index].copy()
+    fa_o = ctx.object_fa[object_index]
+    # Jitter: tilt GF by a small random rotation, then spin about it.
+    tilt_axis = rng.normal(size=(B, 3))
+    tilt = axis_angle_matrix(tilt_axis, rng.uniform(-1, 1, B) * float(ic["jitter_tilt"]))
+    gf_o = np.einsum("bij,bj->bi", tilt, gf_o)
+    rot = align_rotation(gf_h, fa_h, gf_o, fa_o)
+    spin = axis_angle_matrix(gf_o, rng.uniform(-1, 1, B) * float(ic["jitter_rotation"]))
+    rot = spin @ rot
+    contact = fa_p[finger]
+    t0 = ctx.object_func_centre[object_index] - np.einsum("bij,bj->bi", rot, contact)
+    t0 += rng.uniform(-1, 1, (B, 3)) * float(ic["jitter_translation"])
+    # Approach search: retreat along the palm normal (world) until the hand is (nearly) penetration-free.
+    n_world = np.einsum("bij,j->bi", rot, palm_normal)
+    steps = int(ic["retreat_steps"])
+    distances = np.linspace(0.0, float(ic["retreat_max"]), steps)
+    cand_t = (t0[:, None, :] - distances[None, :, None] * n_world[:, None, :]).reshape(-1, 3)
+    cand_q = make_q(cand_t, np.repeat(rot, steps, axis=0), np.repeat(joints[None], B * steps, axis=0))
+    depth = _grid_penetration(ctx, cand_q, np.repeat(object_index, steps)).reshape(B, steps)
+    ok = depth <= float(ic["contact_margin"])
+    # First contact from outside: the smallest distance from which every larger candidate is also free.
+    free_beyond = np.flip(np.cumprod(np.flip(ok, axis=1), axis=1), axis=1).astype(bool)
+    pick = np.where(free_beyond.any(axis=1), free_beyond.argmax(axis=1), steps - 1)
+    t = cand_t.reshape(B, steps, 3)[np.arange(B), pick]
+    q0 = make_q(t, rot, np.repeat(joints[None], B, axis=0))
+    return q0, finger.astype(np.int32), option
+
+
+def _grid_penetration(ctx: SynthContext, q: np.ndarray, object_index: np.ndarray) -> np.ndarray:
+    """Max grid-SDF penetration depth [m] of the hand surface points per grasp (no gradients)."""
+    from adfg_warp.kernels import sdf as sdf_kernels
+
+    B = len(q)
+    fk = HandFK(ctx.hand, B, requires_grad=False)
+    fk.forward(wp.array(q, dtype=float, device=ctx.device))
+    surface, _ = fk.points("surface")
+    depth = wp.zeros((B, surface.shape[1]), dtype=float, device=ctx.device)
+    o = ctx.objects
+    wp.launch(sdf_kernels.grid_penetration_kernel, dim=(B, surface.shape[1]),
+              inputs=[o.sdf_values, o.sdf_origin, o.sdf_cell, o.sdf_res,
+                      wp.array(object_index.astype(np.int32), dtype=wp.int32, device=ctx.device), surface],
+              outputs=[depth], device=ctx.device)
+    return depth.numpy().max(axis=1)
+
+
+def optimize(ctx: SynthContext, q0: np.ndarray, object_index: np.ndarray, finger: np.ndarray) -> tuple:
+    """Adam on the weighted energy for ``optimize.steps`` steps; joints projected to their limits every step.
+
+    Returns ``(q [B, 9+dof], energy GraspEnergy, batch HandBatch, finite [B] bool, fk HandFK)`` with the energy and
+    batch evaluated at the final ``q``.
+    """
+    oc = ctx.config["optimize"]
+    d, hand = ctx.device, ctx.hand
+    B, width = q0.shape
+    q = wp.array(q0, dtype=float, device=d, requires_grad=True)
+    m = wp.zeros((B, width), dtype=float, device=d)
+    v = wp.zeros((B, width), dtype=float, device=d)
+    lr = np.concatenate([np.full(3, oc["lr_translation"]), np.full(6, oc["lr_rotation"]),
+                         np.full(width - JOINT_START, oc["lr_joints"])]).astype(np.float32)
+    lower = np.concatenate([np.full(JOINT_START, -np.inf), hand.joint_lower.numpy()]).astype(np.float32)
+    upper = np.concatenate([np.full(JOINT_START, np.inf), hand.joint_upper.numpy()]).astype(np.float32)
+    lr_w, lo_w, hi_w = (wp.array(a, dtype=float, device=d) for a in (lr, lower, upper))
+    active = wp.ones(B, dtype=wp.int32, device=d)
+    finite = wp.ones(B, dtype=wp.int32, device=d)
+    grasp_object = wp.array(object_index.astype(np.int32), dtype=wp.int32, device=d)
+    grasp_finger = wp.array(finger.astype(np.int32), dtype=wp.int32, device=d)
+    fk = HandFK(hand, B, requires_grad=True)
+    energy = GraspEnergy(ctx.objects, ctx.geometry, B, weights=loss_weights(ctx.config))
+    seed_grad = wp.ones(B, dtype=float, device=d)
+    steps = int(oc["steps"])
+    check = True
+    for step in range(1, steps + 1):
+        tape = wp.Tape()
+        with tape:
+            fk.forward(q)
+            batch = _batch(fk, grasp_object, grasp_finger)
+            total = energy.evaluate(batch, check=check)
+        check = False
+        tape.backward(grads={total: seed_grad})
+        wp.launch(optim_kernels.adam_step_kernel, dim=(B, width),
+                  inputs=[lr_w, lo_w, hi_w, float(oc["beta1"]), float(oc["beta2"]), 1.0e-8, step, q.grad, active],
+                  outputs=[q, m, v, finite], device=d)
+        tape.zero()
+    fk.forward(q)
+    batch = _batch(fk, grasp_object, grasp_finger)
+    return q, energy, batch, finite.numpy().astype(bool), fk
+
+
+def synthesize_batch(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndarray, seed: int) -> dict:
+    """Initialize, optimize, measure and filter one batch; returns per-grasp records (``/grasps`` fields)."""
+    object_index = np.asarray(object_index, np.int32)
+    q0, finger, option = initialize(ctx, object_index, np.asarray(grasp_index), seed)
+    q, energy, batch, finite, fk = optimize(ctx, q0, object_index, finger)
+    energy.evaluate(batch, check=False)
+    weighted = energy.energy.numpy().copy()  # before metrics(), which re-evaluates with unit weights
+    metrics = energy.metrics(batch)
+    q_np = q.numpy()
+    B = len(object_index)
+    d_f = metrics["d_F"][np.arange(B), finger]
+    values = {"d_g": metrics["d_G"], "d_f": d_f, "d_ip": metrics["d_IP"], "d_sp": metrics["d_SP"]}
+    finite &= np.isfinite(q_np).all(axis=1) & np.isfinite(weighted).all(axis=1)
+    for v in values.values():
+        finite &= np.isfinite(v)
+    thresholds = ctx.config["filter"]
+    mask = np.zeros(B, np.uint8)
+    for bit, name in enumerate(REJECT_REASONS):
+        if name == "non_finite":
+            mask |= np.where(~finite, 1 << bit, 0).astype(np.uint8)
+        else:
+            mask |= np.where(~(values[name] <= float(thresholds[name])), 1 << bit, 0).astype(np.uint8)
+    rot = rot6d_to_matrix(q_np[:, 3:9].astype(np.float64))
+    return {
+        "q": q_np.astype(np.float32),
+        "wrist_translation": q_np[:, 0:3].astype(np.float32),
+        "wrist_quat": _matrix_to_quat(rot).astype(np.float32),
+        "joint_angles": all_joint_angles(ctx.hand, q_np),
+        "init_option": option.astype(np.int16),
+        "functional_finger": finger.astype(np.int16),
+        **{k: np.asarray(v, np.float32) for k, v in values.items()},
+        "loss": weighted.sum(axis=1).astype(np.float32),
+        "loss_terms": weighted.astype(np.float32),
+        "steps": np.full(B, int(ctx.config["optimize"]["steps"]), np.int32),
+        "accepted": mask == 0,
+        "reject_mask": mask,
+    }
+
+
+def all_joint_angles(hand: HandModel, q: np.ndarray) -> np.ndarray:
+    """Angles [B, joint_count] of every movable joint (coupled ones from their mimic rule), spec order."""
+    spec = hand.spec
+    dof = {n: i for i, n in enumerate(spec.dof_names)}
+    out = []
+    for joint in spec.joints:
+        if not joint.movable:
+            continue
+        if joint.mimic is None:
+            out.append(q[:, JOINT_START + dof[joint.name]])
+        else:
+            out.append(joint.mimic.scale * q[:, JOINT_START + dof[joint.mimic.joint]] + joint.mimic.offset)
+    return np.stack(out, axis=1).astype(np.float32)
+
+
+def _matrix_to_quat(r: np.ndarray) -> np.ndarray:
+    """Rotation matrices [B, 3, 3] → unit quaternions [B, 4] (x, y, z, w), w ≥ 0."""
+    B = r.shape[0]
+    q = np.empty((B, 4))
+    tr = np.trace(r, axis1=1, axis2=2)
+    for b in range(B):
+        m = r[b]
+        if tr[b] > 0:
+            s = np.sqrt(tr[b] + 1.0) * 2
+            q[b] = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
+        elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+            s = np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
+            q[b] = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
+        elif m[1, 1] > m[2, 2]:
+            s = np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
+            q[b] = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+        else:
+            s = np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
+            q[b] = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    return np.where(q[:, 3:4] < 0, -q, q)
