@@ -1,0 +1,105 @@
+"""CLI sub-command ``adfg-warp validate DATA.h5``: run the six-axis test on a dataset's grasps, write results back."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+
+def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: bool = False):
+    """Read what :func:`~adfg_warp.validation.six_axis.validate_grasps` needs from an HDF5 grasp store.
+
+    Returns ``(spec, assets, q [B, 9+dof], grasp_object [B], grasp_finger [B], rows [B])``: one asset per distinct
+    (stored object, scale factor) pair, the stored mesh scaled by the grasp's ``scale_factor``. Only accepted grasps
+    unless ``all_grasps``; the first ``limit`` of them when given.
+    """
+    import yaml
+
+    from adfg_warp.dataset.store import GraspStore
+    from adfg_warp.errors import DatasetError
+    from adfg_warp.hands.spec import spec_from_dict
+    from adfg_warp.objects.asset import ObjectAsset
+
+    store = GraspStore.open(path)
+    attrs = store.attrs()
+    if "hand_spec" not in attrs:
+        raise DatasetError(f"{path}: attribute hand_spec missing; the file was not written by `adfg-warp synth`")
+    spec = spec_from_dict(yaml.safe_load(attrs["hand_spec"]), source=f"{path}:/hand_spec")
+    g = store.read_grasps(["q", "object_index", "scale_factor", "functional_finger", "accepted"])
+    rows = np.arange(len(g["q"])) if all_grasps else np.nonzero(g["accepted"])[0]
+    if limit is not None:
+        rows = rows[: max(0, int(limit))]
+    objects = store.read_objects()
+    keys = sorted({(int(g["object_index"][r]), float(g["scale_factor"][r])) for r in rows})
+    key_index = {k: i for i, k in enumerate(keys)}
+    assets = []
+    for o, factor in keys:
+        vertices, faces, labels = store.object_mesh(o)
+        if factor <= 0:
+            raise DatasetError(f"{path}: /grasps/scale_factor is {factor} for object {o}; expected > 0")
+        assets.append(ObjectAsset(name=str(objects["name"][o]), category=str(objects["category"][o]),
+                                  vertices=np.asarray(vertices, dtype=np.float64) * factor,
+                                  faces=np.asarray(faces, dtype=np.int64), face_labels=np.asarray(labels, np.int8)))
+    grasp_object = np.array([key_index[(int(g["object_index"][r]), float(g["scale_factor"][r]))] for r in rows],
+                            dtype=np.int64)
+    return (spec, assets, g["q"][rows], grasp_object, g["functional_finger"][rows].astype(np.int64), rows, store)
+
+
+def _validate(args: argparse.Namespace) -> dict:
+    from tqdm import tqdm
+
+    from adfg_warp.config import load_stage_config
+    from adfg_warp.device import resolve_device
+    from adfg_warp.validation.record import UsdRecorder
+    from adfg_warp.validation.six_axis import SixAxisConfig, validate_grasps
+
+    device = resolve_device(args.device)
+    cfg_all = load_stage_config("validation", args.config, args.overrides)
+    cfg = SixAxisConfig.from_dict(cfg_all.get("six_axis"))
+    spec, assets, q, obj, finger, rows, store = load_validation_inputs(args.file, limit=args.limit,
+                                                                       all_grasps=args.all)
+    t0 = time.perf_counter()
+    recorder = None
+    if args.record:
+        recorder = UsdRecorder(args.record, fps=int(cfg_all.get("record", {}).get("fps", 60)), dt=cfg.dt)
+    with tqdm(total=len(rows), desc="validate", unit="grasp", disable=args.json) as bar:
+        last = [0]
+
+        def progress(done: int) -> None:
+            bar.update(done - last[0])
+            last[0] = done
+
+        result = validate_grasps(spec, assets, q, obj, cfg, device, grasp_finger=finger, recorder=recorder,
+                                 progress=progress)
+    if recorder is not None:
+        recorder.close()
+    seconds = time.perf_counter() - t0
+    if len(rows):
+        store.update_grasps(rows, {
+            "validated": np.ones(len(rows), dtype=bool), "valid_success": result.success,
+            "valid_func_success": result.func_success, "valid_displacement": result.displacement,
+            "valid_rotation": result.rotation, "valid_func_force": result.func_force})
+    n = len(rows)
+    summary = {"file": args.file, "validated": n, "success": int(result.success.sum()),
+               "func_success": int(result.func_success.sum()),
+               "sr": float(result.success.mean()) if n else None,
+               "sr_func": float(result.func_success.mean()) if n else None,
+               "seconds": round(seconds, 3), "grasps_per_s": round(n / seconds, 4) if n and seconds > 0 else None,
+               "device": device, "record": args.record, "recorded_frames": recorder.frames if recorder else 0}
+    if not args.json:
+        print(f"{args.file}: validated {n} grasps on {device} in {seconds:.1f} s; SR {summary['sr']}, "
+              f"SR_func {summary['sr_func']}")
+    return summary
+
+
+def register(subparsers, common: argparse.ArgumentParser) -> None:
+    p = subparsers.add_parser("validate", parents=[common],
+                              help="six-axis force test of a dataset's grasps in Newton; writes valid_* fields")
+    p.add_argument("file", help="HDF5 dataset written by `adfg-warp synth`")
+    p.add_argument("--limit", type=int, default=None, metavar="N", help="validate only the first N grasps")
+    p.add_argument("--all", action="store_true", help="validate rejected grasps too (default: accepted only)")
+    p.add_argument("--record", default=None, metavar="RUN.usd",
+                   help="write the simulation of the first batch as a time-sampled USD stage (usdview can play it)")
+    p.set_defaults(handler=_validate)

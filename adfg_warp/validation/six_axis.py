@@ -1,0 +1,473 @@
+"""The six-axis force test in Newton: does a grasp hold a 1 kg object against 10 N pushes along ±x, ±y, ±z?
+
+One Newton world per grasp (``ModelBuilder.replicate``), zero gravity. Every world holds the hand (from our USD
+articulation, wrist fixed at the world origin) and the grasp's object (from our object USD: one free 1 kg body whose
+collider is the triangle mesh, placed at the inverse of the grasp's wrist pose). Finger joints are PD-driven to the
+grasp's angles plus ``flex_extra`` rad on every inward-flexion joint (signs from the hand spec, clamped to limits).
+After a settle phase the object receives ``force`` N along each of the six axes in turn (one phase each). A grasp
+succeeds when, at the end of every phase, the object's centre of mass is within ``max_displacement`` of its settled
+position and its orientation within ``max_rotation_deg``. SR_func additionally needs the functional finger's contact
+force on the object's functional part, averaged over the second half of the settle phase, above
+``func_force_threshold``. Physics: SolverMuJoCo on mujoco_warp (the same code path on CPU and CUDA), contacts from
+Newton's collision pipeline (primitives against the object's triangles, so concave parts stay concave).
+
+Grasps are grouped by object (every world of one simulation has the same object) and chunked into
+``worlds_per_batch``; worlds never interact, so a grasp's result does not depend on its batch companions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from typing import Any, Sequence
+
+import numpy as np
+
+from adfg_warp.errors import ConfigError, SimulationError
+from adfg_warp.objects.asset import ObjectAsset, PartLabel
+from adfg_warp.usd.convert import (HandArrays, HandUsdOptions, hand_arrays_from_spec, quat_to_matrix,
+                                   matrix_to_quat, object_mass_properties, write_hand_usd, write_object_usd)
+from adfg_warp.usd.newton_io import add_hand_usd, add_object_usd
+
+AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
+"""Push directions of the six phases, in order (+x, −x, +y, −y, +z, −z)."""
+AXIS_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
+
+
+@dataclass(frozen=True)
+class SixAxisConfig:
+    """Parameters of the six-axis test (defaults: ``configs/validation.yaml``; docs/validation.md says why)."""
+
+    dt: float = 0.002
+    """Physics time step [s]."""
+    settle_time: float = 0.3
+    """Settle phase: the fingers close by ``flex_extra`` and squeeze, no external force [s]."""
+    phase_time: float = 0.3
+    """Duration of each of the six force phases [s]."""
+    force: float = 10.0
+    """External force on the object's centre of mass in each phase [N]."""
+    force_frame: str = "object"
+    """``object``: the six axes are the object's canonical axes at the settled pose; ``world``: the wrist frame."""
+    max_displacement: float = 0.02
+    """Success threshold on the centre-of-mass displacement from the settled pose [m]."""
+    max_rotation_deg: float = 15.0
+    """Success threshold on the rotation from the settled pose [deg]."""
+    flex_extra: float = 0.5
+    """Added to every inward-flexion joint's target [rad]."""
+    joint_ke: float = 5.0
+    """Finger PD stiffness [N·m/rad]."""
+    joint_kd: float = 0.1
+    """Finger PD damping [N·m·s/rad]."""
+    joint_effort_limit: float = 10.0
+    """Finger torque limit [N·m]."""
+    armature: float = 0.001
+    """Joint armature [kg m²]."""
+    link_density: float = 1000.0
+    """Hand link density for the link masses [kg/m³]."""
+    object_mass: float = 1.0
+    """Object mass [kg]."""
+    friction: float = 1.0
+    """Coulomb friction coefficient of every contact."""
+    contact_gap: float = 0.005
+    """Contact detection gap [m] (Newton's default 0.1 m creates many idle contacts)."""
+    solver_iterations: int = 20
+    ls_iterations: int = 30
+    cone: str = "elliptic"
+    impratio: float = 10.0
+    njmax: int = 600
+    """Constraint rows per world (must not overflow: overflowing worlds would drop contacts)."""
+    nconmax: int = 200
+    """Contacts per world."""
+    func_force_threshold: float = 0.5
+    """SR_func: functional finger force on the functional part must exceed this [N]."""
+    func_contact_radius: float = 0.003
+    """A finger contact counts as on the functional part when a functional surface sample is this close [m]."""
+    func_sample_every: int = 5
+    """Sample contact forces every N steps of the second half of the settle phase."""
+    worlds_per_batch: int = 64
+    """Maximum worlds in one simulation (memory bound; results do not depend on it)."""
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any] | None) -> "SixAxisConfig":
+        """Build from the ``six_axis`` mapping of ``configs/validation.yaml``; unknown keys raise ConfigError."""
+        data = dict(data or {})
+        known = {f.name: f for f in fields(cls)}
+        unknown = sorted(set(data) - set(known))
+        if unknown:
+            raise ConfigError(f"validation config six_axis: unknown key(s) {unknown}; known: {sorted(known)}")
+        out = {}
+        for key, value in data.items():
+            default = getattr(cls, key)
+            try:
+                out[key] = type(default)(value)
+            except (TypeError, ValueError):
+                raise ConfigError(f"validation config six_axis.{key}: expected {type(default).__name__}, "
+                                  f"got {value!r}") from None
+        cfg = cls(**out)
+        cfg.check()
+        return cfg
+
+    def check(self) -> None:
+        positive = ("dt", "settle_time", "phase_time", "max_displacement", "max_rotation_deg", "object_mass",
+                    "link_density", "worlds_per_batch", "njmax", "nconmax", "func_sample_every")
+        for key in positive:
+            if not getattr(self, key) > 0:
+                raise ConfigError(f"validation config six_axis.{key} = {getattr(self, key)!r}: must be > 0")
+        if self.force_frame not in ("object", "world"):
+            raise ConfigError(f"validation config six_axis.force_frame = {self.force_frame!r}: use object or world")
+        if self.cone not in ("elliptic", "pyramidal"):
+            raise ConfigError(f"validation config six_axis.cone = {self.cone!r}: use elliptic or pyramidal")
+
+    @property
+    def settle_steps(self) -> int:
+        return max(1, int(round(self.settle_time / self.dt)))
+
+    @property
+    def phase_steps(self) -> int:
+        return max(1, int(round(self.phase_time / self.dt)))
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass
+class SixAxisResult:
+    """Per-grasp outcome of :func:`validate_grasps` (all arrays have leading dimension ``grasp_count``)."""
+
+    success: np.ndarray
+    """Held at the end of all six phases, [B] bool (SR)."""
+    func_success: np.ndarray
+    """``success`` and functional force above threshold, [B] bool (SR_func)."""
+    displacement: np.ndarray
+    """Centre-of-mass displacement from the settled pose at the end of each phase [m], [B, 6] float32."""
+    rotation: np.ndarray
+    """Rotation from the settled pose at the end of each phase [rad], [B, 6] float32."""
+    func_force: np.ndarray
+    """Mean contact force of the functional finger on the functional part during settling [N], [B] float32."""
+    failed_phase: np.ndarray
+    """Index of the first failed phase (0..5 in :data:`AXIS_NAMES` order), −1 when held throughout, [B] int32."""
+    settle_displacement: np.ndarray
+    """How far the object moved during settling, from its grasp pose [m], [B] float32."""
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        return {k: getattr(self, k) for k in ("success", "func_success", "displacement", "rotation", "func_force",
+                                              "failed_phase", "settle_displacement")}
+
+
+# ----------------------------------------------------------------------------------------------------------------
+
+def _rot6d_to_matrix(r6: np.ndarray) -> np.ndarray:
+    a, b = r6[:3].astype(np.float64), r6[3:6].astype(np.float64)
+    e1 = a / np.linalg.norm(a)
+    b = b - np.dot(e1, b) * e1
+    e2 = b / np.linalg.norm(b)
+    return np.stack([e1, e2, np.cross(e1, e2)], axis=1)
+
+
+def object_pose_in_wrist(q_row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Object canonical frame in the wrist frame for one grasp row: ``(p [3], quat xyzw [4])`` (inverse of the
+    wrist pose ``q[0:9]``, which is given in the object frame)."""
+    R = _rot6d_to_matrix(q_row[3:9])
+    p = q_row[:3].astype(np.float64)
+    Rt = R.T
+    return -(Rt @ p), matrix_to_quat(Rt)
+
+
+def _quat_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Rotation angle between quaternion arrays [..., 4] (float64, robust near 0)."""
+    a = a.astype(np.float64)
+    b = b.astype(np.float64)
+    # relative rotation r = a^-1 b; angle = 2 atan2(|r.xyz|, |r.w|)
+    ax, ay, az, aw = -a[..., 0], -a[..., 1], -a[..., 2], a[..., 3]
+    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    rx = aw * bx + ax * bw + ay * bz - az * by
+    ry = aw * by - ax * bz + ay * bw + az * bx
+    rz = aw * bz + ax * by - ay * bx + az * bw
+    rw = aw * bw - ax * bx - ay * by - az * bz
+    return 2.0 * np.arctan2(np.sqrt(rx * rx + ry * ry + rz * rz), np.abs(rw))
+
+
+class _FaceLabeler:
+    """Is a contact point (object frame) on the object's functional part? Answered with a KD-tree over a dense
+    sampling of the functional faces (spacing ≈ ``radius`` / 2, plus their vertices), so that contacts on an edge
+    between parts count when they touch the functional side."""
+
+    def __init__(self, asset: ObjectAsset, radius: float, seed: int = 0, max_samples: int = 200_000):
+        from scipy.spatial import cKDTree
+
+        v = np.asarray(asset.vertices, dtype=np.float64)
+        f = np.asarray(asset.faces, dtype=np.int64)
+        labels = (np.zeros(len(f), dtype=np.int32) if asset.face_labels is None
+                  else np.asarray(asset.face_labels, dtype=np.int32))
+        func = f[labels == PartLabel.FUNCTIONAL]
+        self.has_functional = len(func) > 0
+        self.radius = radius
+        if not self.has_functional:
+            return
+        tri = v[func]
+        area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+        count = int(np.clip(area.sum() / (0.5 * radius) ** 2, 1, max_samples))
+        rng = np.random.default_rng(seed)
+        pick = rng.choice(len(func), size=count, p=area / area.sum()) if area.sum() > 0 else np.zeros(0, int)
+        w = rng.dirichlet(np.ones(3), size=len(pick))
+        pts = np.einsum("nk,nkd->nd", w, tri[pick])
+        self.tree = cKDTree(np.concatenate([pts, v[np.unique(func)], tri.mean(axis=1)]))
+
+    def near_functional(self, points: np.ndarray) -> np.ndarray:
+        """True where the functional surface is within ``radius`` [m] of a point, [N] bool."""
+        if not self.has_functional or len(points) == 0:
+            return np.zeros(len(points), dtype=bool)
+        dist, _ = self.tree.query(points)
+        return dist < self.radius
+
+
+def _functional_links(spec, hand: HandArrays) -> list[list[int]]:
+    """Per functional finger, the link indices its functional anchors sit on."""
+    out = []
+    for finger in getattr(spec, "functional", ()):
+        names = sorted({p.link for p in finger.anchors})
+        out.append([hand.link_names.index(n) for n in names])
+    return out
+
+
+# ----------------------------------------------------------------------------------------------------------------
+
+def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarray, grasp_object: np.ndarray,
+                    config: SixAxisConfig | dict | None = None, device: str = "cpu", *,
+                    grasp_finger: np.ndarray | None = None, recorder=None, progress=None) -> SixAxisResult:
+    """Run the six-axis test on a batch of grasps; a pure function of its inputs.
+
+    Args:
+        hand_spec: :class:`~adfg_warp.hands.spec.HandSpec`.
+        assets: Objects at their scale (metres, canonical frame), indexed by ``grasp_object``.
+        grasps_q: Grasp parameters, [B, 9 + dof] (docs/conventions.md: wrist pose in the object frame, joints).
+        grasp_object: Index into ``assets`` per grasp, [B] int.
+        config: :class:`SixAxisConfig` or its dict form (``configs/validation.yaml`` → ``six_axis``).
+        device: Warp device alias.
+        grasp_finger: Index of the functional finger per grasp (into ``hand_spec.functional``), [B]; −1 or ``None``:
+            the strongest functional finger counts.
+        recorder: Optional callable ``recorder(model, state, time)`` called every ``recorder.every`` steps of the
+            first simulation batch (e.g. :class:`adfg_warp.validation.record.UsdRecorder`).
+        progress: Optional callable ``progress(done_grasps)``.
+
+    Returns:
+        :class:`SixAxisResult`.
+    """
+    cfg = config if isinstance(config, SixAxisConfig) else SixAxisConfig.from_dict(config)
+    cfg.check()
+    hand = hand_arrays_from_spec(hand_spec)
+    q = np.asarray(grasps_q, dtype=np.float32)
+    obj = np.asarray(grasp_object, dtype=np.int64).reshape(-1)
+    B = q.shape[0] if q.ndim == 2 else -1
+    if q.ndim != 2 or q.shape[1] != 9 + hand.dof_count:
+        raise SimulationError(f"grasps q has shape {q.shape}; hand {hand.name!r} needs [B, {9 + hand.dof_count}]")
+    if obj.shape != (B,):
+        raise SimulationError(f"grasp_object has shape {obj.shape}; expected [{B}] (one object index per grasp)")
+    if B and (obj.min() < 0 or obj.max() >= len(assets)):
+        raise SimulationError(f"grasp_object indexes objects outside 0..{len(assets) - 1}")
+    if not np.all(np.isfinite(q)):
+        raise SimulationError("grasps q contains NaN or inf; drop those rows before validation")
+    finger = np.full(B, -1, dtype=np.int64) if grasp_finger is None else np.asarray(grasp_finger, np.int64)
+    if finger.shape != (B,):
+        raise SimulationError(f"grasp_finger has shape {finger.shape}; expected [{B}]")
+
+    result = SixAxisResult(
+        success=np.zeros(B, dtype=bool), func_success=np.zeros(B, dtype=bool),
+        displacement=np.full((B, 6), np.nan, dtype=np.float32), rotation=np.full((B, 6), np.nan, dtype=np.float32),
+        func_force=np.zeros(B, dtype=np.float32), failed_phase=np.zeros(B, dtype=np.int32),
+        settle_displacement=np.full(B, np.nan, dtype=np.float32))
+    if B == 0:
+        return result
+    hand_stage = write_hand_usd(hand, options=HandUsdOptions(
+        density=cfg.link_density, drive_stiffness=cfg.joint_ke, drive_damping=cfg.joint_kd,
+        drive_max_force=cfg.joint_effort_limit, armature=cfg.armature))
+    func_links = _functional_links(hand_spec, hand)
+    done = 0
+    first = True
+    for o in np.unique(obj):
+        rows = np.nonzero(obj == o)[0]
+        labeler = _FaceLabeler(assets[o], cfg.func_contact_radius)
+        object_stage = write_object_usd(assets[o], mass=cfg.object_mass)
+        com_local = object_mass_properties(assets[o].vertices, assets[o].faces, cfg.object_mass).com
+        for start in range(0, len(rows), cfg.worlds_per_batch):
+            chunk = rows[start:start + cfg.worlds_per_batch]
+            out = _simulate(hand, hand_stage, object_stage, com_local, labeler, func_links, q[chunk], finger[chunk],
+                            cfg, device, recorder if first else None)
+            first = False
+            for key, value in out.items():
+                getattr(result, key)[chunk] = value
+            done += len(chunk)
+            if progress is not None:
+                progress(done)
+    result.func_success = result.success & (result.func_force > cfg.func_force_threshold)
+    return result
+
+
+def _simulate(hand: HandArrays, hand_stage, object_stage, com_local: np.ndarray, labeler: _FaceLabeler,
+              func_links: list[list[int]], q: np.ndarray, finger: np.ndarray, cfg: SixAxisConfig, device: str,
+              recorder) -> dict[str, np.ndarray]:
+    """Simulate ``W = len(q)`` worlds of one object; return the per-grasp result arrays."""
+    import warp as wp
+    import newton
+
+    W = len(q)
+    template = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
+    newton.solvers.SolverMuJoCo.register_custom_attributes(template)
+    template.default_shape_cfg.mu = cfg.friction
+    template.default_shape_cfg.gap = cfg.contact_gap
+    index = add_hand_usd(template, hand_stage, hand)
+    obj_body, obj_shapes = add_object_usd(template, object_stage)
+    mode = int(newton.JointTargetMode.POSITION)
+    for d in range(hand.dof_count):
+        k = int(index.dof_qd[d])
+        template.joint_target_ke[k] = cfg.joint_ke
+        template.joint_target_kd[k] = cfg.joint_kd
+        template.joint_target_mode[k] = mode
+        template.joint_effort_limit[k] = cfg.joint_effort_limit
+        template.joint_armature[k] = cfg.armature
+    obj_joint = next(j for j in range(template.joint_count) if template.joint_child[j] == obj_body)
+    obj_coord = template.joint_q_start[obj_joint]
+    coords, bodies, shapes = template.joint_coord_count, template.body_count, template.shape_count
+    builder = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
+    builder.replicate(template, W)
+    model = builder.finalize(device)
+
+    # Per-world initial state and targets.
+    joint_q = model.joint_q.numpy().reshape(W, coords)
+    target = model.joint_target_q.numpy().reshape(W, coords) if hasattr(model, "joint_target_q") else None
+    dof_q = q[:, 9:].astype(np.float64)
+    closed = np.clip(dof_q + cfg.flex_extra * hand.flexion_dof[None, :], hand.joint_lower, hand.joint_upper)
+    for w in range(W):
+        joint_q[w, index.dof_coord] = dof_q[w]
+        p, quat = object_pose_in_wrist(q[w])
+        joint_q[w, obj_coord:obj_coord + 3] = p
+        joint_q[w, obj_coord + 3:obj_coord + 7] = quat
+    model.joint_q.assign(joint_q.reshape(-1).astype(np.float32))
+    control = model.control()
+    ctrl_target = control.joint_target_q.numpy().reshape(W, coords)
+    ctrl_target[:, :] = joint_q
+    for w in range(W):
+        ctrl_target[w, index.dof_coord] = closed[w]
+    control.joint_target_q.assign(ctrl_target.reshape(-1).astype(np.float32))
+    if target is not None:
+        model.joint_target_q.assign(ctrl_target.reshape(-1).astype(np.float32))
+
+    state_0, state_1 = model.state(), model.state()
+    newton.eval_fk(model, model.joint_q, model.joint_qd, state_0)
+    solver = newton.solvers.SolverMuJoCo(
+        model, use_mujoco_contacts=False, solver="newton", integrator="implicitfast", cone=cfg.cone,
+        impratio=cfg.impratio, iterations=cfg.solver_iterations, ls_iterations=cfg.ls_iterations,
+        njmax=cfg.njmax, nconmax=cfg.nconmax)
+    pipeline = newton.CollisionPipeline(model, deterministic=True)
+    contacts = pipeline.contacts()
+    observables = solver.observables(contacts=contacts, kinds={solver.ObservableKind.CONTACT_F})
+
+    obj_rows = obj_body + bodies * np.arange(W)
+    body_f = np.zeros((model.body_count, 6), dtype=np.float32)
+    # Functional finger shapes per world (local shape indices of the template).
+    finger_shapes = []
+    for fl in func_links:
+        local = sorted(s for l in fl for s in index.body_shapes.get(int(index.link_body[l]), []))
+        finger_shapes.append(np.array(local, dtype=np.int64))
+    obj_shape_set = set(obj_shapes)
+    sim_time = 0.0
+    step_count = 0
+
+    def object_pose() -> tuple[np.ndarray, np.ndarray]:
+        bq = state_0.body_q.numpy()[obj_rows].astype(np.float64)
+        R = np.stack([quat_to_matrix(r[3:]) for r in bq])
+        com = bq[:, :3] + np.einsum("wij,j->wi", R, com_local)
+        return com, bq[:, 3:]
+
+    def advance(n: int, force: np.ndarray | None, sample_func: bool = False) -> np.ndarray:
+        nonlocal state_0, state_1, sim_time, step_count
+        func_sum = np.zeros((W, max(1, len(func_links))), dtype=np.float64)
+        samples = 0
+        body_f[:] = 0.0
+        if force is not None:
+            body_f[obj_rows, :3] = force
+        body_f_wp = wp.array(body_f, dtype=wp.spatial_vector, device=device)
+        for i in range(n):
+            state_0.clear_forces()
+            if force is not None:
+                wp.copy(state_0.body_f, body_f_wp)
+            pipeline.collide(state_0, contacts)
+            sample = sample_func and (i >= n // 2) and (i % cfg.func_sample_every == 0)
+            solver.step(state_0, state_1, control, contacts, cfg.dt, observables=observables if sample else None)
+            state_0, state_1 = state_1, state_0
+            sim_time += cfg.dt
+            step_count += 1
+            if sample:
+                func_sum += _functional_force(contacts, observables, model, shapes, obj_shape_set, finger_shapes,
+                                              labeler, W)
+                samples += 1
+            if recorder is not None and step_count % recorder.every == 0:
+                recorder(model, state_0, sim_time)
+        return func_sum / max(samples, 1)
+
+    com_start, _ = object_pose()
+    func = advance(cfg.settle_steps, None, sample_func=True)
+    com0, quat0 = object_pose()
+    settle_disp = np.linalg.norm(com0 - com_start, axis=1)
+    R0 = np.stack([quat_to_matrix(r) for r in quat0])
+    disp = np.zeros((W, 6))
+    rot = np.zeros((W, 6))
+    for k, axis in enumerate(AXES):
+        if cfg.force_frame == "object":
+            force = cfg.force * np.einsum("wij,j->wi", R0, axis)
+        else:
+            force = np.tile(cfg.force * axis, (W, 1))
+        advance(cfg.phase_steps, force.astype(np.float32))
+        com, quat = object_pose()
+        disp[:, k] = np.linalg.norm(com - com0, axis=1)
+        rot[:, k] = _quat_angle(quat0, quat)
+    finite = np.isfinite(disp).all(axis=1) & np.isfinite(rot).all(axis=1)
+    disp = np.where(np.isfinite(disp), disp, np.inf)
+    rot = np.where(np.isfinite(rot), rot, np.inf)
+    held = (disp < cfg.max_displacement) & (rot < np.deg2rad(cfg.max_rotation_deg))
+    success = held.all(axis=1) & finite
+    failed = np.where(success, -1, np.argmin(held, axis=1)).astype(np.int32)
+    if len(func_links):
+        f = np.where(finger[:, None] >= 0, 0.0, func)
+        has = finger >= 0
+        f[has, 0] = func[has, np.clip(finger[has], 0, func.shape[1] - 1)]
+        func_force = f.max(axis=1)
+    else:
+        func_force = np.zeros(W)
+    return {"success": success, "displacement": disp.astype(np.float32), "rotation": rot.astype(np.float32),
+            "func_force": func_force.astype(np.float32), "failed_phase": failed,
+            "settle_displacement": settle_disp.astype(np.float32)}
+
+
+def _functional_force(contacts, observables, model, shapes_per_world: int, obj_shapes: set, finger_shapes,
+                      labeler: _FaceLabeler, W: int) -> np.ndarray:
+    """Per world and functional finger, the summed contact force magnitude [N] between the finger's shapes and the
+    object at contact points on the object's functional part. Returns [W, F]."""
+    F = max(1, len(finger_shapes))
+    out = np.zeros((W, F))
+    if not labeler.has_functional or not finger_shapes:
+        return out
+    n = int(contacts.rigid_contact_count.numpy()[0])
+    if n == 0:
+        return out
+    s0 = contacts.rigid_contact_shape0.numpy()[:n]
+    s1 = contacts.rigid_contact_shape1.numpy()[:n]
+    p0 = contacts.rigid_contact_point0.numpy()[:n]
+    p1 = contacts.rigid_contact_point1.numpy()[:n]
+    fvec = observables.contact_f.numpy()[:n, :3]
+    valid = (s0 >= 0) & (s1 >= 0)
+    world = np.where(valid, s0 // shapes_per_world, -1)
+    l0, l1 = s0 % shapes_per_world, s1 % shapes_per_world
+    is_obj0 = np.isin(l0, list(obj_shapes))
+    is_obj1 = np.isin(l1, list(obj_shapes))
+    other = np.where(is_obj0, l1, l0)
+    obj_point = np.where(is_obj0[:, None], p0, p1)  # contact point in the object body frame
+    touching = valid & (is_obj0 ^ is_obj1)
+    if not np.any(touching):
+        return out
+    on_func = np.zeros(n, dtype=bool)
+    on_func[touching] = labeler.near_functional(obj_point[touching].astype(np.float64))
+    mag = np.linalg.norm(fvec, axis=1)
+    for fi, shapes in enumerate(finger_shapes):
+        sel = on_func & np.isin(other, shapes)
+        np.add.at(out[:, fi], world[sel], mag[sel])
+    return out

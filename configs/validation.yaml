@@ -1,0 +1,30 @@
+# Defaults of the validation stage (six-axis force test in Newton). docs/validation.md explains every value.
+six_axis:
+  dt: 0.002                 # physics step [s]
+  settle_time: 0.3          # fingers close by flex_extra and squeeze, no external force [s]
+  phase_time: 0.3           # each of the six 10 N phases (+x, -x, +y, -y, +z, -z) [s]
+  force: 10.0               # push on the object's centre of mass [N]
+  force_frame: object       # object: axes of the object's canonical frame at the settled pose; world: wrist frame
+  max_displacement: 0.02    # success: COM displacement from the settled pose below this at every phase end [m]
+  max_rotation_deg: 15.0    # success: rotation from the settled pose below this at every phase end [deg]
+  flex_extra: 0.5           # added to every inward-flexion joint target [rad] (ScaleADFG)
+  joint_ke: 5.0             # finger PD stiffness [N m/rad]
+  joint_kd: 0.1             # finger PD damping [N m s/rad]
+  joint_effort_limit: 10.0  # finger torque limit [N m]
+  armature: 0.001           # joint armature [kg m^2]
+  link_density: 1000.0      # hand link density for link masses [kg/m^3]
+  object_mass: 1.0          # [kg]
+  friction: 1.0             # Coulomb friction coefficient
+  contact_gap: 0.005        # contact detection gap [m]
+  solver_iterations: 20
+  ls_iterations: 30
+  cone: elliptic
+  impratio: 10.0
+  njmax: 600                # constraint rows per world
+  nconmax: 200              # contacts per world
+  func_force_threshold: 0.5 # SR_func: functional finger force on the functional part [N]
+  func_contact_radius: 0.003 # a contact within this of a functional surface sample counts as functional [m]
+  func_sample_every: 5      # contact-force samples every N steps in the second half of settling
+  worlds_per_batch: 64      # worlds per simulation (memory bound; results do not depend on it)
+record:
+  fps: 60                   # frames per second of the recorded stage

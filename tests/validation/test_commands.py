@@ -1,0 +1,58 @@
+"""``adfg-warp validate`` on a tiny HDF5 store: results are written back, --record writes a playable USD stage."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+from pxr import Usd
+
+from adfg_warp.cli import main
+from adfg_warp.dataset.store import GraspStore, grasp_fields
+from adfg_warp.hands.spec import load_hand_spec, resolve_hand_path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from test_six_axis import ENCLOSE, OPEN, _box  # noqa: E402
+
+
+def _store(path: Path) -> None:
+    spec = load_hand_spec("allegro")
+    box = _box("far")
+    store = GraspStore.create(path, hand="allegro", hand_spec=resolve_hand_path("allegro").read_text(),
+                              joint_names=spec.dof_names, dof_names=spec.dof_names,
+                              functional_fingers=[f.name for f in spec.functional], loss_terms=["total"],
+                              scale_count=1, config={}, plan_hash="test")
+    obj = {"name": box.name, "category": "test", "vertices": box.vertices, "faces": box.faces,
+           "face_labels": box.face_labels, "extent": box.extent, "scale_sizes": [box.extent]}
+    grasps = {"object_name": np.array([box.name] * 2, dtype=object), "q": np.stack([ENCLOSE, OPEN]),
+              "scale_factor": np.ones(2, np.float32), "accepted": np.ones(2, bool),
+              "functional_finger": np.zeros(2, np.int16)}
+    assert set(grasps) - {"object_name"} <= set(grasp_fields(spec.dof_count, spec.dof_count))
+    store.commit_unit(0, grasps, [obj])
+
+
+def test_validate_command_writes_results_and_record(tmp_path, capsys):
+    data = tmp_path / "data.h5"
+    _store(data)
+    record = tmp_path / "run.usda"
+    rc = main(["validate", str(data), "--device", "cpu", "--json", "--record", str(record),
+               "--set", "six_axis.settle_time=0.2", "--set", "six_axis.phase_time=0.2"])
+    assert rc == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["validated"] == 2 and summary["success"] == 1
+    g = GraspStore.open(data).read_grasps(["validated", "valid_success", "valid_displacement", "valid_func_force"])
+    assert g["validated"].all()
+    assert list(g["valid_success"]) == [True, False]
+    assert np.all(np.isfinite(g["valid_displacement"][0]))
+    stage = Usd.Stage.Open(str(record))
+    assert stage.GetEndTimeCode() > stage.GetStartTimeCode()
+    assert summary["recorded_frames"] > 10
+
+
+def test_validate_bad_file_is_one_line_error(tmp_path, capsys):
+    rc = main(["validate", str(tmp_path / "missing.h5"), "--device", "cpu"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "missing.h5" in err[0]

@@ -1,0 +1,103 @@
+"""Sanity of the six-axis test on hand-made Allegro grasps of a box (CPU, few worlds, short phases)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from adfg_warp.errors import ConfigError, SimulationError
+from adfg_warp.hands.spec import load_hand_spec
+from adfg_warp.objects.asset import ObjectAsset, PartLabel
+from adfg_warp.validation.six_axis import SixAxisConfig, object_pose_in_wrist, validate_grasps
+
+CFG = SixAxisConfig(settle_time=0.2, phase_time=0.2, dt=0.002)
+BOX_CENTER = np.array([0.045, 0.0, 0.04])  # in the palm frame: in front of the palm (+x), level with the fingers
+
+
+def _box(func_side: str) -> ObjectAsset:
+    """5 × 10 × 5 cm box, subdivided so that part labels are local; the functional part is either the far face
+    (+x, where the fingertips press) or the near face (−x, against the palm: no finger touches it)."""
+    mesh = trimesh.creation.box(extents=(0.05, 0.1, 0.05)).subdivide().subdivide()
+    c = mesh.triangles_center
+    func = c[:, 0] > 0.024 if func_side == "far" else c[:, 0] < -0.024
+    labels = np.where(func, PartLabel.FUNCTIONAL, PartLabel.GRASP).astype(np.int8)
+    return ObjectAsset(f"box_{func_side}", "test", np.asarray(mesh.vertices), np.asarray(mesh.faces), labels)
+
+
+def _grasp(joints) -> np.ndarray:
+    """Wrist pose in the box frame (palm axes = box axes), hand joints as given."""
+    return np.concatenate([-BOX_CENTER, [1, 0, 0, 0, 1, 0], joints]).astype(np.float32)
+
+
+ENCLOSE = _grasp([0, 0.5, 0.5, 0.5] * 3 + [1.2, 0.3, 0.3, 0.3])
+OPEN = _grasp([0, -0.19, -0.17, -0.2] * 3 + [0.27, -0.1, -0.18, -0.16])
+# Only the index finger touches (from the far side); the other fingers bend backwards, the thumb stays out.
+PINCH = _grasp([0, 0.5, 0.5, 0.5] + [0, -0.19, -0.17, -0.2] * 2 + [0.27, -0.1, -0.18, -0.16])
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return load_hand_spec("allegro")
+
+
+@pytest.fixture(scope="module")
+def batch(spec):
+    assets = [_box("far"), _box("near")]
+    q = np.stack([ENCLOSE, OPEN, PINCH, ENCLOSE])
+    obj = np.array([0, 0, 0, 1])
+    return validate_grasps(spec, assets, q, obj, CFG, "cpu")
+
+
+def test_pose_inverse():
+    p, quat = object_pose_in_wrist(ENCLOSE)
+    np.testing.assert_allclose(p, BOX_CENTER, atol=1e-7)
+    np.testing.assert_allclose(quat, [0, 0, 0, 1], atol=1e-7)
+
+
+def test_enclosing_grasp_holds(batch):
+    assert batch.success[0], (batch.displacement[0], batch.rotation[0])
+    assert batch.failed_phase[0] == -1
+    assert np.all(batch.displacement[0] < CFG.max_displacement)
+    assert np.all(np.isfinite(batch.displacement[0]))
+
+
+def test_open_hand_fails_first_phase(batch):
+    assert not batch.success[1]
+    assert batch.failed_phase[1] == 0
+    # 10 N on 1 kg for 0.2 s moves a free object ~0.2 m
+    assert batch.displacement[1, 0] > 0.1
+
+
+def test_one_sided_pinch_fails(batch):
+    assert not batch.success[2]
+    assert batch.failed_phase[2] >= 0
+
+
+def test_functional_force(batch):
+    """The index tip presses the far face: functional force when that face is functional, none when the
+    functional part is the palm side; SR_func follows."""
+    assert batch.func_force[0] > CFG.func_force_threshold
+    assert batch.func_success[0]
+    assert batch.success[3] and batch.func_force[3] < 1e-6 and not batch.func_success[3]
+
+
+def test_same_seed_same_result_and_batch_independence(spec, batch):
+    """Same inputs → identical results; a grasp's result does not depend on its batch companions or order."""
+    assets = [_box("far"), _box("near")]
+    again = validate_grasps(spec, assets, np.stack([PINCH, ENCLOSE]), np.array([0, 0]), CFG, "cpu")
+    np.testing.assert_array_equal(again.displacement[1], batch.displacement[0])
+    np.testing.assert_array_equal(again.rotation[1], batch.rotation[0])
+    np.testing.assert_array_equal(again.displacement[0], batch.displacement[2])
+    assert again.func_force[1] == batch.func_force[0]
+
+
+def test_bad_input_raises(spec):
+    with pytest.raises(SimulationError, match="needs"):
+        validate_grasps(spec, [_box("far")], np.zeros((2, 5)), np.zeros(2, int), CFG, "cpu")
+    with pytest.raises(SimulationError, match="outside"):
+        validate_grasps(spec, [_box("far")], np.stack([ENCLOSE]), np.array([3]), CFG, "cpu")
+    with pytest.raises(ConfigError, match="unknown"):
+        SixAxisConfig.from_dict({"phase_tme": 1.0})
+    with pytest.raises(ConfigError, match="force_frame"):
+        SixAxisConfig.from_dict({"force_frame": "hand"})
