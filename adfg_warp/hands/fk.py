@@ -1,0 +1,128 @@
+"""Differentiable Warp forward kinematics of a ``HandModel``: ``q → link transforms → world point sets``.
+
+``HandFK`` owns its output buffers (allocated once per batch size, ``requires_grad``) so an optimizer can call it in a
+loop under a ``wp.Tape`` without reallocating::
+
+    fk = HandFK(model, grasp_count)
+    with wp.Tape() as tape:
+        link_q = fk.forward(q)                    # [B, L] wp.transform
+        points, normals = fk.points("surface")   # [B, P] vec3 each
+        ... loss from points ...
+    tape.backward(loss)                           # q.grad filled
+
+Each buffer is written by one launch per forward; call ``forward`` once per tape (use a second ``HandFK`` when one
+tape needs two hand configurations).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from adfg_warp.errors import KernelInputError
+from adfg_warp.hands.model import POINT_SETS, HandModel
+from adfg_warp.kernels import fk as fk_kernels
+
+
+def _check_q(model: HandModel, q: wp.array) -> None:
+    if not isinstance(q, wp.array) or q.ndim != 2 or q.dtype != wp.float32:
+        raise KernelInputError(f"q: expected a 2-D float32 wp.array [grasp_count, {model.q_width}], got "
+                               f"{getattr(q, 'dtype', type(q))} with shape {getattr(q, 'shape', None)}")
+    if q.shape[1] != model.q_width:
+        raise KernelInputError(f"q: hand {model.spec.name!r} needs {model.q_width} columns (9 + {model.dof_count} joints), "
+                               f"got {q.shape[1]}")
+    if str(q.device) != str(wp.get_device(model.device)):
+        raise KernelInputError(f"q: on device {q.device}, the hand model is on {model.device}; copy q with wp.clone(q, device=...)")
+
+
+def link_transforms(model: HandModel, q: wp.array, link_q_out: wp.array | None = None) -> wp.array:
+    """Launch FK: ``q [B, 9 + dof]`` → world transforms of every link ``[B, L]`` (``link_q_out`` if given)."""
+    _check_q(model, q)
+    grasp_count = q.shape[0]
+    if link_q_out is None:
+        link_q_out = wp.empty((grasp_count, model.link_count), dtype=wp.transform, device=model.device,
+                              requires_grad=q.requires_grad)
+    wp.launch(fk_kernels.fk_link_transforms, dim=(grasp_count, model.link_count),
+              inputs=[model.fk_chain_X, model.fk_chain_type, model.fk_chain_axis, model.fk_chain_dof,
+                      model.fk_chain_scale, model.fk_chain_offset, q],
+              outputs=[link_q_out], device=model.device)
+    return link_q_out
+
+
+def transform_points(link_q: wp.array, point_link: wp.array, point_local: wp.array, point_normal: wp.array | None = None,
+                     *, points_out: wp.array | None = None, normals_out: wp.array | None = None):
+    """World positions ``[B, P]`` (and rotated normals) of link-attached points given link transforms ``[B, L]``.
+
+    Returns ``points_out`` or ``(points_out, normals_out)`` when ``point_normal`` is given.
+    """
+    grasp_count, count = link_q.shape[0], point_link.shape[0]
+    device = link_q.device
+    if points_out is None:
+        points_out = wp.empty((grasp_count, count), dtype=wp.vec3, device=device, requires_grad=link_q.requires_grad)
+    if point_normal is None:
+        if count:
+            wp.launch(fk_kernels.fk_points, dim=(grasp_count, count), inputs=[point_link, point_local, link_q],
+                      outputs=[points_out], device=device)
+        return points_out
+    if normals_out is None:
+        normals_out = wp.empty((grasp_count, count), dtype=wp.vec3, device=device, requires_grad=link_q.requires_grad)
+    if count:
+        wp.launch(fk_kernels.fk_points_normals, dim=(grasp_count, count),
+                  inputs=[point_link, point_local, point_normal, link_q], outputs=[points_out, normals_out], device=device)
+    return points_out, normals_out
+
+
+class HandFK:
+    """Forward kinematics with persistent output buffers for a fixed ``grasp_count`` (see the module docstring)."""
+
+    def __init__(self, model: HandModel, grasp_count: int, *, requires_grad: bool = True):
+        self.model = model
+        self.requires_grad = requires_grad
+        self.grasp_count = 0
+        self._sets: dict[str, tuple[wp.array, wp.array | None]] = {}
+        self.resize(grasp_count)
+
+    def resize(self, grasp_count: int) -> None:
+        """(Re)allocate the buffers for ``grasp_count`` grasps; a no-op when the size is unchanged."""
+        if grasp_count == self.grasp_count:
+            return
+        if grasp_count <= 0:
+            raise KernelInputError(f"HandFK: grasp_count must be > 0, got {grasp_count}")
+        self.grasp_count = int(grasp_count)
+        self.link_q = wp.zeros((self.grasp_count, self.model.link_count), dtype=wp.transform, device=self.model.device,
+                               requires_grad=self.requires_grad)
+        """World transform of every link, shape [grasp_count, link_count]."""
+        self._sets.clear()
+
+    def forward(self, q: wp.array) -> wp.array:
+        """Link transforms ``[B, L]`` of ``q [B, 9 + dof]`` into the owned buffer (resized if B changed)."""
+        self.resize(q.shape[0])
+        return link_transforms(self.model, q, self.link_q)
+
+    def points(self, name: str) -> tuple[wp.array, wp.array | None]:
+        """World points ``[B, P]`` and normals ``[B, P]`` (``None`` for sets without normals) of a model point set,
+        from the transforms of the last :meth:`forward`. Names: ``adfg_warp.hands.model.POINT_SETS``."""
+        link, local, normal = self.model.point_set(name)
+        if name not in self._sets:
+            count = link.shape[0]
+            make = lambda: wp.zeros((self.grasp_count, count), dtype=wp.vec3, device=self.model.device,
+                                    requires_grad=self.requires_grad)
+            self._sets[name] = (make(), make() if normal is not None else None)
+        points_out, normals_out = self._sets[name]
+        transform_points(self.link_q, link, local, normal, points_out=points_out, normals_out=normals_out)
+        return points_out, normals_out
+
+
+def link_q_to_numpy(link_q: wp.array) -> tuple[np.ndarray, np.ndarray]:
+    """Link transforms ``[B, L]`` → positions ``[B, L, 3]`` [m] and rotation matrices ``[B, L, 3, 3]`` (NumPy)."""
+    data = link_q.numpy().reshape(link_q.shape[0], link_q.shape[1], 7).astype(np.float64)
+    x, y, z, w = (data[..., 3 + i] for i in range(4))
+    rot = np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+    ], axis=-2)
+    return data[..., :3], rot
+
+
+__all__ = ["HandFK", "link_transforms", "transform_points", "link_q_to_numpy", "POINT_SETS"]  # POINT_SETS re-exported
