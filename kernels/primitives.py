@@ -1,0 +1,195 @@
+"""Hand collision primitives: analytic SDFs (sphere, capsule, box) and the penetration kernels that use them.
+
+Primitive conventions (docs/conventions.md): ``prim_type`` SPHERE = 0, CAPSULE = 1, BOX = 2; ``prim_size`` SPHERE
+``(radius, 0, 0)``, CAPSULE ``(radius, half_height, 0)`` along the primitive's local z, BOX half extents. The world
+pose of primitive ``c`` in grasp ``b`` is ``link_X_world[b, prim_link[c]] * prim_X_link[c]``.
+"""
+
+from __future__ import annotations
+
+import warp as wp
+
+PRIM_SPHERE = wp.constant(0)
+PRIM_CAPSULE = wp.constant(1)
+PRIM_BOX = wp.constant(2)
+
+
+@wp.func
+def sdf_sphere(p: wp.vec3, size: wp.vec3) -> float:
+    """Signed distance [m] of ``p`` (primitive frame) to a sphere of radius ``size[0]``."""
+    return wp.length(p) - size[0]
+
+
+@wp.func
+def sdf_capsule(p: wp.vec3, size: wp.vec3) -> float:
+    """Signed distance [m] to a capsule: radius ``size[0]``, segment z ∈ [−size[1], size[1]]."""
+    z = wp.min(wp.max(p[2], -size[1]), size[1])
+    return wp.length(p - wp.vec3(0.0, 0.0, z)) - size[0]
+
+
+@wp.func
+def sdf_box(p: wp.vec3, size: wp.vec3) -> float:
+    """Signed distance [m] to a box with half extents ``size``."""
+    q = wp.vec3(wp.abs(p[0]) - size[0], wp.abs(p[1]) - size[1], wp.abs(p[2]) - size[2])
+    outside = wp.vec3(wp.max(q[0], 0.0), wp.max(q[1], 0.0), wp.max(q[2], 0.0))
+    inside = wp.min(wp.max(q[0], wp.max(q[1], q[2])), 0.0)
+    return wp.length(outside) + inside
+
+
+@wp.func
+def prim_sdf(prim_type: int, size: wp.vec3, p: wp.vec3) -> float:
+    """Signed distance [m] of ``p`` (primitive frame) to a primitive of the given type."""
+    if prim_type == PRIM_SPHERE:
+        return sdf_sphere(p, size)
+    if prim_type == PRIM_CAPSULE:
+        return sdf_capsule(p, size)
+    return sdf_box(p, size)
+
+
+@wp.func
+def prim_bound_radius(prim_type: int, size: wp.vec3) -> float:
+    """Radius [m] of a sphere about the primitive origin that contains the whole primitive."""
+    if prim_type == PRIM_SPHERE:
+        return size[0]
+    if prim_type == PRIM_CAPSULE:
+        return size[0] + size[1]
+    return wp.length(size)
+
+
+@wp.func
+def cell_coord(x: float, lo: float, size: float, res: int) -> int:
+    return wp.min(wp.max(int(wp.floor((x - lo) / size)), 0), res - 1)
+
+
+@wp.kernel
+def hand_part_penetration_kernel(
+    # Model (object):
+    points: wp.array(dtype=wp.vec3),
+    cell_origin: wp.array(dtype=wp.vec3),
+    cell_size: wp.array(dtype=float),
+    cell_res: int,
+    cell_offsets: wp.array(dtype=wp.int32),
+    cell_points: wp.array(dtype=wp.int32),
+    # Model (hand):
+    prim_link: wp.array(dtype=wp.int32),
+    prim_type: wp.array(dtype=wp.int32),
+    prim_X_link: wp.array(dtype=wp.transform),
+    prim_size: wp.array(dtype=wp.vec3),
+    # Data in:
+    grasp_object: wp.array(dtype=wp.int32),
+    link_X_world: wp.array2d(dtype=wp.transform),
+    # Data out:
+    partial_out: wp.array2d(dtype=float),
+    depth_out: wp.array2d(dtype=float),
+):
+    """Σ over object surface points of ``−min(SDF_prim(x), 0)`` for each (grasp, primitive); dim ``[B, C]``.
+
+    Culling: only the object's point-grid cells overlapped by the primitive's bounding sphere are visited (exact:
+    a point outside the bounding sphere has SDF > 0). ``depth_out[b, c]`` is the deepest point's depth [m] (metric,
+    index search then one differentiable read).
+    """
+    b, c = wp.tid()
+    o = grasp_object[b]
+    X = link_X_world[b, prim_link[c]] * prim_X_link[c]
+    X_inv = wp.transform_inverse(X)
+    ptype = prim_type[c]
+    size = prim_size[c]
+    radius = prim_bound_radius(ptype, size)
+    center = wp.transform_get_translation(X)
+    lo = cell_origin[o]
+    h = cell_size[o]
+    i0 = cell_coord(center[0] - radius, lo[0], h, cell_res)
+    i1 = cell_coord(center[0] + radius, lo[0], h, cell_res)
+    j0 = cell_coord(center[1] - radius, lo[1], h, cell_res)
+    j1 = cell_coord(center[1] + radius, lo[1], h, cell_res)
+    k0 = cell_coord(center[2] - radius, lo[2], h, cell_res)
+    k1 = cell_coord(center[2] + radius, lo[2], h, cell_res)
+    cell_base = o * cell_res * cell_res * cell_res
+    acc = float(0.0)
+    deepest = int(-1)
+    deepest_d = float(0.0)
+    for i in range(i0, i1 + 1):
+        for j in range(j0, j1 + 1):
+            for k in range(k0, k1 + 1):
+                cid = cell_base + (i * cell_res + j) * cell_res + k
+                for s in range(cell_offsets[cid], cell_offsets[cid + 1]):
+                    n = cell_points[s]
+                    d = prim_sdf(ptype, size, wp.transform_point(X_inv, points[n]))
+                    if d < 0.0:
+                        acc += -d
+                        if d < deepest_d:
+                            deepest_d = d
+                            deepest = n
+    partial_out[b, c] = acc
+    depth = float(0.0)
+    if deepest >= 0:
+        depth = -prim_sdf(ptype, size, wp.transform_point(X_inv, points[deepest]))
+    depth_out[b, c] = depth
+
+
+@wp.kernel
+def self_penetration_kernel(
+    # Model (hand):
+    prim_link: wp.array(dtype=wp.int32),
+    prim_type: wp.array(dtype=wp.int32),
+    prim_X_link: wp.array(dtype=wp.transform),
+    prim_size: wp.array(dtype=wp.vec3),
+    sp_pair: wp.array(dtype=wp.vec2i),
+    link_point_offsets: wp.array(dtype=wp.int32),
+    link_point_index: wp.array(dtype=wp.int32),
+    # Data in:
+    link_X_world: wp.array2d(dtype=wp.transform),
+    surface_points: wp.array2d(dtype=wp.vec3),
+    # Data out:
+    partial_out: wp.array2d(dtype=float),
+    depth_out: wp.array2d(dtype=float),
+):
+    """Self-penetration of one (primitive, other link) pair ``sp_pair[s] = (c, l)``: dim ``[B, S]``.
+
+    ``partial_out[b, s] = Σ_{x ∈ surface points of link l} −min(SDF_c(x), 0)`` and ``depth_out[b, s]`` the
+    deepest point's depth [m]; surface points are world-space ``[B, P]``, grouped per link by the CSR
+    ``link_point_offsets [L+1]`` / ``link_point_index [P]``.
+    """
+    b, s = wp.tid()
+    pair = sp_pair[s]
+    c = pair[0]
+    link = pair[1]
+    X = link_X_world[b, prim_link[c]] * prim_X_link[c]
+    X_inv = wp.transform_inverse(X)
+    ptype = prim_type[c]
+    size = prim_size[c]
+    acc = float(0.0)
+    deepest = int(-1)
+    deepest_d = float(0.0)
+    for t in range(link_point_offsets[link], link_point_offsets[link + 1]):
+        n = link_point_index[t]
+        d = prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points[b, n]))
+        if d < 0.0:
+            acc += -d
+            if d < deepest_d:
+                deepest_d = d
+                deepest = n
+    partial_out[b, s] = acc
+    depth = float(0.0)
+    if deepest >= 0:
+        depth = -prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points[b, deepest]))
+    depth_out[b, s] = depth
+
+
+@wp.kernel
+def prim_sdf_points_kernel(
+    # Model (hand):
+    prim_link: wp.array(dtype=wp.int32),
+    prim_type: wp.array(dtype=wp.int32),
+    prim_X_link: wp.array(dtype=wp.transform),
+    prim_size: wp.array(dtype=wp.vec3),
+    # Data in:
+    link_X_world: wp.array2d(dtype=wp.transform),
+    points: wp.array2d(dtype=wp.vec3),
+    # Data out:
+    sdf_out: wp.array3d(dtype=float),
+):
+    """SDF [m] of every primitive at every point, ``sdf_out[b, n, c]``: dim ``[B, N, C]`` (testing / inspection)."""
+    b, n, c = wp.tid()
+    X = link_X_world[b, prim_link[c]] * prim_X_link[c]
+    sdf_out[b, n, c] = prim_sdf(prim_type[c], prim_size[c], wp.transform_point(wp.transform_inverse(X), points[b, n]))

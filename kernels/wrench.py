@@ -1,0 +1,142 @@
+"""Force closure ``‖G c‖₂`` and the contact-distance term at hand contact candidates.
+
+For grasp ``b`` with contact candidates ``x_i`` (world = object frame, ``[B, K]``), ``c_i`` is the inward surface
+normal at the nearest object surface point ``cp_i`` (exact BVH query; treated as a constant, i.e. no gradient flows
+through the normal, as in the paper's friction-cone axes) and ``r_i = x_i − com[o]``:
+
+    G c = Σ_i [c_i ; r_i × c_i]  (6-vector),     L_FC[b] = sqrt(‖G c‖² + eps²)      [N-ish units, as in the paper]
+    L_contact[b] = mean_i ‖x_i − nearest surface point‖                          [m]
+
+``eps`` keeps the norm differentiable at 0; pass 0 to get the plain norm.
+"""
+
+from __future__ import annotations
+
+import warp as wp
+
+
+@wp.kernel
+def contact_normal_kernel(
+    # Model:
+    mesh_id: wp.array(dtype=wp.uint64),
+    max_dist: float,
+    min_dist: float,
+    # Data in:
+    grasp_object: wp.array(dtype=wp.int32),
+    contacts: wp.array2d(dtype=wp.vec3),
+    # Data out:
+    closest_out: wp.array2d(dtype=wp.vec3),
+    normal_out: wp.array2d(dtype=wp.vec3),
+):
+    """Per contact: nearest surface point and inward unit normal ``c_i``; dim ``[B, K]``. Launch *unrecorded*.
+
+    ``c_i = −s · (x − cp)/‖x − cp‖`` (``s`` = winding-number sign, +1 outside): the exact inward normal at ``cp`` for
+    smooth surfaces and unique even when ``cp`` is on an edge or a vertex; within ``min_dist`` of the surface the
+    inward face normal is used. No nearest face within ``max_dist``: ``cp = x``, ``c = 0``.
+    """
+    b, i = wp.tid()
+    o = grasp_object[b]
+    x = contacts[b, i]
+    mid = mesh_id[o]
+    q = wp.mesh_query_point_sign_winding_number(mid, x, max_dist)
+    n = wp.vec3(0.0, 0.0, 0.0)
+    closest = x
+    if q.result:
+        closest = wp.mesh_eval_position(mid, q.face, q.u, q.v)
+        e = x - closest
+        d = wp.length(e)
+        if d > min_dist:
+            s = float(1.0)
+            if q.sign < 0.0:
+                s = -1.0
+            n = -s * e / d
+        else:
+            n = -wp.mesh_eval_face_normal(mid, q.face)
+    closest_out[b, i] = closest
+    normal_out[b, i] = n
+
+
+@wp.kernel
+def contact_wrench_kernel(
+    # Model:
+    com: wp.array(dtype=wp.vec3),
+    # Data in:
+    grasp_object: wp.array(dtype=wp.int32),
+    contacts: wp.array2d(dtype=wp.vec3),
+    closest: wp.array2d(dtype=wp.vec3),
+    normals: wp.array2d(dtype=wp.vec3),
+    # Data out:
+    torque_out: wp.array2d(dtype=wp.vec3),
+    dist_out: wp.array2d(dtype=float),
+):
+    """Per contact: torque ``(x_i − com) × c_i`` and unsigned distance ``‖x_i − cp_i‖`` [m]; dim ``[B, K]``.
+
+    ``closest`` and ``normals`` come from :func:`contact_normal_kernel` (constants for the tape), so the gradient
+    w.r.t. ``x_i`` is the lever-arm term and the distance gradient ``(x − cp)/‖x − cp‖``.
+    """
+    b, i = wp.tid()
+    x = contacts[b, i]
+    n = normals[b, i]
+    torque_out[b, i] = wp.cross(x - com[grasp_object[b]], n)
+    e = x - closest[b, i]
+    e2 = wp.dot(e, e)
+    d = float(0.0)
+    if e2 > 0.0:
+        d = wp.sqrt(e2)
+    dist_out[b, i] = d
+
+
+@wp.kernel
+def wrench_sum_kernel(
+    # Data in:
+    normals: wp.array2d(dtype=wp.vec3),
+    torques: wp.array2d(dtype=wp.vec3),
+    dists: wp.array2d(dtype=float),
+    weight_contact: float,
+    column_contact: int,
+    # Data out:
+    force_out: wp.array(dtype=wp.vec3),
+    torque_out: wp.array(dtype=wp.vec3),
+    contact_out: wp.array(dtype=float),
+    energy_out: wp.array2d(dtype=float),
+):
+    """Per grasp: ``Σ c_i``, ``Σ r_i × c_i`` and the mean contact distance (into ``energy``); dim ``[B]``.
+
+    Only linear sums here: the norm lives in :func:`force_closure_kernel` because Warp's adjoint does not replay the
+    loop-carried sums of a dynamic loop.
+    """
+    b = wp.tid()
+    k = normals.shape[1]
+    f = wp.vec3(0.0, 0.0, 0.0)
+    t = wp.vec3(0.0, 0.0, 0.0)
+    s = float(0.0)
+    for i in range(k):
+        f += normals[b, i]
+        t += torques[b, i]
+        s += dists[b, i]
+    contact = s / float(wp.max(k, 1))
+    force_out[b] = f
+    torque_out[b] = t
+    contact_out[b] = contact
+    energy_out[b, column_contact] = weight_contact * contact
+
+
+@wp.kernel
+def force_closure_kernel(
+    # Data in:
+    force: wp.array(dtype=wp.vec3),
+    torque: wp.array(dtype=wp.vec3),
+    eps: float,
+    weight_fc: float,
+    column_fc: int,
+    # Data out:
+    fc_out: wp.array(dtype=float),
+    energy_out: wp.array2d(dtype=float),
+):
+    """``L_FC[b] = sqrt(‖Σ c‖² + ‖Σ r × c‖² + eps²)`` into ``fc_out`` and ``energy``; dim ``[B]``."""
+    b = wp.tid()
+    f = force[b]
+    t = torque[b]
+    fc = wp.sqrt(wp.dot(f, f) + wp.dot(t, t) + eps * eps)
+    fc_out[b] = fc
+    energy_out[b, column_fc] = weight_fc * fc

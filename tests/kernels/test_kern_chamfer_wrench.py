@@ -1,0 +1,130 @@
+"""Chamfer (L_F per finger, L_G, d_F, d_G) and force closure (L_FC, contact distance): values, gradients, edges."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+import warp as wp
+from scipy.spatial import cKDTree
+
+import kernel_cases as kc
+import torch_reference as tr
+from adfg_warp.errors import KernelInputError
+from adfg_warp.losses import GraspEnergy, HandBatch, HandGeometry, LossWeights
+from adfg_warp.objects.asset import ObjectAsset
+from adfg_warp.objects.model import ObjectModel
+
+
+def _terms(device, objects=(0, 1, 1, 0), seed=12):
+    objs, hand = kc.build_objects(device), kc.build_hand(device)
+    arr = kc.batch_arrays(list(objects), seed=seed)
+    batch = kc.to_batch(arr, device)
+    energy = GraspEnergy(objs, hand, len(objects))
+    m = energy.metrics(batch)
+    ref = tr.energy_terms(tr.TorchObjects.from_model(objs, dtype=torch.float64), kc.torch_hand(), kc.torch_batch(arr))
+    return objs, arr, energy, batch, m, ref
+
+
+def test_chamfer_values_vs_cdist_and_kdtree(device):
+    objs, arr, energy, batch, m, ref = _terms(device)
+    np.testing.assert_allclose(m["L_F"], ref["func_per_finger"].numpy(), rtol=1e-5, atol=1e-9)
+    np.testing.assert_allclose(m["func"], ref["func"].numpy(), rtol=1e-5, atol=1e-9)
+    np.testing.assert_allclose(m["grasp"], ref["grasp"].numpy(), rtol=1e-5, atol=1e-9)
+    # d_F / d_G: mean hand → object nearest distance (documented in kernels/chamfer.py), via a k-d tree
+    fo, fp = objs.host["func_offsets"], objs.func_points.numpy()
+    go, gp = objs.host["grasp_offsets"], objs.grasp_points.numpy()
+    off = kc.ANCHOR_FUNC_OFFSETS
+    for b, o in enumerate(arr["grasp_object"]):
+        anchors = arr["anchor_func"][b].astype(np.float32)
+        tree = cKDTree(fp[fo[o] : fo[o + 1]])
+        for f in range(len(off) - 1):
+            np.testing.assert_allclose(m["d_F"][b, f], tree.query(anchors[off[f] : off[f + 1]])[0].mean(), rtol=1e-5)
+        gtree = cKDTree(gp[go[o] : go[o + 1]])
+        np.testing.assert_allclose(m["d_G"][b], gtree.query(arr["anchor_grasp"][b].astype(np.float32))[0].mean(),
+                                   rtol=1e-5)
+    # the energy column holds the grasp's own finger
+    np.testing.assert_allclose(m["func"], m["L_F"][np.arange(4), arr["grasp_finger"]])
+
+
+def test_chamfer_anchors_on_the_set_give_zero(device):
+    objs, hand = kc.build_objects(device), kc.build_hand(device)
+    arr = kc.batch_arrays([1], seed=0)
+    gp = objs.grasp_points.numpy()[objs.host["grasp_offsets"][1] :]
+    arr["anchor_grasp"][0] = gp[:kc.ANCHOR_GRASP_COUNT]
+    m = GraspEnergy(objs, hand, 1).metrics(kc.to_batch(arr, device))
+    assert m["d_G"][0] == 0.0 and m["grasp"][0] > 0.0  # object → hand side stays positive
+    assert np.isfinite(m["grasp"]).all()
+
+
+def test_chamfer_and_fc_gradients(device):
+    objs, hand = kc.build_objects(device), kc.build_hand(device)
+    batch = kc.to_batch(kc.batch_arrays([0, 1, 1], seed=13), device)
+    energy = GraspEnergy(objs, hand, 3)
+    for seed in (0, 1):
+        kc.check_gradient(energy, batch, "func", "anchor_func", seed=seed)
+        kc.check_gradient(energy, batch, "grasp", "anchor_grasp", seed=seed)
+        kc.check_gradient(energy, batch, "contact", "contact_points", seed=seed)
+
+
+def _box_face_contacts(rng, count):
+    """Contacts 2–8 mm off (in or out of) random box faces, away from edges: nearest point inside a flat face, so
+    the inward normal is locally constant and finite differences see the same constant-normal energy as the tape."""
+    axis = rng.integers(0, 3, size=count)
+    side = rng.choice([-1.0, 1.0], size=count)
+    p = rng.uniform(-0.6, 0.6, size=(count, 3)) * kc.BOX_HALF
+    off = rng.uniform(0.002, 0.008, size=count) * rng.choice([-1.0, 1.0], size=count)
+    p[np.arange(count), axis] = side * (kc.BOX_HALF[axis] + off)
+    return p
+
+
+def test_force_closure_gradient_constant_normals(device):
+    objs, hand = kc.build_objects(device), kc.build_hand(device)
+    rng = np.random.default_rng(23)
+    for seed in (0, 1):
+        arr = kc.batch_arrays([1, 1, 1], seed=seed)
+        arr["contact_points"] = np.stack([_box_face_contacts(rng, kc.CONTACT_COUNT) for _ in range(3)])
+        batch = kc.to_batch(arr, device)
+        energy = GraspEnergy(objs, hand, 3)
+        kc.check_gradient(energy, batch, "fc", "contact_points", seed=seed, h=1e-3)
+        kc.check_gradient(energy, batch, "contact", "contact_points", seed=seed, h=1e-3)
+
+
+def test_empty_affordance_set_raises():
+    bare = ObjectAsset("unlabelled", "test", kc.sphere_asset().vertices, kc.sphere_asset().faces, None)
+    objs = ObjectModel.build([kc.sphere_asset(), bare], "cpu", point_count=64, sdf_res=8)
+    hand = kc.build_hand("cpu")
+    energy = GraspEnergy(objs, hand, 2)
+    batch = kc.to_batch(kc.batch_arrays([0, 1], seed=0), "cpu")
+    with pytest.raises(KernelInputError, match="unlabelled.*empty func affordance set"):
+        energy.evaluate(batch)
+    energy.evaluate(kc.to_batch(kc.batch_arrays([0, 0], seed=0), "cpu"))  # labelled object only: fine
+    assert np.isfinite(energy.total.numpy()).all()
+
+
+def test_force_closure_values_and_known_case(device):
+    objs, arr, energy, batch, m, ref = _terms(device, seed=14)
+    np.testing.assert_allclose(m["fc"], ref["fc"].numpy(), rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(m["contact"], ref["contact"].numpy(), rtol=1e-4, atol=1e-7)
+    # six contacts 1 cm outside the box faces, centred: normals cancel and torques vanish → L_FC = eps
+    hand = HandGeometry.from_arrays(
+        link_count=1, prim_link=[0], prim_type=[0], prim_X_link=[[0, 0, 0, 0, 0, 0, 1]], prim_size=[[0.001, 0, 0]],
+        prim_pair=np.zeros((0, 2)), surface_link=[0], anchor_func_offsets=[0, 1], anchor_grasp_count=1,
+        contact_count=6, device=device)
+    h = kc.BOX_HALF + 0.01
+    contacts = np.array([[[h[0], 0, 0], [-h[0], 0, 0], [0, h[1], 0], [0, -h[1], 0], [0, 0, h[2]], [0, 0, -h[2]]]])
+    one = wp.zeros((1, 1), dtype=wp.vec3, device=device, requires_grad=True)
+    b = HandBatch(grasp_object=wp.array([1], dtype=wp.int32, device=device),
+                  surface_points=one, link_X_world=wp.zeros((1, 1), dtype=wp.transform, device=device),
+                  anchor_func=one, anchor_grasp=one,
+                  contact_points=wp.array(contacts.astype(np.float32), dtype=wp.vec3, device=device, requires_grad=True),
+                  grasp_finger=wp.zeros(1, dtype=wp.int32, device=device))
+    e = GraspEnergy(objs, hand, 1, weights=LossWeights(lambda_f=0, lambda_g=0, lambda_ip=0, lambda_pen=0, lambda_sp=0))
+    e.evaluate(b)
+    np.testing.assert_allclose(e.values["fc"].numpy(), [1e-6], atol=1e-6)
+    np.testing.assert_allclose(e.values["contact"].numpy(), [0.01], atol=1e-6)
+    # shift one contact sideways: unbalanced torque → L_FC = |r × c|
+    contacts[0, 0, 1] = 0.005
+    b.contact_points.assign(contacts.astype(np.float32))
+    e.evaluate(b)
+    np.testing.assert_allclose(e.values["fc"].numpy(), [0.005], rtol=1e-4)

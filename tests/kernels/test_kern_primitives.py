@@ -1,0 +1,122 @@
+"""Hand primitives: analytic SDFs, L_IP (hand-part SDF at object points, culled), self-penetration L_SP / d_SP."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+import warp as wp
+
+import kernel_cases as kc
+import torch_reference as tr
+from adfg_warp.losses import GraspEnergy, HandBatch, HandGeometry, LossWeights, primitive_sdf
+
+
+def test_primitive_sdf_vs_torch(device):
+    hand = kc.build_hand(device)
+    arr = kc.batch_arrays([0, 1], seed=7)
+    pts = wp.array(arr["surface_points"].astype(np.float32), dtype=wp.vec3, device=device)
+    X = wp.array(arr["link_X_world"].astype(np.float32), dtype=wp.transform, device=device)
+    got = primitive_sdf(hand, X, pts)
+    th = kc.torch_hand()
+    ref = tr.prim_sdf_at(torch.as_tensor(arr["surface_points"]), torch.as_tensor(arr["link_X_world"]),
+                         th["prim_link"], th["prim_type"], th["prim_X_link"], th["prim_size"])
+    np.testing.assert_allclose(got, ref.numpy(), atol=2e-6)
+    assert (got < 0).any() and (got > 0).any()
+
+
+def test_analytic_shapes_known_values():
+    # identity frames: sphere r=0.02, capsule (0.01, hh 0.03), box (0.01, 0.02, 0.03)
+    hand = HandGeometry.from_arrays(
+        link_count=1, prim_link=[0, 0, 0], prim_type=[0, 1, 2], prim_X_link=np.tile([0, 0, 0, 0, 0, 0, 1.0], (3, 1)),
+        prim_size=[[0.02, 0, 0], [0.01, 0.03, 0], [0.01, 0.02, 0.03]], prim_pair=np.zeros((0, 2)), surface_link=[],
+        anchor_func_offsets=[0, 0], anchor_grasp_count=0, contact_count=0, device="cpu")
+    p = np.array([[[0, 0, 0], [0.05, 0, 0], [0, 0, 0.05], [0.015, 0.025, 0.0]]], np.float32)
+    X = wp.array(np.array([[[0, 0, 0, 0, 0, 0, 1.0]]], np.float32), dtype=wp.transform)
+    d = primitive_sdf(hand, X, wp.array(p, dtype=wp.vec3))[0]
+    np.testing.assert_allclose(d[:, 0], [-0.02, 0.03, 0.03, np.hypot(0.015, 0.025) - 0.02], atol=1e-7)
+    np.testing.assert_allclose(d[:, 1], [-0.01, 0.04, 0.01, np.hypot(0.015, 0.025) - 0.01], atol=1e-7)
+    np.testing.assert_allclose(d[:, 2], [-0.01, 0.04, 0.02, np.hypot(0.005, 0.005)], atol=1e-7)
+
+
+def test_hand_part_penetration_vs_dense_reference(device):
+    objs, hand = kc.build_objects(device), kc.build_hand(device)
+    for seed in (8, 9):
+        arr = kc.batch_arrays([0, 1, 1, 0], seed=seed)
+        energy = GraspEnergy(objs, hand, 4)
+        energy.evaluate(kc.to_batch(arr, device))
+        to = tr.TorchObjects.from_model(objs, dtype=torch.float64)
+        th = kc.torch_hand()
+        ref = tr.hand_part_penetration(to, torch.as_tensor(arr["grasp_object"]).long(),
+                                       torch.as_tensor(arr["link_X_world"].astype(np.float32)).double(),
+                                       th["prim_link"], th["prim_type"], th["prim_X_link"], th["prim_size"])
+        np.testing.assert_allclose(energy.values["ip"].numpy(), ref.numpy(), rtol=1e-4, atol=1e-7)
+        assert ref.numpy().max() > 0
+
+
+def _two_capsules(depth: float, device: str):
+    """Capsule A (link 0) at the origin along z, r = 0.01, hh = 0.02; link 1 carries capsule B and 3 surface
+    points, one of them `depth` inside A."""
+    hand = HandGeometry.from_arrays(
+        link_count=2, prim_link=[0, 1], prim_type=[1, 1], prim_X_link=np.tile([0, 0, 0, 0, 0, 0, 1.0], (2, 1)),
+        prim_size=[[0.01, 0.02, 0], [0.01, 0.02, 0]], prim_pair=[[0, 1]], surface_link=[0, 1, 1, 1],
+        anchor_func_offsets=[0, 1], anchor_grasp_count=1, contact_count=1, device=device)
+    link = np.array([[[0, 0, 0, 0, 0, 0, 1.0], [0.02, 0, 0.005, 0, 0, 0, 1.0]]], np.float32)
+    surf = np.array([[[0.0, 0.0, 0.031], [0.01 - depth, 0.0, 0.005], [0.02, 0.0, 0.03], [0.03, 0.0, 0.0]]],
+                    np.float32)
+    z = wp.zeros((1, 1), dtype=wp.vec3, device=device, requires_grad=True)
+    batch = HandBatch(
+        grasp_object=wp.zeros(1, dtype=wp.int32, device=device),
+        surface_points=wp.array(surf, dtype=wp.vec3, device=device, requires_grad=True),
+        link_X_world=wp.array(link, dtype=wp.transform, device=device, requires_grad=True),
+        anchor_func=z, anchor_grasp=z, contact_points=z, grasp_finger=wp.zeros(1, dtype=wp.int32, device=device))
+    return hand, batch
+
+
+def test_capsule_pair_known_overlap(device):
+    objs = kc.build_objects(device)
+    hand, batch = _two_capsules(0.003, device)
+    assert hand.sp_pair.numpy().tolist() == [[0, 1], [1, 0]]
+    only_sp = LossWeights(lambda_f=0, lambda_g=0, lambda_fc=0, lambda_contact=0, lambda_ip=0, lambda_pen=0)
+    e = GraspEnergy(objs, hand, 1, weights=only_sp)
+    m = e.metrics(batch)
+    # point 1 (link 1) is 3 mm inside capsule A; point 0 (link 0) is 1 mm inside capsule B? no: B spans x ∈ [0.01,
+    # 0.03] around x=0.02 → point 0 at distance hypot(0.02, 0.006)-0.01 > 0; so only the 3 mm overlap counts
+    np.testing.assert_allclose(m["d_SP"], [0.003], atol=1e-6)
+    np.testing.assert_allclose(m["sp"], [0.003], atol=1e-6)
+
+
+def test_penetration_gradients(device):
+    objs, hand = kc.build_objects(device), kc.build_hand(device)
+    batch = kc.to_batch(kc.batch_arrays([0, 1, 1], seed=10), device)
+    energy = GraspEnergy(objs, hand, 3)
+    for seed in (0, 1):
+        kc.check_gradient(energy, batch, "ip", "link_X_world", seed=seed)
+        kc.check_gradient(energy, batch, "sp", "link_X_world", seed=seed)
+        kc.check_gradient(energy, batch, "sp", "surface_points", seed=seed)
+
+
+def test_self_penetration_vs_reference_and_deterministic(device):
+    objs, hand = kc.build_objects(device), kc.build_hand(device)
+    arr = kc.batch_arrays([0, 1, 0, 1], seed=11)
+    batch = kc.to_batch(arr, device)
+    energy = GraspEnergy(objs, hand, 4)
+    m = energy.metrics(batch)
+    th, tb = kc.torch_hand(), kc.torch_batch(arr)
+    sp, d_sp = tr.self_penetration(tb["surface_points"], th["surface_link"], tb["link_X_world"], th["prim_link"],
+                                   th["prim_type"], th["prim_X_link"], th["prim_size"], th["prim_pair"])
+    np.testing.assert_allclose(m["sp"], sp.numpy(), rtol=1e-4, atol=1e-7)
+    np.testing.assert_allclose(m["d_SP"], d_sp.numpy(), rtol=1e-4, atol=1e-7)
+    assert sp.numpy().max() > 0
+    again = energy.metrics(batch)
+    for k in ("sp", "ip", "d_SP", "d_IP_object"):
+        np.testing.assert_array_equal(m[k], again[k])
+
+
+def test_bad_hand_arrays_raise():
+    from adfg_warp.errors import KernelInputError
+
+    with pytest.raises(KernelInputError, match="prim_type"):
+        HandGeometry.from_arrays(link_count=1, prim_link=[0], prim_type=[7], prim_X_link=[[0, 0, 0, 0, 0, 0, 1]],
+                                 prim_size=[[0.01, 0, 0]], prim_pair=np.zeros((0, 2)), surface_link=[0],
+                                 anchor_func_offsets=[0, 1], anchor_grasp_count=1, contact_count=1, device="cpu")

@@ -1,0 +1,117 @@
+"""Object SDF at hand points: exact (BVH + winding number) and dense-grid trilinear, values, sign, gradients."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+import warp as wp
+
+import kernel_cases as kc
+import torch_reference as tr
+from adfg_warp.losses import GraspEnergy, LossWeights, exact_object_sdf, exact_penetration_depth, grid_object_sdf
+from adfg_warp.objects.model import ObjectModel
+
+
+def _pts(a, device):
+    return wp.array(np.asarray(a, dtype=np.float32), dtype=wp.vec3, device=device)
+
+
+def test_exact_sdf_vs_torch_reference_and_analytic(device):
+    model = kc.build_objects(device)
+    rng = np.random.default_rng(1)
+    pts = rng.uniform(-0.07, 0.07, size=(2, 300, 3)).astype(np.float32)
+    g = wp.array(np.array([0, 1], np.int32), dtype=wp.int32, device=device)
+    d = exact_object_sdf(model, g, _pts(pts, device))
+    to = tr.TorchObjects.from_model(model, dtype=torch.float64)
+    for o in range(2):
+        ref, _, _ = tr.mesh_sdf(torch.as_tensor(pts[o], dtype=torch.float64), to.vertices[o], to.faces[o])
+        np.testing.assert_allclose(d[o], ref.numpy(), atol=2e-6)
+    # analytic box SDF (the box mesh is exact)
+    q = np.abs(pts[1]) - kc.BOX_HALF
+    box = np.linalg.norm(np.maximum(q, 0), axis=1) + np.minimum(q.max(axis=1), 0)
+    np.testing.assert_allclose(d[1], box, atol=2e-6)
+    np.testing.assert_allclose(d[0], np.linalg.norm(pts[0], axis=1) - kc.SPHERE_RADIUS, atol=0.005 * kc.SPHERE_RADIUS)
+
+
+def test_sign_on_mesh_with_hole(device):
+    model = ObjectModel.build([kc.open_sphere_asset()], device, point_count=32, sdf_res=8)
+    rng = np.random.default_rng(2)
+    dirs = rng.normal(size=(200, 3))
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    inner = dirs * rng.uniform(0.0, 0.6, size=(200, 1)) * kc.SPHERE_RADIUS
+    outer = dirs * rng.uniform(1.3, 3.0, size=(200, 1)) * kc.SPHERE_RADIUS
+    g = wp.array([0], dtype=wp.int32, device=device)
+    d = exact_object_sdf(model, g, _pts(np.concatenate([inner, outer])[None], device))[0]
+    assert np.all(d[:200] < 0) and np.all(d[200:] > 0)
+    to = tr.TorchObjects.from_model(model, dtype=torch.float64)
+    w = tr.winding_number(torch.as_tensor(np.concatenate([inner, outer])), *[to.vertices[0][to.faces[0][:, k]] for k in range(3)])
+    assert np.all(w[:200].numpy() > 0.5) and np.all(w[200:].numpy() < 0.5)
+
+
+def test_points_on_surface_and_far_outside(device):
+    model = kc.build_objects(device)
+    verts = model.meshes[1].points.numpy()[:50]
+    far = np.array([[5.0, 0, 0], [0, -30.0, 2.0], [1e3, 1e3, 1e3]], np.float32)
+    g = wp.array(np.array([1, 1], np.int32), dtype=wp.int32, device=device)
+    pts = np.stack([verts, np.concatenate([far, verts[: 50 - len(far)]])])
+    exact = exact_object_sdf(model, g, _pts(pts, device))
+    np.testing.assert_allclose(exact[0], 0.0, atol=1e-6)
+    grid = grid_object_sdf(model, g, _pts(pts, device)).numpy()
+    assert np.all(np.isfinite(grid)) and np.all(np.isfinite(exact))
+    np.testing.assert_allclose(grid[0], 0.0, atol=0.5 * model.sdf_cell.numpy()[1])
+    # far points: grid value is at least the distance to the grid box (a lower bound of the true SDF)
+    lo = model.sdf_origin.numpy()[1]
+    hi = lo + model.sdf_cell.numpy()[1] * (model.sdf_res - 1)
+    box_dist = np.linalg.norm(far - np.clip(far, lo, hi), axis=1)
+    assert np.all(grid[1, :3] >= box_dist - 1e-4)
+    true = np.linalg.norm(np.maximum(np.abs(far) - kc.BOX_HALF, 0), axis=1)
+    np.testing.assert_allclose(grid[1, :3], true, rtol=0.02)
+    # the exact metric's search radius caps far points at a positive bound; d_IP is 0
+    assert np.all(exact[1, :3] > 0) and np.all(exact_penetration_depth(model, g, _pts(pts, device)) == 0.0)
+
+
+def test_grid_sample_matches_torch_reference(device):
+    model = kc.build_objects(device)
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-0.09, 0.09, size=(4, 100, 3)).astype(np.float32)
+    gi = np.array([0, 1, 1, 0], np.int32)
+    grid = grid_object_sdf(model, wp.array(gi, dtype=wp.int32, device=device), _pts(pts, device)).numpy()
+    to = tr.TorchObjects.from_model(model, dtype=torch.float64)
+    ref = tr.grid_sdf(to.sdf_values, to.sdf_origin, to.sdf_cell, torch.as_tensor(gi).long(), torch.as_tensor(pts).double())
+    np.testing.assert_allclose(grid, ref.numpy(), atol=2e-6)
+
+
+def test_grid_penetration_term_values_and_gradient(device):
+    objs, hand = kc.build_objects(device), kc.build_hand(device)
+    arr = kc.batch_arrays([0, 1, 1, 0], seed=4)
+    batch = kc.to_batch(arr, device)
+    energy = GraspEnergy(objs, hand, 4)
+    energy.evaluate(batch)
+    ref = tr.energy_terms(tr.TorchObjects.from_model(objs, dtype=torch.float64), kc.torch_hand(), kc.torch_batch(arr))
+    np.testing.assert_allclose(energy.values["pen"].numpy(), ref["pen"].numpy(), rtol=1e-4, atol=1e-6)
+    assert energy.values["pen"].numpy().max() > 0
+    for seed in (0, 1):
+        kc.check_gradient(energy, batch, "pen", "surface_points", seed=seed)
+
+
+def test_exact_depth_metric_vs_reference(device):
+    objs = kc.build_objects(device)
+    arr = kc.batch_arrays([0, 1, 1], seed=5)
+    g = wp.array(arr["grasp_object"], dtype=wp.int32, device=device)
+    depth = exact_penetration_depth(objs, g, _pts(arr["surface_points"], device))
+    ref = tr.exact_penetration_depth(tr.TorchObjects.from_model(objs, dtype=torch.float64),
+                                     torch.as_tensor(arr["grasp_object"]), torch.as_tensor(arr["surface_points"]))
+    np.testing.assert_allclose(depth, ref.numpy(), atol=2e-6)
+    assert depth.max() > 0
+
+
+def test_sdf_deterministic(device):
+    objs, hand = kc.build_objects(device), kc.build_hand(device)
+    batch = kc.to_batch(kc.batch_arrays([0, 1, 0], seed=6), device)
+    e = GraspEnergy(objs, hand, 3, weights=LossWeights(lambda_f=0, lambda_g=0, lambda_fc=0, lambda_contact=0,
+                                                       lambda_ip=0, lambda_sp=0))
+    a = e.evaluate(batch).numpy().copy()
+    b = e.evaluate(batch).numpy().copy()
+    np.testing.assert_array_equal(a, b)
+    other = kc.build_objects(device)
+    np.testing.assert_array_equal(objs.sdf_values.numpy(), other.sdf_values.numpy())
