@@ -8,8 +8,10 @@ optimize:
   beta2: 0.999
 init:
   flex: 0.3               # pre-grasp flexion of inward-flexion joints, fraction of their range
-  retreat_max: 0.12       # approach search: farthest retreat from the aligned pose along the palm normal [m]
+  axes_flex: 0.8          # flexion of the closed posture the hand GF/FA axes are measured in
+  retreat_max: 0.15       # approach search: farthest retreat from the aligned pose along the palm normal [m]
   retreat_steps: 25       # candidates of the approach search
+  roll_candidates: 8      # rolls about GF searched when placing the hand (the FA-aligned roll is the first)
   contact_margin: 0.002   # "first contact": max hand penetration accepted at the chosen approach distance [m]
   jitter_rotation: 0.25   # uniform jitter of the rotation about the GF axis [rad] (± this)
   jitter_tilt: 0.08       # jitter of the GF axis itself [rad]

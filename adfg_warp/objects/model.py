@@ -89,6 +89,7 @@ class ObjectModel:
         seed: int = 0,
         cell_res: int = 16,
         pad_fraction: float = 0.1,
+        affordance_point_count: int = 0,
     ) -> "ObjectModel":
         """Build the device model of ``assets`` on ``device``.
 
@@ -100,6 +101,9 @@ class ObjectModel:
             seed: sampling seed; object ``o`` uses the stream ``(seed, o)``.
             cell_res: cells per axis of the culling point grid.
             pad_fraction: grid padding on each side as a fraction of the object's largest side (plus 3 cells).
+            affordance_point_count: when > 0, the functional and grasping sets are sampled separately on their own
+                faces with this many points each (dense sets for the Chamfer terms and d_F / d_G, independent of
+                how small a part is); when 0 they are the labelled subsets of the surface samples.
         """
         if not assets:
             raise AssetError("ObjectModel.build: empty asset list; pass at least one ObjectAsset")
@@ -138,11 +142,24 @@ class ObjectModel:
         labels_all = np.concatenate(lab).astype(np.int32)
         counts = np.array([len(p) for p in pts])
         point_offsets = _offsets(counts)
-        func_sel = labels_all == int(PartLabel.FUNCTIONAL)
-        grasp_sel = labels_all == int(PartLabel.GRASP)
         obj_of_point = np.repeat(np.arange(len(assets)), counts)
-        func_offsets = _offsets(np.bincount(obj_of_point[func_sel], minlength=len(assets)))
-        grasp_offsets = _offsets(np.bincount(obj_of_point[grasp_sel], minlength=len(assets)))
+        if affordance_point_count > 0:
+            sets = {}
+            for label in (PartLabel.FUNCTIONAL, PartLabel.GRASP):
+                part = [_part_samples(*_check_asset(a), int(label), affordance_point_count, seed=seed,
+                                      stream=len(assets) * int(label) + o) for o, a in enumerate(assets)]
+                sets[label] = (np.concatenate([p for p, _ in part]).reshape(-1, 3),
+                               np.concatenate([n for _, n in part]).reshape(-1, 3),
+                               _offsets(np.array([len(p) for p, _ in part])))
+            func_points_np, func_normals_np, func_offsets = sets[PartLabel.FUNCTIONAL]
+            grasp_points_np, _, grasp_offsets = sets[PartLabel.GRASP]
+        else:
+            func_sel = labels_all == int(PartLabel.FUNCTIONAL)
+            grasp_sel = labels_all == int(PartLabel.GRASP)
+            func_offsets = _offsets(np.bincount(obj_of_point[func_sel], minlength=len(assets)))
+            grasp_offsets = _offsets(np.bincount(obj_of_point[grasp_sel], minlength=len(assets)))
+            func_points_np, func_normals_np = points[func_sel], normals[func_sel]
+            grasp_points_np = points[grasp_sel]
         origins_np = np.asarray(origins, dtype=np.float32)
         cells_np = np.asarray(cells, dtype=np.float32)
 
@@ -178,10 +195,10 @@ class ObjectModel:
             normals=arr(normals, wp.vec3),
             point_label=arr(labels_all, wp.int32),
             func_offsets=arr(func_offsets, wp.int32),
-            func_points=arr(_nonempty(points[func_sel]), wp.vec3),
-            func_normals=arr(_nonempty(normals[func_sel]), wp.vec3),
+            func_points=arr(_nonempty(func_points_np.astype(np.float32)), wp.vec3),
+            func_normals=arr(_nonempty(func_normals_np.astype(np.float32)), wp.vec3),
             grasp_offsets=arr(grasp_offsets, wp.int32),
-            grasp_points=arr(_nonempty(points[grasp_sel]), wp.vec3),
+            grasp_points=arr(_nonempty(grasp_points_np.astype(np.float32)), wp.vec3),
             com=arr(np.asarray(coms, dtype=np.float32), wp.vec3),
             extent=arr(np.asarray(exts, dtype=np.float32), float),
             sdf_res=sdf_res,
@@ -272,6 +289,17 @@ def sample_surface(
     n = np.cross(b - a, c - a)
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     return p, n, labels[face]
+
+
+def _part_samples(verts: np.ndarray, faces: np.ndarray, labels: np.ndarray, label: int, count: int, *, seed: int,
+                  stream: int) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` area-weighted samples (points, outward normals) on the faces labelled ``label``; empty when the
+    object has no such face (the energy then reports the empty set)."""
+    sel = np.flatnonzero(labels == label)
+    if len(sel) == 0 or triangle_areas(verts, faces[sel]).sum() <= 0.0:
+        return np.zeros((0, 3)), np.zeros((0, 3))
+    p, n, _ = sample_surface(verts, faces[sel], labels[sel], count, seed=seed, stream=stream)
+    return p, n
 
 
 def is_watertight(faces: np.ndarray) -> bool:

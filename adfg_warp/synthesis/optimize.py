@@ -50,14 +50,17 @@ class SynthContext:
     """Object FA axes [O, 3] (mean inward normal of the functional part, unit)."""
     object_func_centre: np.ndarray
     """Functional-part centroids [O, 3] [m]."""
+    object_grasp_centre: np.ndarray
+    """Grasping-part centroids [O, 3] [m]."""
     object_finger: np.ndarray
     """Functional finger index (into ``hand.functional_fingers``) per object [O]."""
 
     @classmethod
     def build(cls, hand: HandModel, spec: HandSpec, assets: list[ObjectAsset], config: dict, device: str):
         oc = config["objects"]
-        objects = ObjectModel.build(assets, device, point_count=int(oc["point_count"]), sdf_res=int(oc["sdf_res"]))
-        gf, fa, centre, finger = [], [], [], []
+        objects = ObjectModel.build(assets, device, point_count=int(oc["point_count"]), sdf_res=int(oc["sdf_res"]),
+                                    affordance_point_count=int(oc["affordance_points"]))
+        gf, fa, centre, gcentre, finger = [], [], [], [], []
         for asset in assets:
             g, f = part_axes(asset)
             gf.append(g)
@@ -65,6 +68,8 @@ class SynthContext:
             areas, _, centroids = face_areas_normals(asset.vertices, asset.faces)
             func = asset.face_labels == PartLabel.FUNCTIONAL
             centre.append(np.average(centroids[func], axis=0, weights=areas[func]))
+            grasp = asset.face_labels == PartLabel.GRASP
+            gcentre.append(np.average(centroids[grasp], axis=0, weights=areas[grasp]))
             name = load_category(asset.category).functional_finger
             if name not in hand.functional_fingers:
                 raise ConfigError(f"category {asset.category!r} wants functional finger {name!r}, which hand "
@@ -72,7 +77,7 @@ class SynthContext:
             finger.append(hand.functional_fingers.index(name))
         return cls(hand=hand, spec=spec, geometry=HandGeometry.from_hand_model(hand, device), objects=objects,
                    assets=assets, config=config, device=device, object_gf=np.array(gf), object_fa=np.array(fa),
-                   object_func_centre=np.array(centre), object_finger=np.array(finger, np.int32))
+                   object_func_centre=np.array(centre), object_grasp_centre=np.array(gcentre), object_finger=np.array(finger, np.int32))
 
 
 def loss_weights(config: dict) -> LossWeights:
@@ -101,7 +106,8 @@ def _batch(fk: HandFK, grasp_object: wp.array, grasp_finger: wp.array) -> HandBa
 
 
 def _hand_axes(ctx: SynthContext, joints: np.ndarray):
-    """Hand-frame GF start/end per GF option, FA point/direction per finger, and the palm normal, at ``joints``."""
+    """Hand-frame GF start/end per GF option, FA point/direction per finger, the palm normal (palm anchors → grasp
+    centre) and the grasp centre (the GF start points on the root link), at ``joints``."""
     hand = ctx.hand
     q = make_q(np.zeros((1, 3)), np.eye(3)[None], joints[None])
     fk = HandFK(hand, 1, requires_grad=False)
@@ -112,26 +118,34 @@ def _hand_axes(ctx: SynthContext, joints: np.ndarray):
     grasp = fk.points("anchor_grasp")[0].numpy()[0]
     root = hand.anchor_grasp_link.numpy() == 0
     palm = grasp[root].mean(axis=0) if root.any() else grasp.mean(axis=0)
-    centre = start.mean(axis=0)
+    on_root = hand.gf_start_link.numpy() == 0
+    centre = start[on_root].mean(axis=0) if on_root.any() else grasp.mean(axis=0)
     normal = centre - palm
     normal /= max(np.linalg.norm(normal), 1e-9)
-    return start, end, fa_p, fa_n, normal
+    return start, end, fa_p, fa_n, normal, centre
 
 
 def initialize(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndarray, seed: int) -> tuple:
     """Axis-alignment initialization (ScaleADFG): returns ``(q0 [B, 9+dof], finger [B], option [B])``.
 
     Per grasp: the category's functional finger; a GF option of that finger (cycled by ``grasp_index``, so a thumb
-    with three options uses all three); R aligning the hand GF exactly with the object GF and the hand FA with the
-    object FA in the plane orthogonal to GF, jittered about GF and tilted slightly; the functional contact placed on
-    the functional part's centroid, then the hand retreated along its palm normal to the first candidate distance
-    whose grid-SDF penetration is below ``init.contact_margin`` (the candidates are evaluated in one batch).
+    with three options uses all three); R aligning the hand GF exactly with the object GF (tilted by a small random
+    jitter) and the hand FA with the object FA in the plane orthogonal to GF; the hand's grasp centre on the
+    grasping part's centroid; then the approach search: the hand retreats along its palm normal to the nearest
+    candidate distance whose grid-SDF penetration is within ``init.contact_margin`` ("first contact").
+
+    When GF and FA are nearly parallel (a drill's trigger is pulled back towards the handle) the roll about GF is
+    ill-defined, so ``init.roll_candidates`` rolls about GF are searched too (the FA-aligned roll first) and the one
+    whose first contact is nearest the grasping part wins, then jittered by ``init.jitter_rotation``. All
+    candidates of all grasps are evaluated in one batched FK + grid-SDF launch.
     """
     ic = ctx.config["init"]
     rng = np.random.default_rng(seed)
     B = len(object_index)
     joints = pregrasp_joints(ctx.hand, float(ic["flex"]))
-    start, end, fa_p, fa_n, palm_normal = _hand_axes(ctx, joints)
+    # The hand axes come from a closed (grasping) posture: with the fingers curled, GF (grasp centre → functional
+    # pad) points across the palm as in a real power grasp; from an open hand it would point along the fingers.
+    start, end, fa_p, fa_n, palm_normal, grasp_centre = _hand_axes(ctx, pregrasp_joints(ctx.hand, float(ic["axes_flex"])))
     gf_finger = ctx.hand.gf_finger.numpy()
     finger = ctx.object_finger[object_index]
     option = np.empty(B, np.int32)
@@ -142,29 +156,36 @@ def initialize(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndar
     fa_h = fa_n[finger]
     gf_o = ctx.object_gf[object_index].copy()
     fa_o = ctx.object_fa[object_index]
-    # Jitter: tilt GF by a small random rotation, then spin about it.
-    tilt_axis = rng.normal(size=(B, 3))
-    tilt = axis_angle_matrix(tilt_axis, rng.uniform(-1, 1, B) * float(ic["jitter_tilt"]))
+    tilt = axis_angle_matrix(rng.normal(size=(B, 3)), rng.uniform(-1, 1, B) * float(ic["jitter_tilt"]))
     gf_o = np.einsum("bij,bj->bi", tilt, gf_o)
-    rot = align_rotation(gf_h, fa_h, gf_o, fa_o)
-    spin = axis_angle_matrix(gf_o, rng.uniform(-1, 1, B) * float(ic["jitter_rotation"]))
-    rot = spin @ rot
-    contact = fa_p[finger]
-    t0 = ctx.object_func_centre[object_index] - np.einsum("bij,bj->bi", rot, contact)
-    t0 += rng.uniform(-1, 1, (B, 3)) * float(ic["jitter_translation"])
-    # Approach search: retreat along the palm normal (world) until the hand is (nearly) penetration-free.
-    n_world = np.einsum("bij,j->bi", rot, palm_normal)
+    aligned = align_rotation(gf_h, fa_h, gf_o, fa_o)
+    rolls = int(ic["roll_candidates"])
     steps = int(ic["retreat_steps"])
     distances = np.linspace(0.0, float(ic["retreat_max"]), steps)
-    cand_t = (t0[:, None, :] - distances[None, :, None] * n_world[:, None, :]).reshape(-1, 3)
-    cand_q = make_q(cand_t, np.repeat(rot, steps, axis=0), np.repeat(joints[None], B * steps, axis=0))
-    depth = _grid_penetration(ctx, cand_q, np.repeat(object_index, steps)).reshape(B, steps)
+    roll = np.arange(rolls) * (2.0 * np.pi / rolls)
+    # Candidate rotations [B, R] and translations [B, R, S].
+    rot = axis_angle_matrix(np.repeat(gf_o, rolls, axis=0), np.tile(roll, B)).reshape(B, rolls, 3, 3) @ aligned[:, None]
+    t0 = ctx.object_grasp_centre[object_index][:, None] - np.einsum("brij,j->bri", rot, grasp_centre)
+    n_world = np.einsum("brij,j->bri", rot, palm_normal)
+    cand_t = t0[:, :, None] - distances[None, None, :, None] * n_world[:, :, None]
+    cand_r = np.broadcast_to(rot[:, :, None], (B, rolls, steps, 3, 3))
+    count = B * rolls * steps
+    cand_q = make_q(cand_t.reshape(count, 3), cand_r.reshape(count, 3, 3), np.repeat(joints[None], count, axis=0))
+    depth = _grid_penetration(ctx, cand_q, np.repeat(object_index, rolls * steps)).reshape(B, rolls, steps)
     ok = depth <= float(ic["contact_margin"])
-    # First contact from outside: the smallest distance from which every larger candidate is also free.
-    free_beyond = np.flip(np.cumprod(np.flip(ok, axis=1), axis=1), axis=1).astype(bool)
-    pick = np.where(free_beyond.any(axis=1), free_beyond.argmax(axis=1), steps - 1)
-    t = cand_t.reshape(B, steps, 3)[np.arange(B), pick]
-    q0 = make_q(t, rot, np.repeat(joints[None], B, axis=0))
+    # First contact per roll: nearest free distance (the least penetrating one when none is free); then the roll
+    # with the nearest first contact (ties: the FA-aligned roll, index 0, wins by argmin's first-index rule).
+    pick = np.where(ok.any(axis=2), ok.argmax(axis=2), depth.argmin(axis=2))
+    score = distances[pick] + np.where(ok.any(axis=2), 0.0, 1.0 + depth.min(axis=2))
+    best = score.argmin(axis=1)
+    b = np.arange(B)
+    spin = axis_angle_matrix(gf_o, rng.uniform(-1, 1, B) * float(ic["jitter_rotation"]))
+    rot_best = spin @ rot[b, best]
+    t = cand_t[b, best, pick[b, best]] + rng.uniform(-1, 1, (B, 3)) * float(ic["jitter_translation"])
+    # The spin turns about the GF axis through the grasp-part centroid, so the hand keeps its place on the part.
+    pivot = ctx.object_grasp_centre[object_index]
+    t = pivot + np.einsum("bij,bj->bi", spin, t - pivot)
+    q0 = make_q(t, rot_best, np.repeat(joints[None], B, axis=0))
     return q0, finger.astype(np.int32), option
 
 
