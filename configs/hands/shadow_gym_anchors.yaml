@@ -64,23 +64,23 @@ functional:
   index:
     anchors:
     - link: ffdistal
-      xyz: [-0.003, -0.00638, 0.01]
+      xyz: [-0.002, -0.00676036, 0.013]
     - link: ffdistal
-      xyz: [0.0, -0.00705, 0.01]
+      xyz: [0.0, -0.00705, 0.013]
     - link: ffdistal
-      xyz: [0.003, -0.00638, 0.01]
+      xyz: [0.002, -0.00676036, 0.013]
     - link: ffdistal
-      xyz: [-0.003, -0.00638, 0.016]
+      xyz: [-0.002, -0.00676036, 0.016]
     - link: ffdistal
       xyz: [0.0, -0.00705, 0.016]
     - link: ffdistal
-      xyz: [0.003, -0.00638, 0.016]
+      xyz: [0.002, -0.00676036, 0.016]
     - link: ffdistal
-      xyz: [-0.003, -0.00638, 0.022]
+      xyz: [-0.002, -0.00676036, 0.019]
     - link: ffdistal
-      xyz: [0.0, -0.00705, 0.022]
+      xyz: [0.0, -0.00705, 0.019]
     - link: ffdistal
-      xyz: [0.003, -0.00638, 0.022]
+      xyz: [0.002, -0.00676036, 0.019]
     gf:
     - name: index
       from: &id001
@@ -96,23 +96,23 @@ functional:
   middle:
     anchors:
     - link: mfdistal
-      xyz: [-0.003, -0.00638, 0.01]
+      xyz: [-0.002, -0.00676036, 0.013]
     - link: mfdistal
-      xyz: [0.0, -0.00705, 0.01]
+      xyz: [0.0, -0.00705, 0.013]
     - link: mfdistal
-      xyz: [0.003, -0.00638, 0.01]
+      xyz: [0.002, -0.00676036, 0.013]
     - link: mfdistal
-      xyz: [-0.003, -0.00638, 0.016]
+      xyz: [-0.002, -0.00676036, 0.016]
     - link: mfdistal
       xyz: [0.0, -0.00705, 0.016]
     - link: mfdistal
-      xyz: [0.003, -0.00638, 0.016]
+      xyz: [0.002, -0.00676036, 0.016]
     - link: mfdistal
-      xyz: [-0.003, -0.00638, 0.022]
+      xyz: [-0.002, -0.00676036, 0.019]
     - link: mfdistal
-      xyz: [0.0, -0.00705, 0.022]
+      xyz: [0.0, -0.00705, 0.019]
     - link: mfdistal
-      xyz: [0.003, -0.00638, 0.022]
+      xyz: [0.002, -0.00676036, 0.019]
     gf:
     - name: middle
       from: *id001
@@ -126,23 +126,23 @@ functional:
   thumb:
     anchors:
     - link: thdistal
-      xyz: [-0.008676, -0.003, 0.01]
+      xyz: [-0.00895949, -0.002, 0.013]
     - link: thdistal
-      xyz: [-0.00918, 0.0, 0.01]
+      xyz: [-0.00918, 0.0, 0.013]
     - link: thdistal
-      xyz: [-0.008676, 0.003, 0.01]
+      xyz: [-0.00895949, 0.002, 0.013]
     - link: thdistal
-      xyz: [-0.008676, -0.003, 0.016]
+      xyz: [-0.00895949, -0.002, 0.016]
     - link: thdistal
       xyz: [-0.00918, 0.0, 0.016]
     - link: thdistal
-      xyz: [-0.008676, 0.003, 0.016]
+      xyz: [-0.00895949, 0.002, 0.016]
     - link: thdistal
-      xyz: [-0.008676, -0.003, 0.022]
+      xyz: [-0.00895949, -0.002, 0.019]
     - link: thdistal
-      xyz: [-0.00918, 0.0, 0.022]
+      xyz: [-0.00918, 0.0, 0.019]
     - link: thdistal
-      xyz: [-0.008676, 0.003, 0.022]
+      xyz: [-0.00895949, 0.002, 0.019]
     gf:
     - name: thumb_palm
       from: *id001
