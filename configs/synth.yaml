@@ -1,9 +1,9 @@
 # Defaults of `adfg-warp synth` (override with --config FILE.yaml or --set key=value).
 optimize:
   steps: 200              # the paper converges in < 200
-  lr_translation: 0.002   # Adam step size of the wrist translation [m]
+  lr_translation: 0.005   # Adam step size of the wrist translation [m]
   lr_rotation: 0.02       # of the 6-D rotation columns
-  lr_joints: 0.03         # of the joint angles [rad]
+  lr_joints: 0.05         # of the joint angles [rad]
   beta1: 0.9
   beta2: 0.999
 init:
@@ -12,7 +12,7 @@ init:
   retreat_max: 0.15       # approach search: farthest retreat from the aligned pose along the palm normal [m]
   retreat_steps: 25       # candidates of the approach search
   roll_candidates: 8      # rolls about GF searched when placing the hand (the FA-aligned roll is the first)
-  contact_margin: 0.002   # "first contact": max hand penetration accepted at the chosen approach distance [m]
+  contact_margin: 0.004   # "first contact": max hand penetration accepted at the chosen approach distance [m]
   jitter_rotation: 0.25   # uniform jitter of the rotation about the GF axis [rad] (± this)
   jitter_tilt: 0.08       # jitter of the GF axis itself [rad]
   jitter_translation: 0.005  # uniform jitter of the wrist position [m] (± this, each axis)
@@ -22,9 +22,9 @@ filter:                   # keep grasps with every metric at or below its thresh
   d_ip: 0.002
   d_sp: 0.002
 weights:                  # λ of each loss term; names and units as in configs/losses.yaml (adfg_warp.losses)
-  lambda_f: 1000.0        # functional Chamfer CD(A_H_F, A_O_F) [m²]
-  lambda_g: 100.0         # grasp Chamfer CD(A_H_G, A_O_G) [m²]
-  lambda_fc: 1.0          # force closure ‖G c‖
+  lambda_f: 30000.0       # functional Chamfer CD(A_H_F, A_O_F) [m²]
+  lambda_g: 3000.0        # grasp Chamfer CD(A_H_G, A_O_G) [m²]
+  lambda_fc: 0.05         # force closure ‖G c‖
   lambda_contact: 10.0    # mean |SDF| of contact candidates [m]
   lambda_ip: 100.0        # hand-primitive SDF at object points, Σ −min(SDF, 0) [m] (the paper's L_IP)
   lambda_pen: 100.0       # object grid SDF at hand surface points, Σ relu(−SDF) [m]

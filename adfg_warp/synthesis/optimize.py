@@ -21,13 +21,13 @@ from adfg_warp.hands.fk import HandFK
 from adfg_warp.hands.layout import JOINT_START, make_q, rot6d_to_matrix
 from adfg_warp.hands.model import HandModel
 from adfg_warp.hands.spec import HandSpec
-from adfg_warp.kernels import optim as optim_kernels
-from adfg_warp.losses import TERM_NAMES, GraspEnergy, HandBatch, HandGeometry, LossWeights
+from adfg_warp.losses import TERM_NAMES, HandGeometry
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
 from adfg_warp.objects.categories import load_category
 from adfg_warp.objects.frame import face_areas_normals, part_axes
 from adfg_warp.objects.model import ObjectModel
 from adfg_warp.synthesis.align import align_rotation, axis_angle_matrix
+from adfg_warp.synthesis.solver import optimize
 
 LOSS_TERMS = TERM_NAMES
 """Order of the ``loss_terms`` columns stored per grasp."""
@@ -80,11 +80,6 @@ class SynthContext:
                    object_func_centre=np.array(centre), object_grasp_centre=np.array(gcentre), object_finger=np.array(finger, np.int32))
 
 
-def loss_weights(config: dict) -> LossWeights:
-    """The :class:`LossWeights` of a synthesis config's ``weights`` section."""
-    return LossWeights(**{k: float(v) for k, v in config["weights"].items()})
-
-
 def pregrasp_joints(hand: HandModel, flex: float) -> np.ndarray:
     """Joint angles [dof] of the pre-grasp: 0 clamped to the limits, inward-flexion joints moved ``flex`` of the way
     from there towards their closing limit."""
@@ -93,16 +88,6 @@ def pregrasp_joints(hand: HandModel, flex: float) -> np.ndarray:
     q = np.clip(0.0, lower, upper)
     target = np.where(sign > 0, upper, lower)
     return np.where(sign != 0, q + flex * (target - q), q).astype(np.float32)
-
-
-def _batch(fk: HandFK, grasp_object: wp.array, grasp_finger: wp.array) -> HandBatch:
-    surface, _ = fk.points("surface")
-    anchor_func, _ = fk.points("anchor_func")
-    anchor_grasp, _ = fk.points("anchor_grasp")
-    contact, _ = fk.points("contact")
-    return HandBatch(grasp_object=grasp_object, surface_points=surface, link_X_world=fk.link_q,
-                     anchor_func=anchor_func, anchor_grasp=anchor_grasp, contact_points=contact,
-                     grasp_finger=grasp_finger)
 
 
 def _hand_axes(ctx: SynthContext, joints: np.ndarray):
@@ -204,49 +189,6 @@ def _grid_penetration(ctx: SynthContext, q: np.ndarray, object_index: np.ndarray
                       wp.array(object_index.astype(np.int32), dtype=wp.int32, device=ctx.device), surface],
               outputs=[depth], device=ctx.device)
     return depth.numpy().max(axis=1)
-
-
-def optimize(ctx: SynthContext, q0: np.ndarray, object_index: np.ndarray, finger: np.ndarray) -> tuple:
-    """Adam on the weighted energy for ``optimize.steps`` steps; joints projected to their limits every step.
-
-    Returns ``(q [B, 9+dof], energy GraspEnergy, batch HandBatch, finite [B] bool, fk HandFK)`` with the energy and
-    batch evaluated at the final ``q``.
-    """
-    oc = ctx.config["optimize"]
-    d, hand = ctx.device, ctx.hand
-    B, width = q0.shape
-    q = wp.array(q0, dtype=float, device=d, requires_grad=True)
-    m = wp.zeros((B, width), dtype=float, device=d)
-    v = wp.zeros((B, width), dtype=float, device=d)
-    lr = np.concatenate([np.full(3, oc["lr_translation"]), np.full(6, oc["lr_rotation"]),
-                         np.full(width - JOINT_START, oc["lr_joints"])]).astype(np.float32)
-    lower = np.concatenate([np.full(JOINT_START, -np.inf), hand.joint_lower.numpy()]).astype(np.float32)
-    upper = np.concatenate([np.full(JOINT_START, np.inf), hand.joint_upper.numpy()]).astype(np.float32)
-    lr_w, lo_w, hi_w = (wp.array(a, dtype=float, device=d) for a in (lr, lower, upper))
-    active = wp.ones(B, dtype=wp.int32, device=d)
-    finite = wp.ones(B, dtype=wp.int32, device=d)
-    grasp_object = wp.array(object_index.astype(np.int32), dtype=wp.int32, device=d)
-    grasp_finger = wp.array(finger.astype(np.int32), dtype=wp.int32, device=d)
-    fk = HandFK(hand, B, requires_grad=True)
-    energy = GraspEnergy(ctx.objects, ctx.geometry, B, weights=loss_weights(ctx.config))
-    seed_grad = wp.ones(B, dtype=float, device=d)
-    steps = int(oc["steps"])
-    check = True
-    for step in range(1, steps + 1):
-        tape = wp.Tape()
-        with tape:
-            fk.forward(q)
-            batch = _batch(fk, grasp_object, grasp_finger)
-            total = energy.evaluate(batch, check=check)
-        check = False
-        tape.backward(grads={total: seed_grad})
-        wp.launch(optim_kernels.adam_step_kernel, dim=(B, width),
-                  inputs=[lr_w, lo_w, hi_w, float(oc["beta1"]), float(oc["beta2"]), 1.0e-8, step, q.grad, active],
-                  outputs=[q, m, v, finite], device=d)
-        tape.zero()
-    fk.forward(q)
-    batch = _batch(fk, grasp_object, grasp_finger)
-    return q, energy, batch, finite.numpy().astype(bool), fk
 
 
 def synthesize_batch(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndarray, seed: int) -> dict:
