@@ -4,6 +4,7 @@ optimize:
   lr_translation: 0.005   # Adam step size of the wrist translation [m]
   lr_rotation: 0.02       # of the 6-D rotation columns
   lr_joints: 0.05         # of the joint angles [rad]
+  lr_final: 1.0           # cosine learning-rate decay to this fraction of the initial rates at the last step
   beta1: 0.9
   beta2: 0.999
 init:
@@ -25,9 +26,9 @@ weights:                  # λ of each loss term; names and units as in configs/
   lambda_f: 30000.0       # functional Chamfer CD(A_H_F, A_O_F) [m²]
   lambda_g: 3000.0        # grasp Chamfer CD(A_H_G, A_O_G) [m²]
   lambda_fc: 0.05         # force closure ‖G c‖
-  lambda_contact: 10.0    # mean |SDF| of contact candidates [m]
-  lambda_ip: 100.0        # hand-primitive SDF at object points, Σ −min(SDF, 0) [m] (the paper's L_IP)
-  lambda_pen: 100.0       # object grid SDF at hand surface points, Σ relu(−SDF) [m]
+  lambda_contact: 100.0   # mean |SDF| of contact candidates [m]
+  lambda_ip: 300.0        # hand-primitive SDF at object points, Σ −min(SDF, 0) [m] (the paper's L_IP)
+  lambda_pen: 300.0       # object grid SDF at hand surface points, Σ relu(−SDF) [m]
   lambda_sp: 10.0         # self-penetration between hand parts [m]
 batch:
   unit_grasps_cpu: 64     # grasps per work unit (the resume granularity) on the CPU

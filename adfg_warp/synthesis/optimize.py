@@ -246,23 +246,18 @@ def all_joint_angles(hand: HandModel, q: np.ndarray) -> np.ndarray:
 
 
 def _matrix_to_quat(r: np.ndarray) -> np.ndarray:
-    """Rotation matrices [B, 3, 3] → unit quaternions [B, 4] (x, y, z, w), w ≥ 0."""
-    B = r.shape[0]
-    q = np.empty((B, 4))
-    tr = np.trace(r, axis1=1, axis2=2)
-    for b in range(B):
-        m = r[b]
-        if tr[b] > 0:
-            s = np.sqrt(tr[b] + 1.0) * 2
-            q[b] = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
-        elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-            s = np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-            q[b] = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
-        elif m[1, 1] > m[2, 2]:
-            s = np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-            q[b] = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
-        else:
-            s = np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-            q[b] = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
+    """Rotation matrices [B, 3, 3] → unit quaternions [B, 4] (x, y, z, w), w ≥ 0 (vectorized Shepperd method)."""
+    m = np.asarray(r, dtype=np.float64)
+    diag = np.stack([m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]], axis=1)
+    tr = diag.sum(axis=1)
+    # Four candidate solutions; take the numerically best (largest pivot) per matrix.
+    cand = np.stack([
+        np.stack([m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0], m[:, 1, 0] - m[:, 0, 1], 1.0 + tr], 1),
+        np.stack([1.0 + 2 * diag[:, 0] - tr, m[:, 0, 1] + m[:, 1, 0], m[:, 0, 2] + m[:, 2, 0], m[:, 2, 1] - m[:, 1, 2]], 1),
+        np.stack([m[:, 0, 1] + m[:, 1, 0], 1.0 + 2 * diag[:, 1] - tr, m[:, 1, 2] + m[:, 2, 1], m[:, 0, 2] - m[:, 2, 0]], 1),
+        np.stack([m[:, 0, 2] + m[:, 2, 0], m[:, 1, 2] + m[:, 2, 1], 1.0 + 2 * diag[:, 2] - tr, m[:, 1, 0] - m[:, 0, 1]], 1),
+    ], axis=1)
+    pivot = np.stack([tr, diag[:, 0], diag[:, 1], diag[:, 2]], axis=1).argmax(axis=1)
+    q = cand[np.arange(len(m)), pivot]
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     return np.where(q[:, 3:4] < 0, -q, q)

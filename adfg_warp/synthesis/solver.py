@@ -1,7 +1,10 @@
 """The optimization loop of synthesis: FK → energy under one ``wp.Tape`` → per-grasp gradients → Adam step.
 
-Kept apart from initialization and filtering so that the loop can be specialised per device (e.g. CUDA graph
-capture of a whole step) without touching the rest of the stage.
+Kept apart from initialization and filtering so that the loop can be specialised per device. On a CUDA device the
+whole step (FK, every loss term, the backward pass, the Adam update) is recorded once as a CUDA graph and replayed
+``steps − 1`` times: no Python, no launch overhead and no host synchronisation inside the loop. The Adam step count
+lives on the device (``kernels/optim.py: adam_step_counted_kernel``) so the replayed graph sees the right bias
+correction. The CPU path runs the same launches eagerly and gives the same results.
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import warp as wp
 
+from adfg_warp.errors import ConfigError
 from adfg_warp.hands.fk import HandFK
 from adfg_warp.hands.layout import JOINT_START
 from adfg_warp.kernels import optim as optim_kernels
@@ -26,6 +30,7 @@ def loss_weights(config: dict) -> LossWeights:
 
 
 def hand_batch(fk: HandFK, grasp_object: wp.array, grasp_finger: wp.array) -> HandBatch:
+    """FK's point sets of the last ``fk.forward`` as a :class:`HandBatch` (launches the point transforms)."""
     surface, _ = fk.points("surface")
     anchor_func, _ = fk.points("anchor_func")
     anchor_grasp, _ = fk.points("anchor_grasp")
@@ -35,46 +40,114 @@ def hand_batch(fk: HandFK, grasp_object: wp.array, grasp_finger: wp.array) -> Ha
                      grasp_finger=grasp_finger)
 
 
-def optimize(ctx: "SynthContext", q0: np.ndarray, object_index: np.ndarray, finger: np.ndarray) -> tuple:
+def lr_schedule(steps: int, lr_final: float) -> np.ndarray:
+    """Learning-rate multipliers ``[steps]``: cosine decay from 1 at the first step to ``lr_final`` at the last
+    (all ones when ``lr_final`` is 1)."""
+    steps = max(int(steps), 1)
+    t = np.arange(steps) / max(steps - 1, 1)
+    return (lr_final + (1.0 - lr_final) * 0.5 * (1.0 + np.cos(np.pi * t))).astype(np.float32)
+
+
+def use_cuda_graph(device: str, config: dict) -> bool:
+    """Whether :func:`optimize` captures its step as a CUDA graph: on CUDA devices unless the config's
+    ``optimize.cuda_graph`` is false."""
+    return wp.get_device(device).is_cuda and bool(config["optimize"].get("cuda_graph", True))
+
+
+class AdamProgram:
+    """Buffers and launches of one optimization step for a batch of ``B`` grasps (see the module docstring).
+
+    ``step(check)`` runs one step eagerly; ``run(steps, graph)`` runs ``steps`` steps (the first eagerly, the
+    rest by graph replay when ``graph``). ``q [B, 9+dof]`` holds the current parameters.
+    """
+
+    def __init__(self, ctx: "SynthContext", q0: np.ndarray, object_index: np.ndarray, finger: np.ndarray):
+        oc = ctx.config["optimize"]
+        self.device = d = ctx.device
+        hand = ctx.hand
+        B, width = q0.shape
+        self.grasp_count, self.width = B, width
+        self.q = wp.array(np.asarray(q0, np.float32), dtype=float, device=d, requires_grad=True)
+        self.m = wp.zeros((B, width), dtype=float, device=d)
+        self.v = wp.zeros((B, width), dtype=float, device=d)
+        lr = np.concatenate([np.full(3, oc["lr_translation"]), np.full(6, oc["lr_rotation"]),
+                             np.full(width - JOINT_START, oc["lr_joints"])]).astype(np.float32)
+        lower = np.concatenate([np.full(JOINT_START, -np.inf), hand.joint_lower.numpy()]).astype(np.float32)
+        upper = np.concatenate([np.full(JOINT_START, np.inf), hand.joint_upper.numpy()]).astype(np.float32)
+        self.lr, self.lower, self.upper = (wp.array(a, dtype=float, device=d) for a in (lr, lower, upper))
+        self.beta1, self.beta2 = float(oc["beta1"]), float(oc["beta2"])
+        self.lr_scale = wp.array(lr_schedule(int(oc["steps"]), float(oc.get("lr_final", 1.0))), dtype=float, device=d)
+        self.step_count = wp.array([1], dtype=wp.int32, device=d)
+        self.active = wp.ones(B, dtype=wp.int32, device=d)
+        self.finite = wp.ones(B, dtype=wp.int32, device=d)
+        self.grasp_object = wp.array(np.asarray(object_index, np.int32), dtype=wp.int32, device=d)
+        self.grasp_finger = wp.array(np.asarray(finger, np.int32), dtype=wp.int32, device=d)
+        self.fk = HandFK(hand, B, requires_grad=True)
+        self.energy = GraspEnergy(ctx.objects, ctx.geometry, B, weights=loss_weights(ctx.config))
+        self.seed_grad = wp.ones(B, dtype=float, device=d)
+        self.graph = None
+        self.graph_used = False
+
+    def step(self, check: bool = False) -> None:
+        """One step: FK + energy on a fresh tape, backward with unit per-grasp seeds, Adam, zero the gradients.
+        No allocation and no host sync unless ``check`` (so it can be captured)."""
+        tape = wp.Tape()
+        with tape:
+            self.fk.forward(self.q)
+            batch = hand_batch(self.fk, self.grasp_object, self.grasp_finger)
+            total = self.energy.evaluate(batch, check=check)
+        tape.backward(grads={total: self.seed_grad})
+        wp.launch(optim_kernels.adam_step_counted_kernel, dim=(self.grasp_count, self.width),
+                  inputs=[self.lr, self.lower, self.upper, self.beta1, self.beta2, 1.0e-8, self.lr_scale,
+                          self.step_count, self.q.grad, self.active],
+                  outputs=[self.q, self.m, self.v, self.finite], device=self.device)
+        wp.launch(optim_kernels.step_advance_kernel, dim=1, inputs=[self.step_count], device=self.device)
+        tape.zero()
+
+    def capture(self) -> None:
+        """Record one :meth:`step` as a CUDA graph (call after one eager step, which loads every module)."""
+        with wp.ScopedCapture(device=self.device, force_module_load=False) as capture:
+            self.step(check=False)
+        self.graph = capture.graph
+
+    def run(self, steps: int, graph: bool) -> None:
+        """``steps`` optimization steps from the current state."""
+        if steps < 1:
+            return
+        if steps > self.lr_scale.shape[0]:
+            raise ConfigError(f"optimize.steps: {steps} steps asked of a program built for {self.lr_scale.shape[0]}; "
+                              "build the program with the config that sets optimize.steps")
+        self.step(check=True)
+        if steps == 1:
+            return
+        if graph:
+            if self.graph is None:
+                self.capture()
+            for _ in range(steps - 1):
+                wp.capture_launch(self.graph)
+            self.graph_used = True
+        else:
+            for _ in range(steps - 1):
+                self.step(check=False)
+
+    def final_batch(self) -> HandBatch:
+        """FK at the current ``q`` and its :class:`HandBatch` (outside any tape)."""
+        self.fk.forward(self.q)
+        return hand_batch(self.fk, self.grasp_object, self.grasp_finger)
+
+
+def optimize(ctx: "SynthContext", q0: np.ndarray, object_index: np.ndarray, finger: np.ndarray, *,
+             graph: bool | None = None) -> tuple:
     """Adam on the weighted energy for ``optimize.steps`` steps; joints projected to their limits every step.
 
+    ``graph``: capture the step as a CUDA graph (default :func:`use_cuda_graph`; ignored on the CPU).
     Returns ``(q [B, 9+dof], energy GraspEnergy, batch HandBatch, finite [B] bool, fk HandFK)`` with the energy and
     batch evaluated at the final ``q``.
     """
-    oc = ctx.config["optimize"]
-    d, hand = ctx.device, ctx.hand
-    B, width = q0.shape
-    q = wp.array(q0, dtype=float, device=d, requires_grad=True)
-    m = wp.zeros((B, width), dtype=float, device=d)
-    v = wp.zeros((B, width), dtype=float, device=d)
-    lr = np.concatenate([np.full(3, oc["lr_translation"]), np.full(6, oc["lr_rotation"]),
-                         np.full(width - JOINT_START, oc["lr_joints"])]).astype(np.float32)
-    lower = np.concatenate([np.full(JOINT_START, -np.inf), hand.joint_lower.numpy()]).astype(np.float32)
-    upper = np.concatenate([np.full(JOINT_START, np.inf), hand.joint_upper.numpy()]).astype(np.float32)
-    lr_w, lo_w, hi_w = (wp.array(a, dtype=float, device=d) for a in (lr, lower, upper))
-    active = wp.ones(B, dtype=wp.int32, device=d)
-    finite = wp.ones(B, dtype=wp.int32, device=d)
-    grasp_object = wp.array(object_index.astype(np.int32), dtype=wp.int32, device=d)
-    grasp_finger = wp.array(finger.astype(np.int32), dtype=wp.int32, device=d)
-    fk = HandFK(hand, B, requires_grad=True)
-    energy = GraspEnergy(ctx.objects, ctx.geometry, B, weights=loss_weights(ctx.config))
-    seed_grad = wp.ones(B, dtype=float, device=d)
-    steps = int(oc["steps"])
-    check = True
-    for step in range(1, steps + 1):
-        tape = wp.Tape()
-        with tape:
-            fk.forward(q)
-            batch = hand_batch(fk, grasp_object, grasp_finger)
-            total = energy.evaluate(batch, check=check)
-        check = False
-        tape.backward(grads={total: seed_grad})
-        wp.launch(optim_kernels.adam_step_kernel, dim=(B, width),
-                  inputs=[lr_w, lo_w, hi_w, float(oc["beta1"]), float(oc["beta2"]), 1.0e-8, step, q.grad, active],
-                  outputs=[q, m, v, finite], device=d)
-        tape.zero()
-    fk.forward(q)
-    batch = hand_batch(fk, grasp_object, grasp_finger)
-    return q, energy, batch, finite.numpy().astype(bool), fk
-
-
+    program = AdamProgram(ctx, q0, object_index, finger)
+    if graph is None:
+        graph = use_cuda_graph(ctx.device, ctx.config)
+    graph = bool(graph) and wp.get_device(ctx.device).is_cuda
+    program.run(int(ctx.config["optimize"]["steps"]), graph)
+    batch = program.final_batch()
+    return program.q, program.energy, batch, program.finite.numpy().astype(bool), program.fk
