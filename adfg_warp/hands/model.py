@@ -188,6 +188,19 @@ def _collision_parent(spec: HandSpec, index: dict[str, int]) -> list[int]:
     return out
 
 
+def _rigid_body(spec: HandSpec, index: dict[str, int]) -> list[int]:
+    """Per link, the link that starts its rigid body: climb fixed joints up to the first movable one (or the root)."""
+    out = []
+    for link in spec.links:
+        name = link.name
+        joint = spec.parent_joint(name)
+        while joint is not None and not joint.movable:
+            name = joint.parent
+            joint = spec.parent_joint(name)
+        out.append(index[name])
+    return out
+
+
 def build_host_arrays(spec: HandSpec, *, point_density: float | None = None, point_count: int | None = None,
                       seed: int = 0) -> dict[str, np.ndarray]:
     """All model arrays as NumPy (names as in docs/conventions.md plus the ``fk_chain_*`` tables of the FK kernel)."""
@@ -279,12 +292,15 @@ def build_host_arrays(spec: HandSpec, *, point_density: float | None = None, poi
     h["prim_X_link"] = np.array([[*p.xyz, *p.quat] for _, p in prims], dtype=np.float32).reshape(-1, 7)
     h["prim_size"] = np.array([p.size for _, p in prims], dtype=np.float32).reshape(-1, 3)
     cparent = _collision_parent(spec, index)
+    body = _rigid_body(spec, index)
     ignore = {frozenset((index[a], index[b])) for a, b in spec.collision_ignore}
     pairs = []
     for i in range(len(prims)):
         for j in range(i + 1, len(prims)):
-            a, b = prims[i][0], prims[j][0]
-            if a == b or cparent[a] == b or cparent[b] == a or frozenset((a, b)) in ignore:
+            a, b = body[prims[i][0]], body[prims[j][0]]
+            # Links welded by fixed joints are one rigid body: no pair inside a body or between adjacent bodies.
+            if (a == b or cparent[a] == b or cparent[b] == a
+                    or frozenset((prims[i][0], prims[j][0])) in ignore or frozenset((a, b)) in ignore):
                 continue
             pairs.append((i, j))
     h["prim_pair"] = np.array(pairs, dtype=np.int32).reshape(-1, 2)
