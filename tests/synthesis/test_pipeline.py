@@ -1,0 +1,140 @@
+"""Synthesis end to end on the CPU: records, determinism, filters, non-finite isolation, per-category acceptance."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import warp as wp
+
+from adfg_warp.cli import main
+from adfg_warp.dataset.store import REJECT_REASONS, GraspStore
+from adfg_warp.hands.layout import rot6d_to_matrix
+from adfg_warp.hands.model import HandModel
+from adfg_warp.hands.spec import load_hand_spec
+from adfg_warp.objects.categories import CATEGORIES
+from adfg_warp.objects.generators import generate
+from adfg_warp.objects.scales import scale_sizes
+from adfg_warp.synthesis import optimize as synth_optimize
+from adfg_warp.synthesis.pipeline import load_synth_config, synthesize
+
+LARGEST = 14  # scale index of the largest object size of the 15-scale grid
+
+
+@pytest.fixture(scope="module")
+def shadow():
+    spec = load_hand_spec("shadow")
+    return spec, HandModel.from_spec(spec, "cpu")
+
+
+def _asset(category: str, seed: int = 0, scale: int = LARGEST):
+    return generate(category, seed).scaled(float(scale_sizes(category, 15)[scale]))
+
+
+def _quat_matrix(q):
+    x, y, z, w = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+    ], axis=1)
+
+
+def test_records_are_consistent_and_deterministic(shadow):
+    spec, hand = shadow
+    config = load_synth_config(None, ["optimize.steps=30"])
+    assets = [_asset("drill"), _asset("spray_bottle")]
+    obj = np.array([0, 1, 0, 1], np.int32)
+    a = synthesize(hand, spec, assets, obj, np.arange(4), config, "cpu", seed=3)
+    b = synthesize(hand, spec, assets, obj, np.arange(4), config, "cpu", seed=3)
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert a["q"].shape == (4, 9 + spec.dof_count) and np.isfinite(a["q"]).all()
+    # The stored pose fields are the same rotation as q.
+    np.testing.assert_allclose(_quat_matrix(a["wrist_quat"].astype(float)),
+                               rot6d_to_matrix(a["q"][:, 3:9].astype(float)), atol=1e-5)
+    np.testing.assert_array_equal(a["wrist_translation"], a["q"][:, :3])
+    # Shadow's joints are all independent: joint_angles are q's dof columns, within the limits.
+    np.testing.assert_array_equal(a["joint_angles"], a["q"][:, 9:])
+    lower, upper = hand.joint_lower.numpy(), hand.joint_upper.numpy()
+    assert (a["joint_angles"] >= lower - 1e-6).all() and (a["joint_angles"] <= upper + 1e-6).all()
+    # Filters: the mask matches the thresholds and the metrics.
+    thresholds = config["filter"]
+    for i in range(4):
+        expected = 0
+        for bit, name in enumerate(REJECT_REASONS):
+            if name != "non_finite" and not a[name][i] <= thresholds[name]:
+                expected |= 1 << bit
+        assert a["reject_mask"][i] == expected and a["accepted"][i] == (expected == 0)
+    assert (a["functional_finger"] == hand.functional_fingers.index("index")).all()
+
+
+def test_optimization_reduces_the_energy(shadow):
+    spec, hand = shadow
+    assets = [_asset("spray_bottle")]
+    obj = np.zeros(4, np.int32)
+    short = synthesize(hand, spec, assets, obj, np.arange(4), load_synth_config(None, ["optimize.steps=1"]), "cpu", 0)
+    long = synthesize(hand, spec, assets, obj, np.arange(4), load_synth_config(None, ["optimize.steps=60"]), "cpu", 0)
+    assert long["loss"].mean() < 0.5 * short["loss"].mean()
+    assert long["d_f"].mean() < short["d_f"].mean()
+
+
+def test_non_finite_grasp_does_not_poison_the_batch(shadow, monkeypatch):
+    spec, hand = shadow
+    config = load_synth_config(None, ["optimize.steps=10"])
+    assets = [_asset("drill")]
+    obj = np.zeros(3, np.int32)
+    clean = synthesize(hand, spec, assets, obj, np.arange(3), config, "cpu", 0)
+    original = synth_optimize.initialize
+
+    def broken(*args, **kwargs):
+        q0, finger, option = original(*args, **kwargs)
+        q0 = q0.copy()
+        q0[1, 9:] = np.nan
+        return q0, finger, option
+
+    monkeypatch.setattr(synth_optimize, "initialize", broken)
+    dirty = synthesize(hand, spec, assets, obj, np.arange(3), config, "cpu", 0)
+    nan_bit = 1 << REJECT_REASONS.index("non_finite")
+    assert dirty["reject_mask"][1] & nan_bit and not dirty["accepted"][1]
+    for key in ("q", "d_g", "d_f", "d_ip", "d_sp", "loss"):
+        np.testing.assert_array_equal(dirty[key][[0, 2]], clean[key][[0, 2]], err_msg=key)
+
+
+def test_every_category_yields_an_accepted_grasp(shadow):
+    """Default config (200 steps), built-in Shadow, largest scale, test seed 0, 8 grasps per category."""
+    spec, hand = shadow
+    config = load_synth_config()
+    assets = [_asset(c) for c in CATEGORIES]
+    obj = np.repeat(np.arange(len(CATEGORIES)), 8).astype(np.int32)
+    rec = synthesize(hand, spec, assets, obj, np.tile(np.arange(8), len(CATEGORIES)), config, "cpu", 0)
+    per_category = {c: int(rec["accepted"][obj == i].sum()) for i, c in enumerate(CATEGORIES)}
+    assert all(n >= 1 for n in per_category.values()), per_category
+    good = rec["accepted"]
+    assert (rec["d_f"][good] <= 0.002).all() and (rec["d_g"][good] <= 0.02).all()
+
+
+def test_cli_writes_dataset_stats_preview(tmp_path, capsys):
+    out = tmp_path / "g.h5"
+    args = ["synth", "--out", str(out), "--category", "spray_bottle", "--scale-subset", "14", "--grasps", "3",
+            "--steps", "20", "--keep-rejected", "--no-progress", "--json", "--preview", str(tmp_path / "p.png")]
+    assert main(args) == 0
+    summary = capsys.readouterr().out.strip().splitlines()[-1]
+    assert '"grasps_run": 3' in summary
+    store = GraspStore.open(out)
+    assert store.grasp_count() == 3 and store.attrs()["complete"]
+    assert (tmp_path / "p.png").stat().st_size > 10_000
+    assert main(["dataset", "stats", str(out), "--json"]) == 0
+    # Same command again: nothing left to do, nothing duplicated.
+    assert main(args) == 0
+    assert GraspStore.open(out).grasp_count() == 3
+    # Other settings on the same file are refused with a clear message, exit 2.
+    assert main(["synth", "--out", str(out), "--grasps", "4", "--no-progress"]) == 2
+    assert "different command or config" in capsys.readouterr().err
+
+
+def test_cli_bad_input(tmp_path, capsys):
+    assert main(["synth", "--out", str(tmp_path / "x.h5"), "--category", "hammer"]) == 2
+    assert "--category 'hammer'" in capsys.readouterr().err
+    assert main(["synth", "--out", str(tmp_path / "x.h5"), "--hand", str(tmp_path / "nope.yaml")]) == 2
+    assert main(["synth", "--out", str(tmp_path / "x.h5"), "--set", "optimize.stepz=3"]) == 2
+    assert "unknown key 'stepz'" in capsys.readouterr().err
