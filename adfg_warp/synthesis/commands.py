@@ -39,13 +39,14 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
                               description="Synthesize functional grasps (axis-alignment init, batched Warp "
                                           "optimization, filters) into a resumable HDF5 dataset.")
     p.add_argument("--hand", default="shadow", help="shadow, allegro or PATH.yaml (default: shadow)")
-    p.add_argument("--category", default="drill", help="category, comma list, or 'all' (default: drill)")
+    p.add_argument("--category", default="all", help="category, comma list, or 'all' (default: all five)")
     p.add_argument("--objects", type=int, default=1, help="procedural objects per category (default: 1)")
     p.add_argument("--mesh-dir", default=None, help="use assets prepared by `adfg-warp assets ingest` instead")
     p.add_argument("--scales", type=int, default=15, help="scales in the category's size range (default: 15)")
     p.add_argument("--scale-subset", default=None, metavar="I,J,...",
                    help="synthesize only these scale indices of the grid (default: all)")
-    p.add_argument("--grasps", type=int, default=8, help="grasps per (object, scale) (default: 8)")
+    p.add_argument("--grasps", type=int, default=2, help="grasps per (object, scale) (default: 2, a CPU smoke test; "
+                                                        "use 16 or more for a dataset)")
     p.add_argument("--steps", type=int, default=None, help="optimization steps (default: config, 200)")
     p.add_argument("--out", default="grasps.h5", help="HDF5 dataset to write or resume (default: grasps.h5)")
     p.add_argument("--keep-rejected", action="store_true", help="store rejected grasps too")

@@ -87,19 +87,24 @@ def render_preview(path: str | Path, out: str | Path, *, count: int = 6, device:
     fk.forward(wp.array(g["q"][order], dtype=float, device=device))
     pos, rot = link_q_to_numpy(fk.link_q)
     objects = store.read_objects()
-    cols = min(3, len(order))
-    rows = int(np.ceil(len(order) / cols))
-    fig = plt.figure(figsize=(4 * cols, 4 * rows), dpi=110)
+    # Two panels per grasp: looking down the object's thinnest canonical axis (z: the side silhouette of a drill,
+    # stapler or bottle) and an oblique view.
+    views = ((90, -90), (25, -55))
+    per_row = 2 if len(order) > 1 else 1
+    cols = per_row * len(views)
+    rows = int(np.ceil(len(order) / per_row))
+    fig = plt.figure(figsize=(3.6 * cols, 3.9 * rows), dpi=100)
     for i, row in enumerate(order):
-        ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
         obj = int(g["object_index"][row])
         vertices, faces, labels = store.object_mesh(obj)
         vertices = vertices * float(g["scale_factor"][row])
         status = "accepted" if g["accepted"][row] else "rejected"
         title = (f"{objects['name'][obj]} ({status})\nd_G {g['d_g'][row] * 1000:.1f} mm  d_F {g['d_f'][row] * 1000:.1f}"
                  f" mm  d_IP {g['d_ip'][row] * 1000:.1f} mm  d_SP {g['d_sp'][row] * 1000:.1f} mm")
-        draw_grasp(ax, vertices, faces, labels, hand, pos[i], rot[i], title)
-        ax.view_init(elev=20, azim=-60 + 25 * i)
+        for k, (elev, azim) in enumerate(views):
+            ax = fig.add_subplot(rows, cols, i * len(views) + k + 1, projection="3d")
+            draw_grasp(ax, vertices, faces, labels, hand, pos[i], rot[i], title if k == 0 else "")
+            ax.view_init(elev=elev, azim=azim)
     fig.tight_layout()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
