@@ -90,6 +90,7 @@ class ObjectModel:
         cell_res: int = 16,
         pad_fraction: float = 0.1,
         affordance_point_count: int = 0,
+        sdf_grids: list | None = None,
     ) -> "ObjectModel":
         """Build the device model of ``assets`` on ``device``.
 
@@ -104,6 +105,10 @@ class ObjectModel:
             affordance_point_count: when > 0, the functional and grasping sets are sampled separately on their own
                 faces with this many points each (dense sets for the Chamfer terms and d_F / d_G, independent of
                 how small a part is); when 0 they are the labelled subsets of the surface samples.
+            sdf_grids: optional precomputed grids, one entry per asset: ``None`` (build it) or
+                ``(values [res³] float32, origin [3], cell)`` as returned by :meth:`grid_of` — e.g. the grid of
+                the same mesh at another scale, multiplied by the scale ratio (a uniformly scaled mesh has a
+                uniformly scaled SDF), which saves the grid build per (object, scale).
         """
         if not assets:
             raise AssetError("ObjectModel.build: empty asset list; pass at least one ObjectAsset")
@@ -131,6 +136,11 @@ class ObjectModel:
             tight.append(closed)
             coms.append(center_of_mass(verts, faces, closed))
             exts.append(asset.extent)
+            given = sdf_grids[o] if sdf_grids is not None else None
+            if given is not None:
+                origins.append(np.asarray(given[1], dtype=np.float64))
+                cells.append(float(given[2]))
+                continue
             lo, hi = verts.min(axis=0), verts.max(axis=0)
             side = float(np.max(hi - lo))
             total = side * (1.0 + 2.0 * pad_fraction) + 6.0 * side / (sdf_res - 1)
@@ -163,8 +173,17 @@ class ObjectModel:
         origins_np = np.asarray(origins, dtype=np.float32)
         cells_np = np.asarray(cells, dtype=np.float32)
 
+        if sdf_grids is not None and len(sdf_grids) != len(assets):
+            raise AssetError(f"ObjectModel.build: {len(sdf_grids)} sdf_grids for {len(assets)} assets; one per asset")
         values = wp.zeros(len(assets) * sdf_res**3, dtype=float, device=device)
         for o, mesh in enumerate(meshes):
+            if sdf_grids is not None and sdf_grids[o] is not None:
+                grid = np.asarray(sdf_grids[o][0], dtype=np.float32).reshape(-1)
+                if grid.shape[0] != sdf_res**3:
+                    raise AssetError(f"ObjectModel.build: sdf_grids[{o}] has {grid.shape[0]} values, expected "
+                                     f"sdf_res³ = {sdf_res**3}")
+                wp.copy(values, wp.array(grid, dtype=float, device=device), dest_offset=o * sdf_res**3)
+                continue
             total = float(cells_np[o]) * (sdf_res - 1)
             wp.launch(
                 sdf_kernels.build_grid_kernel,
@@ -221,6 +240,12 @@ class ObjectModel:
             "com": np.asarray(coms, dtype=np.float64),
         }
         return model
+
+    def grid_of(self, o: int) -> tuple[np.ndarray, np.ndarray, float]:
+        """Host copy ``(values [res³], origin [3], cell)`` of object ``o``'s SDF grid (see ``build(sdf_grids=)``)."""
+        n = self.sdf_res**3
+        values = self.sdf_values.numpy()[o * n:(o + 1) * n].copy()
+        return values, self.host["sdf_origin"][o].astype(np.float64), float(self.host["sdf_cell"][o])
 
     def set_sizes(self, name: str) -> np.ndarray:
         """Per-object size of the affordance set ``"func"`` or ``"grasp"``, shape [O] (host)."""

@@ -56,10 +56,12 @@ class SynthContext:
     """Functional finger index (into ``hand.functional_fingers``) per object [O]."""
 
     @classmethod
-    def build(cls, hand: HandModel, spec: HandSpec, assets: list[ObjectAsset], config: dict, device: str):
+    def build(cls, hand: HandModel, spec: HandSpec, assets: list[ObjectAsset], config: dict, device: str, *,
+              sdf_grids: list | None = None):
+        """Build the device data; ``sdf_grids`` (optional, per asset) are precomputed grids, see ObjectModel."""
         oc = config["objects"]
         objects = ObjectModel.build(assets, device, point_count=int(oc["point_count"]), sdf_res=int(oc["sdf_res"]),
-                                    affordance_point_count=int(oc["affordance_points"]))
+                                    affordance_point_count=int(oc["affordance_points"]), sdf_grids=sdf_grids)
         gf, fa, centre, gcentre, finger = [], [], [], [], []
         for asset in assets:
             g, f = part_axes(asset)

@@ -117,17 +117,50 @@ def build_plan(req: SynthRequest) -> SynthPlan:
 
 
 def synthesize(hand: HandModel, spec: HandSpec, assets: list[ObjectAsset], object_index: np.ndarray,
-               grasp_index: np.ndarray, config: dict, device: str, seed: int) -> dict[str, np.ndarray]:
+               grasp_index: np.ndarray, config: dict, device: str, seed: int, *,
+               grids: "GridCache | None" = None) -> dict[str, np.ndarray]:
     """Pure entry point: grasps for the given (already scaled) assets → per-grasp records (dict of arrays).
 
     ``object_index [B]`` selects each grasp's asset in ``assets``; ``grasp_index [B]`` is its index within its
-    (object, scale) entry (it picks the initialization variant). Same inputs and seed, same records.
+    (object, scale) entry (it picks the initialization variant). Same inputs and seed, same records. ``grids``
+    optionally reuses SDF grids of the same meshes at other scales (a speed-up only).
     """
-    ctx = SynthContext.build(hand, spec, assets, config, device)
+    ctx = SynthContext.build(hand, spec, assets, config, device,
+                             sdf_grids=grids.lookup(assets) if grids is not None else None)
     return synthesize_batch(ctx, object_index, grasp_index, seed)
 
 
-def _records_for_unit(hand, spec, plan: SynthPlan, unit: WorkUnit, cache: _ObjectCache, config, device):
+class GridCache:
+    """SDF grids per object at its stored size: a uniformly scaled mesh has a uniformly scaled SDF, so one grid per
+    object serves every scale (values, origin and cell multiplied by the asset's ``meta["scale_factor"]``). Every
+    scale is derived from the same base grid, so results do not depend on which scales a process saw first (a
+    resumed run computes exactly what an uninterrupted one does)."""
+
+    def __init__(self, sdf_res: int, device: str):
+        self.sdf_res = int(sdf_res)
+        self.device = device
+        self._grids: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
+
+    def add(self, base: ObjectAsset) -> None:
+        """Build the grid of an unscaled asset once."""
+        if base.name not in self._grids:
+            from adfg_warp.objects.model import ObjectModel
+
+            self._grids[base.name] = ObjectModel.build([base], self.device, point_count=1,
+                                                       sdf_res=self.sdf_res).grid_of(0)
+
+    def lookup(self, assets: list[ObjectAsset]) -> list:
+        """Per asset, its grid derived from the base (``None`` for objects never added)."""
+        out = []
+        for a in assets:
+            base = self._grids.get(a.name)
+            f = float(a.meta.get("scale_factor", 1.0))
+            out.append(None if base is None else ((base[0] * f).astype(np.float32), base[1] * f, base[2] * f))
+        return out
+
+
+def _records_for_unit(hand, spec, plan: SynthPlan, unit: WorkUnit, cache: _ObjectCache, config, device,
+                      grids: GridCache):
     obj, scale, within = plan.entries_of(unit)
     entries = sorted(set(zip(obj.tolist(), scale.tolist())))
     entry_of = {e: i for i, e in enumerate(entries)}
@@ -135,6 +168,7 @@ def _records_for_unit(hand, spec, plan: SynthPlan, unit: WorkUnit, cache: _Objec
     for o, s in entries:
         source = plan.objects[o]
         base = cache.get(source)
+        grids.add(base)
         assets.append(base.scaled(plan.scale_sizes[o][s]))
     for o in sorted(set(obj.tolist())):
         base = cache.get(plan.objects[o])
@@ -144,7 +178,7 @@ def _records_for_unit(hand, spec, plan: SynthPlan, unit: WorkUnit, cache: _Objec
                         "scale_sizes": np.asarray(plan.scale_sizes[o]), "vertices": base.vertices,
                         "faces": base.faces, "face_labels": base.face_labels})
     local = np.array([entry_of[(o, s)] for o, s in zip(obj.tolist(), scale.tolist())], np.int32)
-    rec = synthesize(hand, spec, assets, local, within, config, device, plan.unit_seed(unit))
+    rec = synthesize(hand, spec, assets, local, within, config, device, plan.unit_seed(unit), grids=grids)
     rec["object_name"] = [plan.objects[o].name for o in obj]
     rec["scale_index"] = scale.astype(np.int16)
     rec["object_scale"] = np.array([plan.scale_sizes[o][s] for o, s in zip(obj, scale)], np.float32)
@@ -182,6 +216,7 @@ def run_synth(req: SynthRequest) -> dict:
     units = plan.units()
     todo = [u for u in units if u.unit_id not in done]
     cache = _ObjectCache()
+    grids = GridCache(req.config["objects"]["sdf_res"], req.device)
     counts = {"grasps": 0, "accepted": 0, "stored": 0}
     rejected: dict[str, int] = {}
     t_compute = 0.0
@@ -189,7 +224,7 @@ def run_synth(req: SynthRequest) -> dict:
                desc="synth", unit="grasp", disable=not req.progress)
     for unit in todo:
         t0 = time.perf_counter()
-        rec, objects = _records_for_unit(hand, spec, plan, unit, cache, req.config, req.device)
+        rec, objects = _records_for_unit(hand, spec, plan, unit, cache, req.config, req.device, grids)
         t_compute += time.perf_counter() - t0
         accepted = rec["accepted"].astype(bool)
         counts["grasps"] += len(accepted)
