@@ -312,10 +312,22 @@ class GraspEnergy:
         S = max(hand.sp_pair.shape[0], 1)
         self.sp_partial, self.sp_depth = buf(B, S), buf(B, S)
         self.pen_depth = buf(B, max(hand.surface_count, 1))
+        self._aliases: dict = {}
         self._internal = [self.energy, self.total, *self.values.values(), self.chamfer_func, self.d_func,
                           self.d_func_o2h, self.chamfer_grasp, self.d_grasp, self.d_grasp_o2h, *self._f_h2o,
                           *self._f_o2h, *self._g_h2o, *self._g_o2h, self._normals, self._closest, self._torques, self._cdist,
                           self.wrench_force, self.wrench_torque, self.ip_partial, self.ip_depth, self.sp_partial, self.sp_depth, self.pen_depth]
+
+    def _no_grad_alias(self, a: wp.array) -> wp.array:
+        """A ``requires_grad=False`` view of ``a``'s memory (cached; creating it allocates nothing, so it is safe
+        inside a CUDA graph capture). Kernels read it where no gradient should flow, which saves adjoint atomics."""
+        key = (a.ptr, tuple(a.shape), a.dtype)
+        entry = self._aliases.get(key)
+        if entry is None:
+            alias = wp.array(ptr=a.ptr, dtype=a.dtype, shape=a.shape, strides=a.strides, device=a.device,
+                             requires_grad=False)
+            entry = self._aliases[key] = (alias, a)  # the owner stays alive while its alias is cached
+        return entry[0]
 
     # ------------------------------------------------------------------ checks
     def check(self, batch: HandBatch) -> None:
@@ -428,9 +440,10 @@ class GraspEnergy:
         if self.hand.contact_count == 0:
             return
         # Normals and nearest points are constants of the energy: launched outside the tape's record.
-        wp.launch(wrench_kernels.contact_normal_kernel, dim=(B, self.hand.contact_count),
-                  inputs=[o.mesh_id, self.options.contact_max_dist, 1.0e-6, batch.grasp_object,
-                          batch.contact_points], outputs=[self._closest, self._normals], device=d, record_tape=False)
+        wp.launch(wrench_kernels.contact_normal_grid_kernel, dim=(B, self.hand.contact_count),
+                  inputs=[o.mesh_id, o.sdf_values, o.sdf_origin, o.sdf_cell, o.sdf_res, self.options.contact_max_dist,
+                          1.0e-6, batch.grasp_object, batch.contact_points],
+                  outputs=[self._closest, self._normals], device=d, record_tape=False)
         wp.launch(wrench_kernels.contact_wrench_kernel, dim=(B, self.hand.contact_count),
                   inputs=[o.com, batch.grasp_object, batch.contact_points, self._closest, self._normals],
                   outputs=[self._torques, self._cdist], device=d)
@@ -473,7 +486,8 @@ class GraspEnergy:
             return
         wp.launch(prim_kernels.self_penetration_kernel, dim=(B, h.sp_pair.shape[0]),
                   inputs=[h.prim_link, h.prim_type, h.prim_X_link, h.prim_size, h.sp_pair, h.link_point_offsets,
-                          h.link_point_index, batch.link_X_world, batch.surface_points],
+                          h.link_point_index, batch.link_X_world, batch.surface_points,
+                          self._no_grad_alias(batch.surface_points)],
                   outputs=[self.sp_partial, self.sp_depth], device=d)
         wp.launch(reduce_kernels.row_sum_energy_kernel, dim=B,
                   inputs=[self.sp_partial, 1.0, self.weights.lambda_sp, term_column("sp")],

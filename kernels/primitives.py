@@ -140,6 +140,7 @@ def self_penetration_kernel(
     # Data in:
     link_X_world: wp.array2d(dtype=wp.transform),
     surface_points: wp.array2d(dtype=wp.vec3),
+    surface_points_scan: wp.array2d(dtype=wp.vec3),
     # Data out:
     partial_out: wp.array2d(dtype=float),
     depth_out: wp.array2d(dtype=float),
@@ -148,7 +149,8 @@ def self_penetration_kernel(
 
     ``partial_out[b, s] = Σ_{x ∈ surface points of link l} −min(SDF_c(x), 0)`` and ``depth_out[b, s]`` the
     deepest point's depth [m]; surface points are world-space ``[B, P]``, grouped per link by the CSR
-    ``link_point_offsets [L+1]`` / ``link_point_index [P]``.
+    ``link_point_offsets [L+1]`` / ``link_point_index [P]``. ``surface_points_scan`` is the same data as
+    ``surface_points`` without a gradient buffer (a ``wp.array`` alias of its memory, ``requires_grad=False``).
     """
     b, s = wp.tid()
     pair = sp_pair[s]
@@ -163,8 +165,11 @@ def self_penetration_kernel(
     deepest_d = float(0.0)
     for t in range(link_point_offsets[link], link_point_offsets[link + 1]):
         n = link_point_index[t]
-        d = prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points[b, n]))
-        if d < 0.0:
+        # The scan reads the gradient-free alias: only penetrating points read ``surface_points`` again, so the
+        # adjoint does one atomic add per penetrating point instead of one per point and pair.
+        d_scan = prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points_scan[b, n]))
+        if d_scan < 0.0:
+            d = prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points[b, n]))
             acc += -d
             if d < deepest_d:
                 deepest_d = d

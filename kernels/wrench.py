@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import warp as wp
 
+from .sdf import grid_sdf_sample
+
 
 @wp.kernel
 def contact_normal_kernel(
@@ -52,6 +54,71 @@ def contact_normal_kernel(
             n = -s * e / d
         else:
             n = -wp.mesh_eval_face_normal(mid, q.face)
+    closest_out[b, i] = closest
+    normal_out[b, i] = n
+
+
+@wp.kernel
+def contact_normal_grid_kernel(
+    # Model:
+    mesh_id: wp.array(dtype=wp.uint64),
+    sdf_values: wp.array(dtype=float),
+    sdf_origin: wp.array(dtype=wp.vec3),
+    sdf_cell: wp.array(dtype=float),
+    sdf_res: int,
+    max_dist: float,
+    min_dist: float,
+    # Data in:
+    grasp_object: wp.array(dtype=wp.int32),
+    contacts: wp.array2d(dtype=wp.vec3),
+    # Data out:
+    closest_out: wp.array2d(dtype=wp.vec3),
+    normal_out: wp.array2d(dtype=wp.vec3),
+):
+    """:func:`contact_normal_kernel` with the sign taken from the object's dense SDF grid where the grid is sure.
+
+    The grid holds exact SDF values at its nodes, so its trilinear sample is within √3 cells of the true SDF;
+    where ``|grid SDF| > 2 cells`` its sign is the winding-number sign and the nearest point comes from an unsigned
+    BVH query (no winding-number evaluation); nearer the surface the exact winding-number query is used. Same
+    results as :func:`contact_normal_kernel`, cheaper for contacts away from the surface. Launch *unrecorded*.
+    """
+    b, i = wp.tid()
+    o = grasp_object[b]
+    x = contacts[b, i]
+    mid = mesh_id[o]
+    cell = sdf_cell[o]
+    g = grid_sdf_sample(sdf_values, o * sdf_res * sdf_res * sdf_res, sdf_res, sdf_origin[o], cell, x)
+    found = bool(False)
+    face = int(0)
+    u = float(0.0)
+    v = float(0.0)
+    s = float(1.0)
+    if wp.abs(g) > 2.0 * cell:
+        q = wp.mesh_query_point_no_sign(mid, x, max_dist)
+        found = q.result
+        face = q.face
+        u = q.u
+        v = q.v
+        if g < 0.0:
+            s = -1.0
+    else:
+        qw = wp.mesh_query_point_sign_winding_number(mid, x, max_dist)
+        found = qw.result
+        face = qw.face
+        u = qw.u
+        v = qw.v
+        if qw.sign < 0.0:
+            s = -1.0
+    n = wp.vec3(0.0, 0.0, 0.0)
+    closest = x
+    if found:
+        closest = wp.mesh_eval_position(mid, face, u, v)
+        e = x - closest
+        d = wp.length(e)
+        if d > min_dist:
+            n = -s * e / d
+        else:
+            n = -wp.mesh_eval_face_normal(mid, face)
     closest_out[b, i] = closest
     normal_out[b, i] = n
 

@@ -10,6 +10,7 @@ import numpy as np
 
 from adfg_warp.dataset.store import REJECT_REASONS, GraspStore
 from adfg_warp.errors import DatasetError
+from adfg_warp.rotations import quat_to_matrix
 
 EXPORT_FORMATS = ("dexgraspnet", "dexgraspbench")
 
@@ -66,15 +67,6 @@ def _matrix_to_euler_sxyz(r: np.ndarray) -> np.ndarray:
     return np.stack([x, y, z], axis=1)
 
 
-def _quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=1),
-    ], axis=1)
-
-
 def _write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
     lines = [f"v {v[0]:.6f} {v[1]:.6f} {v[2]:.6f}" for v in vertices]
     lines += [f"f {f[0] + 1} {f[1] + 1} {f[2] + 1}" for f in faces]
@@ -111,7 +103,7 @@ def export_dataset(path: str | Path, fmt: str, out: str | Path, *, accepted_only
         _write_obj(mesh_path, vertices, faces)
         rows = np.flatnonzero(keep & (g["object_index"] == obj))
         if fmt == "dexgraspnet":
-            rot = _quat_to_matrix(g["wrist_quat"][rows].astype(np.float64))
+            rot = quat_to_matrix(g["wrist_quat"][rows].astype(np.float64))
             euler = _matrix_to_euler_sxyz(rot)
             records = []
             for i, row in enumerate(rows):

@@ -22,6 +22,7 @@ import warp as wp
 from adfg_warp.errors import KernelInputError
 from adfg_warp.hands.model import POINT_SETS, HandModel
 from adfg_warp.kernels import fk as fk_kernels
+from adfg_warp.rotations import quat_to_matrix
 
 
 def _check_q(model: HandModel, q: wp.array) -> None:
@@ -116,12 +117,7 @@ class HandFK:
 def link_q_to_numpy(link_q: wp.array) -> tuple[np.ndarray, np.ndarray]:
     """Link transforms ``[B, L]`` → positions ``[B, L, 3]`` [m] and rotation matrices ``[B, L, 3, 3]`` (NumPy)."""
     data = link_q.numpy().reshape(link_q.shape[0], link_q.shape[1], 7).astype(np.float64)
-    x, y, z, w = (data[..., 3 + i] for i in range(4))
-    rot = np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], axis=-2)
+    rot = quat_to_matrix(data[..., 3:])
     return data[..., :3], rot
 
 

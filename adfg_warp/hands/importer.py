@@ -28,7 +28,8 @@ import numpy as np
 import yaml
 
 from adfg_warp.errors import HandSpecError
-from adfg_warp.hands.spec import HandSpec, quat_from_rpy, quat_to_matrix, spec_from_dict
+from adfg_warp.hands.spec import HandSpec, quat_from_rpy, spec_from_dict
+from adfg_warp.rotations import quat_to_matrix
 
 _SET_KEYS = ("anchors", "functional", "contacts", "flexion", "collision_ignore", "surface")
 _IMPORTER_KEYS = {"strip_prefix", "geom_groups", "surface", "mesh_points_per_link", "meshes"}

@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from adfg_warp.rotations import quat_to_matrix
+
 TRANSLATION = slice(0, 3)
 """Columns of the wrist translation [m]."""
 ROTATION = slice(3, 9)
@@ -95,9 +97,4 @@ def random_rotations(count: int, seed: int = 0) -> np.ndarray:
     rng = np.random.default_rng(seed)
     quat = rng.normal(size=(count, 4))
     quat /= np.linalg.norm(quat, axis=1, keepdims=True)
-    x, y, z, w = quat.T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], axis=1)
+    return quat_to_matrix(quat)

@@ -14,7 +14,8 @@ import numpy as np
 import warp as wp
 
 from adfg_warp.errors import HandSpecError
-from adfg_warp.hands.spec import HandSpec, Primitive, quat_to_matrix
+from adfg_warp.hands.spec import HandSpec, Primitive
+from adfg_warp.rotations import quat_to_matrix
 from adfg_warp.kernels.fk import FK_CHAIN_MAX
 
 

@@ -210,16 +210,6 @@ def quat_from_rpy(rpy) -> Quat:
             cr * cp * cy + sr * sp * sy)
 
 
-def quat_to_matrix(quat) -> np.ndarray:
-    """``(x, y, z, w)`` → 3×3 rotation matrix (float64); the quaternion is normalized first."""
-    x, y, z, w = np.asarray(quat, dtype=np.float64) / np.linalg.norm(quat)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-
-
 def matrix_to_rpy(matrix) -> Vec3:
     """3×3 rotation matrix → URDF roll-pitch-yaw."""
     m = np.asarray(matrix, dtype=np.float64)

@@ -26,6 +26,7 @@ from adfg_warp.objects.asset import ObjectAsset, PartLabel
 from adfg_warp.objects.categories import load_category
 from adfg_warp.objects.frame import face_areas_normals, part_axes
 from adfg_warp.objects.model import ObjectModel
+from adfg_warp.rotations import matrix_to_quat
 from adfg_warp.synthesis.align import align_rotation, axis_angle_matrix
 from adfg_warp.synthesis.solver import optimize
 
@@ -219,7 +220,7 @@ def synthesize_batch(ctx: SynthContext, object_index: np.ndarray, grasp_index: n
     return {
         "q": q_np.astype(np.float32),
         "wrist_translation": q_np[:, 0:3].astype(np.float32),
-        "wrist_quat": _matrix_to_quat(rot).astype(np.float32),
+        "wrist_quat": matrix_to_quat(rot).astype(np.float32),
         "joint_angles": all_joint_angles(ctx.hand, q_np),
         "init_option": option.astype(np.int16),
         "functional_finger": finger.astype(np.int16),
@@ -245,21 +246,3 @@ def all_joint_angles(hand: HandModel, q: np.ndarray) -> np.ndarray:
         else:
             out.append(joint.mimic.scale * q[:, JOINT_START + dof[joint.mimic.joint]] + joint.mimic.offset)
     return np.stack(out, axis=1).astype(np.float32)
-
-
-def _matrix_to_quat(r: np.ndarray) -> np.ndarray:
-    """Rotation matrices [B, 3, 3] → unit quaternions [B, 4] (x, y, z, w), w ≥ 0 (vectorized Shepperd method)."""
-    m = np.asarray(r, dtype=np.float64)
-    diag = np.stack([m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]], axis=1)
-    tr = diag.sum(axis=1)
-    # Four candidate solutions; take the numerically best (largest pivot) per matrix.
-    cand = np.stack([
-        np.stack([m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0], m[:, 1, 0] - m[:, 0, 1], 1.0 + tr], 1),
-        np.stack([1.0 + 2 * diag[:, 0] - tr, m[:, 0, 1] + m[:, 1, 0], m[:, 0, 2] + m[:, 2, 0], m[:, 2, 1] - m[:, 1, 2]], 1),
-        np.stack([m[:, 0, 1] + m[:, 1, 0], 1.0 + 2 * diag[:, 1] - tr, m[:, 1, 2] + m[:, 2, 1], m[:, 0, 2] - m[:, 2, 0]], 1),
-        np.stack([m[:, 0, 2] + m[:, 2, 0], m[:, 1, 2] + m[:, 2, 1], 1.0 + 2 * diag[:, 2] - tr, m[:, 1, 0] - m[:, 0, 1]], 1),
-    ], axis=1)
-    pivot = np.stack([tr, diag[:, 0], diag[:, 1], diag[:, 2]], axis=1).argmax(axis=1)
-    q = cand[np.arange(len(m)), pivot]
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    return np.where(q[:, 3:4] < 0, -q, q)

@@ -10,6 +10,7 @@ import numpy as np
 from adfg_warp.dataset.store import GraspStore
 from adfg_warp.errors import DatasetError
 from adfg_warp.hands.spec import spec_from_dict
+from adfg_warp.rotations import quat_to_matrix
 
 _LABEL_COLOURS = {0: (0.75, 0.75, 0.75), 1: (0.35, 0.55, 0.85), 2: (0.95, 0.35, 0.2)}
 """OTHER grey, GRASP blue, FUNCTIONAL red-orange."""
@@ -30,13 +31,6 @@ def _primitive_surface(kind: int, size: np.ndarray, n: int = 10) -> tuple[np.nda
     return size[0] * x / m, size[1] * y / m, size[2] * z / m
 
 
-def _quat_matrix(q: np.ndarray) -> np.ndarray:
-    x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
 def draw_grasp(ax, vertices, faces, face_labels, hand_model, link_pos, link_rot, title: str = "") -> None:
     """Draw one grasp on a matplotlib 3-D axis: labelled object mesh + hand primitives at the given link poses."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -47,7 +41,7 @@ def draw_grasp(ax, vertices, faces, face_labels, hand_model, link_pos, link_rot,
     host = hand_model.host
     for link, kind, xform, size in zip(host["prim_link"], host["prim_type"], host["prim_X_link"], host["prim_size"]):
         x, y, z = _primitive_surface(int(kind), size)
-        local = np.stack([x, y, z], axis=-1) @ _quat_matrix(xform[3:]).T + xform[:3]
+        local = np.stack([x, y, z], axis=-1) @ quat_to_matrix(xform[3:]).T + xform[:3]
         world = local @ link_rot[link].T + link_pos[link]
         ax.plot_surface(world[..., 0], world[..., 1], world[..., 2], color=(0.93, 0.78, 0.6), linewidth=0,
                         antialiased=False, shade=True, alpha=0.9)

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from adfg_warp.errors import AssetError, HandSpecError
+from adfg_warp.rotations import quat_to_matrix
 
 try:  # pxr is a hard dependency (usd-core); import lazily-failing so the message is clear
     from pxr import Gf, Sdf, Usd, UsdGeom, UsdPhysics, Vt
@@ -155,16 +156,6 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         aw * by - ax * bz + ay * bw + az * bx,
         aw * bz + ax * by - ay * bx + az * bw,
         aw * bw - ax * bx - ay * by - az * bz,
-    ])
-
-
-def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrix [3, 3] of a unit quaternion (x, y, z, w)."""
-    x, y, z, w = q / np.linalg.norm(q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
     ])
 
 

@@ -132,7 +132,8 @@ def _full_grasps(unit, count, obj):
 
 def test_stats_and_exports(tmp_path):
     from adfg_warp.cli import main
-    from adfg_warp.dataset.export import _matrix_to_euler_sxyz, _quat_to_matrix, dataset_stats, export_dataset
+    from adfg_warp.dataset.export import _matrix_to_euler_sxyz, dataset_stats, export_dataset
+    from adfg_warp.rotations import quat_to_matrix
 
     store = _make(tmp_path / "d.h5")
     store.commit_unit(0, _full_grasps(0, 4, "a"), [_obj("a")])
@@ -151,7 +152,7 @@ def test_stats_and_exports(tmp_path):
     rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
     ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
     rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    np.testing.assert_allclose(rz @ ry @ rx, _quat_to_matrix(q["wrist_quat"][:1].astype(float))[0], atol=1e-5)
+    np.testing.assert_allclose(rz @ ry @ rx, quat_to_matrix(q["wrist_quat"][:1].astype(float))[0], atol=1e-5)
     assert records[0]["qpos"]["j2"] == pytest.approx(float(q["joint_angles"][0, 2]))
     assert _matrix_to_euler_sxyz(np.eye(3)[None]).tolist() == [[0.0, 0.0, 0.0]]
 

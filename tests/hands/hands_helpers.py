@@ -34,7 +34,7 @@ def random_q(spec: HandSpec, count: int, seed: int, *, translation_scale: float 
 def reference_fk(spec: HandSpec, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Independent NumPy float64 FK straight from the spec: ``q [B, 9 + dof]`` → positions ``[B, L, 3]``,
     rotations ``[B, L, 3, 3]`` (recursion over joints, Rodrigues rotations, mimic couplings)."""
-    from adfg_warp.hands.spec import quat_to_matrix
+    from adfg_warp.rotations import quat_to_matrix
 
     q = np.asarray(q, dtype=np.float64)
     dof = {n: i for i, n in enumerate(spec.dof_names)}

@@ -15,7 +15,7 @@ from adfg_warp.errors import HandSpecError
 from adfg_warp.hands.export import to_mjcf, to_urdf
 from adfg_warp.hands.importer import fit_capsule, import_hand
 from adfg_warp.hands.model import HandModel, primitive_sdf
-from adfg_warp.hands.spec import quat_to_matrix
+from adfg_warp.rotations import quat_to_matrix
 
 ANCHORS = config_path("hands", "shadow_gym_anchors.yaml")
 

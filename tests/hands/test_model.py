@@ -8,7 +8,7 @@ import warp as wp
 
 from adfg_warp.errors import HandSpecError
 from adfg_warp.hands.model import HandModel, JointType, PrimType, primitive_sdf, sample_primitive
-from adfg_warp.hands.spec import quat_to_matrix
+from adfg_warp.rotations import quat_to_matrix
 
 
 def test_arrays_follow_conventions(shadow_spec):

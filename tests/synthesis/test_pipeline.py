@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import warp as wp
 
 from adfg_warp.cli import main
 from adfg_warp.dataset.store import REJECT_REASONS, GraspStore
@@ -14,6 +13,7 @@ from adfg_warp.hands.spec import load_hand_spec
 from adfg_warp.objects.categories import CATEGORIES
 from adfg_warp.objects.generators import generate
 from adfg_warp.objects.scales import scale_sizes
+from adfg_warp.rotations import quat_to_matrix
 from adfg_warp.synthesis import optimize as synth_optimize
 from adfg_warp.synthesis.pipeline import load_synth_config, synthesize
 
@@ -30,15 +30,6 @@ def _asset(category: str, seed: int = 0, scale: int = LARGEST):
     return generate(category, seed).scaled(float(scale_sizes(category, 15)[scale]))
 
 
-def _quat_matrix(q):
-    x, y, z, w = q.T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], axis=1)
-
-
 def test_records_are_consistent_and_deterministic(shadow):
     spec, hand = shadow
     config = load_synth_config(None, ["optimize.steps=30"])
@@ -50,7 +41,7 @@ def test_records_are_consistent_and_deterministic(shadow):
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
     assert a["q"].shape == (4, 9 + spec.dof_count) and np.isfinite(a["q"]).all()
     # The stored pose fields are the same rotation as q.
-    np.testing.assert_allclose(_quat_matrix(a["wrist_quat"].astype(float)),
+    np.testing.assert_allclose(quat_to_matrix(a["wrist_quat"].astype(float)),
                                rot6d_to_matrix(a["q"][:, 3:9].astype(float)), atol=1e-5)
     np.testing.assert_array_equal(a["wrist_translation"], a["q"][:, :3])
     # Shadow's joints are all independent: joint_angles are q's dof columns, within the limits.
