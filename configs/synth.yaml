@@ -7,11 +7,14 @@ optimize:
   lr_final: 1.0           # cosine learning-rate decay to this fraction of the initial rates at the last step
   beta1: 0.9
   beta2: 0.999
+  cuda_graph: true        # replay one captured optimization step as a CUDA graph (CUDA devices only)
 init:
   flex: 0.3               # pre-grasp flexion of inward-flexion joints, fraction of their range
   axes_flex: 0.8          # flexion of the closed posture the hand GF/FA axes are measured in
   retreat_max: 0.15       # approach search: farthest retreat from the aligned pose along the palm normal [m]
   retreat_steps: 25       # candidates of the approach search
+  search_point_stride: 3  # the approach search checks every 3rd hand surface point against the SDF grid
+  search_chunk: 262144    # candidates per launch of the approach search (bounds its memory)
   roll_candidates: 8      # rolls about GF searched when placing the hand (the FA-aligned roll is the first)
   contact_margin: 0.004   # "first contact": max hand penetration accepted at the chosen approach distance [m]
   jitter_rotation: 0.25   # uniform jitter of the rotation about the GF axis [rad] (± this)

@@ -158,3 +158,28 @@ def grid_penetration_kernel(
     base = o * sdf_res * sdf_res * sdf_res
     d = grid_sdf_sample(sdf_values, base, sdf_res, sdf_origin[o], sdf_cell[o], points[b, p])
     depth_out[b, p] = wp.max(-d, 0.0)
+
+
+@wp.kernel
+def link_points_max_depth_kernel(
+    # Model:
+    sdf_values: wp.array(dtype=float),
+    sdf_origin: wp.array(dtype=wp.vec3),
+    sdf_cell: wp.array(dtype=float),
+    sdf_res: int,
+    point_link: wp.array(dtype=int),
+    point_local: wp.array(dtype=wp.vec3),
+    # Data in:
+    grasp_object: wp.array(dtype=wp.int32),
+    link_q: wp.array2d(dtype=wp.transform),
+    # Data out:
+    depth_out: wp.array(dtype=float),
+):
+    """Max grid-SDF penetration depth [m] per grasp of link-attached points placed by ``link_q`` (no point buffer;
+    not differentiable: for searches). ``depth_out [B]`` must be zeroed; dim ``[B, P]``."""
+    b, i = wp.tid()
+    o = grasp_object[b]
+    p = wp.transform_point(link_q[b, point_link[i]], point_local[i])
+    d = grid_sdf_sample(sdf_values, o * sdf_res * sdf_res * sdf_res, sdf_res, sdf_origin[o], sdf_cell[o], p)
+    if d < 0.0:
+        wp.atomic_max(depth_out, b, -d)

@@ -178,20 +178,37 @@ def initialize(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndar
 
 
 def _grid_penetration(ctx: SynthContext, q: np.ndarray, object_index: np.ndarray) -> np.ndarray:
-    """Max grid-SDF penetration depth [m] of the hand surface points per grasp (no gradients)."""
+    """Max grid-SDF penetration depth [m] of (a subsample of) the hand surface points per candidate ``q`` row.
+
+    Candidates are processed in chunks of ``init.search_chunk`` so that only their link transforms are ever stored
+    (never the points): memory is O(chunk · links) whatever the batch size. Uses every ``init.search_point_stride``-th
+    surface point (a coarse check is enough to find first contact).
+    """
     from adfg_warp.kernels import sdf as sdf_kernels
 
-    B = len(q)
-    fk = HandFK(ctx.hand, B, requires_grad=False)
-    fk.forward(wp.array(q, dtype=float, device=ctx.device))
-    surface, _ = fk.points("surface")
-    depth = wp.zeros((B, surface.shape[1]), dtype=float, device=ctx.device)
-    o = ctx.objects
-    wp.launch(sdf_kernels.grid_penetration_kernel, dim=(B, surface.shape[1]),
-              inputs=[o.sdf_values, o.sdf_origin, o.sdf_cell, o.sdf_res,
-                      wp.array(object_index.astype(np.int32), dtype=wp.int32, device=ctx.device), surface],
-              outputs=[depth], device=ctx.device)
-    return depth.numpy().max(axis=1)
+    ic = ctx.config["init"]
+    hand, o, d = ctx.hand, ctx.objects, ctx.device
+    stride = max(1, int(ic["search_point_stride"]))
+    link = wp.array(hand.surface_link.numpy()[::stride], dtype=int, device=d)
+    local = wp.array(hand.surface_local.numpy()[::stride], dtype=wp.vec3, device=d)
+    chunk = max(1, int(ic["search_chunk"]))
+    out = np.empty(len(q), np.float32)
+    fk = HandFK(hand, min(chunk, len(q)), requires_grad=False)
+    depth = wp.zeros(min(chunk, len(q)), dtype=float, device=d)
+    for start in range(0, len(q), chunk):
+        stop = min(start + chunk, len(q))
+        n = stop - start
+        if n != fk.grasp_count:
+            fk.resize(n)
+            depth = wp.zeros(n, dtype=float, device=d)
+        fk.forward(wp.array(q[start:stop], dtype=float, device=d))
+        depth.zero_()
+        wp.launch(sdf_kernels.link_points_max_depth_kernel, dim=(n, link.shape[0]),
+                  inputs=[o.sdf_values, o.sdf_origin, o.sdf_cell, o.sdf_res, link, local,
+                          wp.array(object_index[start:stop].astype(np.int32), dtype=wp.int32, device=d), fk.link_q],
+                  outputs=[depth], device=d)
+        out[start:stop] = depth.numpy()
+    return out
 
 
 def synthesize_batch(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndarray, seed: int) -> dict:
