@@ -10,7 +10,7 @@ optimize:
   cuda_graph: true        # replay one captured optimization step as a CUDA graph (CUDA devices only)
 init:
   flex: 0.3               # pre-grasp flexion of inward-flexion joints, fraction of their range
-  axes_flex: 0.8          # flexion of the closed posture the hand GF/FA axes are measured in
+  axes_flex: 0.65         # flexion of the closed posture the hand GF/FA axes are measured in
   retreat_max: 0.15       # approach search: farthest retreat from the aligned pose along the palm normal [m]
   retreat_steps: 25       # candidates of the approach search
   search_point_stride: 3  # the approach search checks every 3rd hand surface point against the SDF grid
@@ -40,3 +40,7 @@ objects:
   point_count: 2048       # object surface samples
   affordance_points: 512  # extra samples on each of the functional / grasping parts (dense for d_F)
   sdf_res: 64             # dense SDF grid cells per axis
+hand_overrides:           # merged over the sections above when synthesizing for the named hand
+  allegro:
+    init:
+      axes_flex: 0.5      # the Allegro's longer fingers close further for the same fraction of their range

@@ -192,6 +192,7 @@ def run_synth(req: SynthRequest) -> dict:
     """Run (or resume) a synthesis job; returns the JSON summary."""
     t_start = time.perf_counter()
     spec = load_hand_spec(req.hand)
+    req.config = config_for_hand(req.config, spec.name)
     plan = build_plan(req)
     hand = HandModel.from_spec(spec, req.device, seed=req.seed)
     identity = {"hand": spec_to_dict(spec), "config": req.config, "mesh_dir": str(req.mesh_dir),
@@ -254,5 +255,15 @@ def run_synth(req: SynthRequest) -> dict:
 
 
 def load_synth_config(user_file=None, overrides=None) -> dict:
-    """``configs/synth.yaml`` with the loss weights of ``configs/losses.yaml`` under ``weights``."""
+    """``configs/synth.yaml``, then the user's file, then ``--set`` overrides."""
     return load_stage_config("synth", user_file, overrides)
+
+
+def config_for_hand(config: dict, hand: str) -> dict:
+    """The config with its ``hand_overrides[hand]`` section merged in (unchanged when there is none)."""
+    from adfg_warp.config import merge
+
+    section = (config.get("hand_overrides") or {}).get(hand)
+    if not section:
+        return config
+    return merge(config, section, source=f"synth config: hand_overrides.{hand}")

@@ -129,3 +129,18 @@ def test_cli_bad_input(tmp_path, capsys):
     assert main(["synth", "--out", str(tmp_path / "x.h5"), "--hand", str(tmp_path / "nope.yaml")]) == 2
     assert main(["synth", "--out", str(tmp_path / "x.h5"), "--set", "optimize.stepz=3"]) == 2
     assert "unknown key 'stepz'" in capsys.readouterr().err
+
+
+def test_allegro_runs_with_its_config_section():
+    from adfg_warp.synthesis.pipeline import config_for_hand
+
+    spec = load_hand_spec("allegro")
+    hand = HandModel.from_spec(spec, "cpu")
+    base = load_synth_config(None, ["optimize.steps=15"])
+    config = config_for_hand(base, "allegro")
+    assert config["init"]["axes_flex"] == base["hand_overrides"]["allegro"]["init"]["axes_flex"]
+    assert config_for_hand(base, "shadow") == base
+    rec = synthesize(hand, spec, [_asset("lotion_bottle")], np.zeros(3, np.int32), np.arange(3), config, "cpu", 0)
+    assert rec["q"].shape == (3, 9 + 16) and np.isfinite(rec["q"]).all()
+    assert (rec["functional_finger"] == hand.functional_fingers.index("thumb")).all()
+    assert rec["joint_angles"].shape == (3, 16)
