@@ -446,7 +446,9 @@ def _functional_force(contacts, observables, model, shapes_per_world: int, obj_s
     out = np.zeros((W, F))
     if not labeler.has_functional or not finger_shapes:
         return out
-    n = int(contacts.rigid_contact_count.numpy()[0])
+    # The contact-force observable can hold fewer rows than the contact buffer: read what both have.
+    n = min(int(contacts.rigid_contact_count.numpy()[0]), observables.contact_f.shape[0],
+            contacts.rigid_contact_shape0.shape[0])
     if n == 0:
         return out
     s0 = contacts.rigid_contact_shape0.numpy()[:n]
