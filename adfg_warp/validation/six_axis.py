@@ -357,7 +357,9 @@ def _simulate(hand: HandArrays, hand_stage, object_stage, com_local: np.ndarray,
         model, use_mujoco_contacts=False, solver="newton", integrator="implicitfast", cone=cfg.cone,
         impratio=cfg.impratio, iterations=cfg.solver_iterations, ls_iterations=cfg.ls_iterations,
         njmax=cfg.njmax, nconmax=cfg.nconmax)
-    pipeline = newton.CollisionPipeline(model, deterministic=True)
+    # Room for every contact the solver can take (nconmax per world): the default buffer overflows on mesh
+    # objects held by a whole hand, and dropped contacts would change the result.
+    pipeline = newton.CollisionPipeline(model, deterministic=True, rigid_contact_max=cfg.nconmax * W)
     contacts = pipeline.contacts()
     observables = solver.observables(contacts=contacts, kinds={solver.ObservableKind.CONTACT_F})
 
