@@ -56,6 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import warp as wp
+
+    wp.config.quiet = True  # no init banner or per-module load lines between our progress bars and JSON
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
