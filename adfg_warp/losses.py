@@ -82,7 +82,16 @@ class LossOptions:
     fc_eps: float = 1.0e-6
     """Smoothing of ``‖G c‖``: ``sqrt(‖G c‖² + eps²)`` (differentiable at 0)."""
     contact_max_dist: float = 1.0
-    """BVH search radius [m] of contact-candidate queries; farther contacts count this distance."""
+    """BVH search radius [m] of exact contact-candidate queries; farther contacts get no normal and distance 0."""
+    contact_query: str = "grid"
+    """Nearest surface point / normal of the contact candidates: ``"grid"`` (from the dense SDF grid: value and
+    finite-difference gradient, exact BVH query outside the grid box; approximate, error in docs/kernels.md) or
+    ``"mesh"`` (exact BVH + winding number)."""
+    contact_grid_fd_cells: float = 0.5
+    """Central-difference step of the grid normal, in grid cells (``contact_query: grid``)."""
+    contact_grid_max_depth_cells: float = 1.0
+    """Grid mode: contacts deeper inside the object than this many cells use the exact query (near the medial axis
+    the grid's nearest point is unreliable)."""
     exact_max_dist_scale: float = 2.0
     """Exact SDF metric queries search ``scale × object extent`` (inside points are always found)."""
 
@@ -90,9 +99,13 @@ class LossOptions:
 def load_loss_config(user_file: str | Path | None = None, overrides: list[str] | None = None) -> tuple[LossWeights, LossOptions]:
     """Weights and options from ``configs/losses.yaml``, a user file and ``key.sub=value`` overrides."""
     cfg = load_stage_config("losses", user_file, overrides)
-    return LossWeights(**{k: float(v) for k, v in cfg["weights"].items()}), LossOptions(
-        **{k: float(v) for k, v in cfg["options"].items()}
-    )
+    kinds = {f.name: f.type for f in fields(LossOptions)}
+    options = {k: (str(v) if kinds.get(k) in (str, "str") else float(v)) for k, v in cfg["options"].items()}
+    return LossWeights(**{k: float(v) for k, v in cfg["weights"].items()}), LossOptions(**options)
+
+
+CONTACT_QUERIES = ("grid", "mesh")
+"""Values of ``LossOptions.contact_query``."""
 
 
 @dataclass
@@ -276,6 +289,16 @@ class GraspEnergy:
         self.grasp_count = B = int(grasp_count)
         self.weights = weights or LossWeights()
         self.options = options or LossOptions()
+        if self.options.contact_query not in CONTACT_QUERIES:
+            raise KernelInputError(
+                f"LossOptions.contact_query={self.options.contact_query!r} (configs/losses.yaml: options."
+                f"contact_query); use one of {', '.join(CONTACT_QUERIES)}"
+            )
+        if self.options.contact_query == "grid" and not self.options.contact_grid_fd_cells > 0.0:
+            raise KernelInputError(
+                f"LossOptions.contact_grid_fd_cells={self.options.contact_grid_fd_cells}; use a positive step "
+                "in grid cells (e.g. 0.5)"
+            )
         self.device = d = objects.device
         F = hand.finger_count
         self.func_max = int(max(objects.set_sizes("func").max(), 1))
@@ -311,6 +334,11 @@ class GraspEnergy:
         self.ip_partial, self.ip_depth = buf(B, hand.prim_count), buf(B, hand.prim_count)
         S = max(hand.sp_pair.shape[0], 1)
         self.sp_partial, self.sp_depth = buf(B, S), buf(B, S)
+        # culling tables (unrecorded, no gradient): per-link point spheres and the active (pair / primitive) flags
+        self.link_center = wp.zeros((B, hand.link_count), dtype=wp.vec3, device=d)
+        self.link_radius = wp.zeros((B, hand.link_count), dtype=float, device=d)
+        self.sp_active = wp.zeros((B, S), dtype=wp.int32, device=d)
+        self.ip_active = wp.zeros((B, hand.prim_count), dtype=wp.int32, device=d)
         self.pen_depth = buf(B, max(hand.surface_count, 1))
         self._aliases: dict = {}
         self._internal = [self.energy, self.total, *self.values.values(), self.chamfer_func, self.d_func,
@@ -440,10 +468,18 @@ class GraspEnergy:
         if self.hand.contact_count == 0:
             return
         # Normals and nearest points are constants of the energy: launched outside the tape's record.
-        wp.launch(wrench_kernels.contact_normal_grid_kernel, dim=(B, self.hand.contact_count),
-                  inputs=[o.mesh_id, o.sdf_values, o.sdf_origin, o.sdf_cell, o.sdf_res, self.options.contact_max_dist,
-                          1.0e-6, batch.grasp_object, batch.contact_points],
-                  outputs=[self._closest, self._normals], device=d, record_tape=False)
+        opt = self.options
+        if opt.contact_query == "grid":
+            wp.launch(wrench_kernels.contact_query_grid_kernel, dim=(B, self.hand.contact_count),
+                      inputs=[o.mesh_id, o.sdf_values, o.sdf_origin, o.sdf_cell, o.sdf_res, opt.contact_max_dist,
+                              1.0e-6, opt.contact_grid_fd_cells, opt.contact_grid_max_depth_cells,
+                              batch.grasp_object, batch.contact_points],
+                      outputs=[self._closest, self._normals], device=d, record_tape=False)
+        else:
+            wp.launch(wrench_kernels.contact_normal_grid_kernel, dim=(B, self.hand.contact_count),
+                      inputs=[o.mesh_id, o.sdf_values, o.sdf_origin, o.sdf_cell, o.sdf_res, opt.contact_max_dist,
+                              1.0e-6, batch.grasp_object, batch.contact_points],
+                      outputs=[self._closest, self._normals], device=d, record_tape=False)
         wp.launch(wrench_kernels.contact_wrench_kernel, dim=(B, self.hand.contact_count),
                   inputs=[o.com, batch.grasp_object, batch.contact_points, self._closest, self._normals],
                   outputs=[self._torques, self._cdist], device=d)
@@ -459,10 +495,13 @@ class GraspEnergy:
     def hand_part_penetration(self, batch: HandBatch) -> None:
         """L_IP = Σ_{object points} Σ_{primitives} −min(SDF_prim, 0) into ``energy``; deepest points in ``ip_depth``."""
         B, d, o, h = self.grasp_count, self.device, self.objects, self.hand
-        wp.launch(prim_kernels.hand_part_penetration_kernel, dim=(B, h.prim_count),
-                  inputs=[o.points, o.sdf_origin, o.cell_size, o.cell_res, o.cell_offsets, o.cell_points,
-                          h.prim_link, h.prim_type, h.prim_X_link, h.prim_size, batch.grasp_object, batch.link_X_world],
-                  outputs=[self.ip_partial, self.ip_depth], device=d)
+        cells = [o.points, o.sdf_origin, o.cell_size, o.cell_res, o.cell_offsets, o.cell_points,
+                 h.prim_link, h.prim_type, h.prim_X_link, h.prim_size, batch.grasp_object, batch.link_X_world]
+        # unrecorded scan flags the primitives with an object point inside; only those run (and replay) the loop
+        wp.launch(prim_kernels.hand_part_penetration_scan_kernel, dim=(B, h.prim_count), inputs=cells,
+                  outputs=[self.ip_active], device=d, record_tape=False)
+        wp.launch(prim_kernels.hand_part_penetration_active_kernel, dim=(B, h.prim_count),
+                  inputs=[*cells, self.ip_active], outputs=[self.ip_partial, self.ip_depth], device=d)
         wp.launch(reduce_kernels.row_sum_energy_kernel, dim=B,
                   inputs=[self.ip_partial, 1.0, self.weights.lambda_ip, term_column("ip")],
                   outputs=[self.values["ip"], self.energy], device=d)
@@ -484,10 +523,20 @@ class GraspEnergy:
         B, d, h = self.grasp_count, self.device, self.hand
         if h.sp_pair.shape[0] == 0:
             return
-        wp.launch(prim_kernels.self_penetration_kernel, dim=(B, h.sp_pair.shape[0]),
-                  inputs=[h.prim_link, h.prim_type, h.prim_X_link, h.prim_size, h.sp_pair, h.link_point_offsets,
-                          h.link_point_index, batch.link_X_world, batch.surface_points,
-                          self._no_grad_alias(batch.surface_points)],
+        S = h.sp_pair.shape[0]
+        model = [h.prim_link, h.prim_type, h.prim_X_link, h.prim_size, h.sp_pair, h.link_point_offsets,
+                 h.link_point_index]
+        scan_points = self._no_grad_alias(batch.surface_points)
+        # culling (unrecorded): link point spheres vs primitive bounding spheres, then a scan that flags the pairs
+        # with a point inside; only flagged pairs run the differentiable loop
+        wp.launch(prim_kernels.link_point_bounds_kernel, dim=(B, h.link_count),
+                  inputs=[h.link_point_offsets, h.link_point_index, scan_points],
+                  outputs=[self.link_center, self.link_radius], device=d, record_tape=False)
+        wp.launch(prim_kernels.self_penetration_scan_kernel, dim=(B, S),
+                  inputs=[*model, batch.link_X_world, scan_points, self.link_center, self.link_radius],
+                  outputs=[self.sp_active], device=d, record_tape=False)
+        wp.launch(prim_kernels.self_penetration_active_kernel, dim=(B, S),
+                  inputs=[*model, batch.link_X_world, batch.surface_points, scan_points, self.sp_active],
                   outputs=[self.sp_partial, self.sp_depth], device=d)
         wp.launch(reduce_kernels.row_sum_energy_kernel, dim=B,
                   inputs=[self.sp_partial, 1.0, self.weights.lambda_sp, term_column("sp")],

@@ -13,5 +13,8 @@ weights:
   lambda_sp: 10.0        # self-penetration between hand parts
 options:
   fc_eps: 1.0e-6               # ‖G c‖ smoothed as sqrt(‖G c‖² + eps²)
-  contact_max_dist: 1.0        # BVH search radius [m] for contact candidates
+  contact_max_dist: 1.0        # BVH search radius [m] of exact contact queries (mesh mode; grid mode off the grid box)
+  contact_query: grid          # contact nearest point + normal: grid (SDF grid value + gradient) | mesh (exact BVH)
+  contact_grid_fd_cells: 0.5   # grid mode: central-difference step of the normal, in grid cells
+  contact_grid_max_depth_cells: 1.0  # grid mode: contacts deeper inside than this (cells) use the exact query
   exact_max_dist_scale: 2.0    # exact-SDF metric search radius = scale × largest object extent

@@ -198,3 +198,253 @@ def prim_sdf_points_kernel(
     b, n, c = wp.tid()
     X = link_X_world[b, prim_link[c]] * prim_X_link[c]
     sdf_out[b, n, c] = prim_sdf(prim_type[c], prim_size[c], wp.transform_point(wp.transform_inverse(X), points[b, n]))
+
+
+@wp.kernel
+def link_point_bounds_kernel(
+    # Model (hand):
+    link_point_offsets: wp.array(dtype=wp.int32),
+    link_point_index: wp.array(dtype=wp.int32),
+    # Data in:
+    surface_points: wp.array2d(dtype=wp.vec3),
+    # Data out:
+    center_out: wp.array2d(dtype=wp.vec3),
+    radius_out: wp.array2d(dtype=float),
+):
+    """World bounding sphere of each link's surface points: dim ``[B, L]``. Launch *unrecorded* (culling only).
+
+    ``center_out[b, l]`` is the mean of the link's points, ``radius_out[b, l]`` the largest distance of one of them
+    to it [m] (−1 for a link without surface points). Computed from the points themselves, so it bounds them for any
+    input (no assumption that the points are FK of fixed link-frame points).
+    """
+    b, link = wp.tid()
+    t0 = link_point_offsets[link]
+    t1 = link_point_offsets[link + 1]
+    center = wp.vec3(0.0, 0.0, 0.0)
+    for t in range(t0, t1):
+        center += surface_points[b, link_point_index[t]]
+    radius = float(-1.0)
+    if t1 > t0:
+        center = center / float(t1 - t0)
+        r2 = float(0.0)
+        for t in range(t0, t1):
+            e = surface_points[b, link_point_index[t]] - center
+            r2 = wp.max(r2, wp.dot(e, e))
+        # a relative margin covers the rounding of the mean and of the distances
+        radius = wp.sqrt(r2) * 1.0001 + 1.0e-7
+    center_out[b, link] = center
+    radius_out[b, link] = radius
+
+
+@wp.kernel
+def self_penetration_scan_kernel(
+    # Model (hand):
+    prim_link: wp.array(dtype=wp.int32),
+    prim_type: wp.array(dtype=wp.int32),
+    prim_X_link: wp.array(dtype=wp.transform),
+    prim_size: wp.array(dtype=wp.vec3),
+    sp_pair: wp.array(dtype=wp.vec2i),
+    link_point_offsets: wp.array(dtype=wp.int32),
+    link_point_index: wp.array(dtype=wp.int32),
+    # Data in:
+    link_X_world: wp.array2d(dtype=wp.transform),
+    surface_points: wp.array2d(dtype=wp.vec3),
+    link_center: wp.array2d(dtype=wp.vec3),
+    link_radius: wp.array2d(dtype=float),
+    # Data out:
+    active_out: wp.array2d(dtype=wp.int32),
+):
+    """Which pairs ``sp_pair[s] = (c, l)`` of grasp ``b`` have a surface point of link l inside primitive c: 1/0
+    into ``active_out [B, S]``; dim ``[B, S]``. Launch *unrecorded*.
+
+    Conservative culling first: when the link's point sphere (:func:`link_point_bounds_kernel`) misses the
+    primitive's bounding sphere (:func:`prim_bound_radius` about its origin), no point can be inside (SDF > 0);
+    otherwise the points are tested with the same SDF as :func:`self_penetration_kernel` until one is inside.
+    """
+    b, s = wp.tid()
+    pair = sp_pair[s]
+    c = pair[0]
+    link = pair[1]
+    X = link_X_world[b, prim_link[c]] * prim_X_link[c]
+    ptype = prim_type[c]
+    size = prim_size[c]
+    reach = link_radius[b, link] + prim_bound_radius(ptype, size)
+    active = int(0)
+    if link_radius[b, link] >= 0.0 and wp.length(link_center[b, link] - wp.transform_get_translation(X)) <= reach:
+        X_inv = wp.transform_inverse(X)
+        for t in range(link_point_offsets[link], link_point_offsets[link + 1]):
+            if active == 0:
+                if prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points[b, link_point_index[t]])) < 0.0:
+                    active = 1
+    active_out[b, s] = active
+
+
+@wp.kernel
+def self_penetration_active_kernel(
+    # Model (hand):
+    prim_link: wp.array(dtype=wp.int32),
+    prim_type: wp.array(dtype=wp.int32),
+    prim_X_link: wp.array(dtype=wp.transform),
+    prim_size: wp.array(dtype=wp.vec3),
+    sp_pair: wp.array(dtype=wp.vec2i),
+    link_point_offsets: wp.array(dtype=wp.int32),
+    link_point_index: wp.array(dtype=wp.int32),
+    # Data in:
+    link_X_world: wp.array2d(dtype=wp.transform),
+    surface_points: wp.array2d(dtype=wp.vec3),
+    surface_points_scan: wp.array2d(dtype=wp.vec3),
+    pair_active: wp.array2d(dtype=wp.int32),
+    # Data out:
+    partial_out: wp.array2d(dtype=float),
+    depth_out: wp.array2d(dtype=float),
+):
+    """:func:`self_penetration_kernel` restricted to the pairs flagged by :func:`self_penetration_scan_kernel`.
+
+    Unflagged pairs write 0 and do no work in the forward or the adjoint (their true value is 0: no point inside);
+    flagged pairs run the same loop as :func:`self_penetration_kernel`, so values and depths are identical. Most
+    pairs of a grasp are unflagged, which is what makes the adjoint cheap (it replays the point loop of every pair
+    it enters). Dim ``[B, S]``.
+    """
+    b, s = wp.tid()
+    acc = float(0.0)
+    depth = float(0.0)
+    if pair_active[b, s] != 0:
+        pair = sp_pair[s]
+        c = pair[0]
+        link = pair[1]
+        X = link_X_world[b, prim_link[c]] * prim_X_link[c]
+        X_inv = wp.transform_inverse(X)
+        ptype = prim_type[c]
+        size = prim_size[c]
+        deepest = int(-1)
+        deepest_d = float(0.0)
+        for t in range(link_point_offsets[link], link_point_offsets[link + 1]):
+            n = link_point_index[t]
+            d_scan = prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points_scan[b, n]))
+            if d_scan < 0.0:
+                d = prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points[b, n]))
+                acc += -d
+                if d < deepest_d:
+                    deepest_d = d
+                    deepest = n
+        if deepest >= 0:
+            depth = -prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points[b, deepest]))
+    partial_out[b, s] = acc
+    depth_out[b, s] = depth
+
+
+@wp.kernel
+def hand_part_penetration_scan_kernel(
+    # Model (object):
+    points: wp.array(dtype=wp.vec3),
+    cell_origin: wp.array(dtype=wp.vec3),
+    cell_size: wp.array(dtype=float),
+    cell_res: int,
+    cell_offsets: wp.array(dtype=wp.int32),
+    cell_points: wp.array(dtype=wp.int32),
+    # Model (hand):
+    prim_link: wp.array(dtype=wp.int32),
+    prim_type: wp.array(dtype=wp.int32),
+    prim_X_link: wp.array(dtype=wp.transform),
+    prim_size: wp.array(dtype=wp.vec3),
+    # Data in:
+    grasp_object: wp.array(dtype=wp.int32),
+    link_X_world: wp.array2d(dtype=wp.transform),
+    # Data out:
+    active_out: wp.array2d(dtype=wp.int32),
+):
+    """1 where some object surface point lies inside primitive ``c`` of grasp ``b``, else 0: ``active_out [B, C]``;
+    dim ``[B, C]``. Same cell culling and SDF as :func:`hand_part_penetration_kernel`. Launch *unrecorded*."""
+    b, c = wp.tid()
+    o = grasp_object[b]
+    X = link_X_world[b, prim_link[c]] * prim_X_link[c]
+    X_inv = wp.transform_inverse(X)
+    ptype = prim_type[c]
+    size = prim_size[c]
+    radius = prim_bound_radius(ptype, size)
+    center = wp.transform_get_translation(X)
+    lo = cell_origin[o]
+    h = cell_size[o]
+    i0 = cell_coord(center[0] - radius, lo[0], h, cell_res)
+    i1 = cell_coord(center[0] + radius, lo[0], h, cell_res)
+    j0 = cell_coord(center[1] - radius, lo[1], h, cell_res)
+    j1 = cell_coord(center[1] + radius, lo[1], h, cell_res)
+    k0 = cell_coord(center[2] - radius, lo[2], h, cell_res)
+    k1 = cell_coord(center[2] + radius, lo[2], h, cell_res)
+    cell_base = o * cell_res * cell_res * cell_res
+    active = int(0)
+    for i in range(i0, i1 + 1):
+        for j in range(j0, j1 + 1):
+            for k in range(k0, k1 + 1):
+                if active == 0:
+                    cid = cell_base + (i * cell_res + j) * cell_res + k
+                    for s in range(cell_offsets[cid], cell_offsets[cid + 1]):
+                        if active == 0:
+                            if prim_sdf(ptype, size, wp.transform_point(X_inv, points[cell_points[s]])) < 0.0:
+                                active = 1
+    active_out[b, c] = active
+
+
+@wp.kernel
+def hand_part_penetration_active_kernel(
+    # Model (object):
+    points: wp.array(dtype=wp.vec3),
+    cell_origin: wp.array(dtype=wp.vec3),
+    cell_size: wp.array(dtype=float),
+    cell_res: int,
+    cell_offsets: wp.array(dtype=wp.int32),
+    cell_points: wp.array(dtype=wp.int32),
+    # Model (hand):
+    prim_link: wp.array(dtype=wp.int32),
+    prim_type: wp.array(dtype=wp.int32),
+    prim_X_link: wp.array(dtype=wp.transform),
+    prim_size: wp.array(dtype=wp.vec3),
+    # Data in:
+    grasp_object: wp.array(dtype=wp.int32),
+    link_X_world: wp.array2d(dtype=wp.transform),
+    prim_active: wp.array2d(dtype=wp.int32),
+    # Data out:
+    partial_out: wp.array2d(dtype=float),
+    depth_out: wp.array2d(dtype=float),
+):
+    """:func:`hand_part_penetration_kernel` restricted to the (grasp, primitive) rows flagged by
+    :func:`hand_part_penetration_scan_kernel`; unflagged rows write 0 and cost nothing in the adjoint; flagged rows
+    run the same loop (identical values). Dim ``[B, C]``."""
+    b, c = wp.tid()
+    acc = float(0.0)
+    depth = float(0.0)
+    if prim_active[b, c] != 0:
+        o = grasp_object[b]
+        X = link_X_world[b, prim_link[c]] * prim_X_link[c]
+        X_inv = wp.transform_inverse(X)
+        ptype = prim_type[c]
+        size = prim_size[c]
+        radius = prim_bound_radius(ptype, size)
+        center = wp.transform_get_translation(X)
+        lo = cell_origin[o]
+        h = cell_size[o]
+        i0 = cell_coord(center[0] - radius, lo[0], h, cell_res)
+        i1 = cell_coord(center[0] + radius, lo[0], h, cell_res)
+        j0 = cell_coord(center[1] - radius, lo[1], h, cell_res)
+        j1 = cell_coord(center[1] + radius, lo[1], h, cell_res)
+        k0 = cell_coord(center[2] - radius, lo[2], h, cell_res)
+        k1 = cell_coord(center[2] + radius, lo[2], h, cell_res)
+        cell_base = o * cell_res * cell_res * cell_res
+        deepest = int(-1)
+        deepest_d = float(0.0)
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                for k in range(k0, k1 + 1):
+                    cid = cell_base + (i * cell_res + j) * cell_res + k
+                    for s in range(cell_offsets[cid], cell_offsets[cid + 1]):
+                        n = cell_points[s]
+                        d = prim_sdf(ptype, size, wp.transform_point(X_inv, points[n]))
+                        if d < 0.0:
+                            acc += -d
+                            if d < deepest_d:
+                                deepest_d = d
+                                deepest = n
+        if deepest >= 0:
+            depth = -prim_sdf(ptype, size, wp.transform_point(X_inv, points[deepest]))
+    partial_out[b, c] = acc
+    depth_out[b, c] = depth

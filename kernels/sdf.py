@@ -183,3 +183,24 @@ def link_points_max_depth_kernel(
     d = grid_sdf_sample(sdf_values, o * sdf_res * sdf_res * sdf_res, sdf_res, sdf_origin[o], sdf_cell[o], p)
     if d < 0.0:
         wp.atomic_max(depth_out, b, -d)
+
+
+@wp.func
+def grid_sdf_gradient(
+    values: wp.array(dtype=float),
+    base: int,
+    res: int,
+    origin: wp.vec3,
+    cell: float,
+    p: wp.vec3,
+    step: float,
+) -> wp.vec3:
+    """Central-difference gradient of :func:`grid_sdf_sample` at ``p`` with step ``step`` [m] (≈ outward normal
+    direction, not normalized; ~1 away from the medial axis). Six samples; not meant for a recorded launch."""
+    ex = wp.vec3(step, 0.0, 0.0)
+    ey = wp.vec3(0.0, step, 0.0)
+    ez = wp.vec3(0.0, 0.0, step)
+    gx = grid_sdf_sample(values, base, res, origin, cell, p + ex) - grid_sdf_sample(values, base, res, origin, cell, p - ex)
+    gy = grid_sdf_sample(values, base, res, origin, cell, p + ey) - grid_sdf_sample(values, base, res, origin, cell, p - ey)
+    gz = grid_sdf_sample(values, base, res, origin, cell, p + ez) - grid_sdf_sample(values, base, res, origin, cell, p - ez)
+    return wp.vec3(gx, gy, gz) / (2.0 * step)

@@ -1,7 +1,8 @@
 """Force closure ``‖G c‖₂`` and the contact-distance term at hand contact candidates.
 
 For grasp ``b`` with contact candidates ``x_i`` (world = object frame, ``[B, K]``), ``c_i`` is the inward surface
-normal at the nearest object surface point ``cp_i`` (exact BVH query; treated as a constant, i.e. no gradient flows
+normal at the nearest object surface point ``cp_i`` (from the SDF grid, :func:`contact_query_grid_kernel`, or the
+exact BVH query, :func:`contact_normal_grid_kernel`; treated as a constant, i.e. no gradient flows
 through the normal, as in the paper's friction-cone axes) and ``r_i = x_i − com[o]``:
 
     G c = Σ_i [c_i ; r_i × c_i]  (6-vector),     L_FC[b] = sqrt(‖G c‖² + eps²)      [N-ish units, as in the paper]
@@ -14,7 +15,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from .sdf import grid_sdf_sample
+from .sdf import grid_sdf_gradient, grid_sdf_sample
 
 
 @wp.kernel
@@ -119,6 +120,73 @@ def contact_normal_grid_kernel(
             n = -s * e / d
         else:
             n = -wp.mesh_eval_face_normal(mid, face)
+    closest_out[b, i] = closest
+    normal_out[b, i] = n
+
+
+@wp.kernel
+def contact_query_grid_kernel(
+    # Model:
+    mesh_id: wp.array(dtype=wp.uint64),
+    sdf_values: wp.array(dtype=float),
+    sdf_origin: wp.array(dtype=wp.vec3),
+    sdf_cell: wp.array(dtype=float),
+    sdf_res: int,
+    max_dist: float,
+    min_dist: float,
+    fd_cells: float,
+    max_depth_cells: float,
+    # Data in:
+    grasp_object: wp.array(dtype=wp.int32),
+    contacts: wp.array2d(dtype=wp.vec3),
+    # Data out:
+    closest_out: wp.array2d(dtype=wp.vec3),
+    normal_out: wp.array2d(dtype=wp.vec3),
+):
+    """Nearest surface point and inward unit normal of each contact from the dense SDF grid; dim ``[B, K]``.
+
+    Inside the grid box: ``g = SDF_grid(x)``, ``n = normalize(∇SDF_grid(x))`` (central differences with a step of
+    ``fd_cells`` cells), ``cp = x − g·n`` and ``c = −n`` (the inward normal; for ``x`` outside the object ``−n``
+    points from ``x`` to ``cp``, as in :func:`contact_normal_kernel`). Approximate: error measured in
+    docs/kernels.md. Outside the grid box, deeper inside the object than ``max_depth_cells`` cells (near the medial
+    axis the grid's closest point is unreliable), or where the grid gradient vanishes (``‖∇‖ < 0.1``, a ridge
+    point), the exact :func:`contact_normal_kernel` query is used. Launch *unrecorded*.
+    """
+    b, i = wp.tid()
+    o = grasp_object[b]
+    x = contacts[b, i]
+    cell = sdf_cell[o]
+    lo = sdf_origin[o]
+    side = cell * float(sdf_res - 1)
+    base = o * sdf_res * sdf_res * sdf_res
+    exact = bool(True)
+    n = wp.vec3(0.0, 0.0, 0.0)
+    closest = x
+    inside_box = x[0] >= lo[0] and x[1] >= lo[1] and x[2] >= lo[2]
+    inside_box = inside_box and x[0] <= lo[0] + side and x[1] <= lo[1] + side and x[2] <= lo[2] + side
+    if inside_box:
+        g = grid_sdf_sample(sdf_values, base, sdf_res, lo, cell, x)
+        grad = grid_sdf_gradient(sdf_values, base, sdf_res, lo, cell, x, fd_cells * cell)
+        glen = wp.length(grad)
+        if glen > 0.1 and g > -max_depth_cells * cell:
+            out = grad / glen
+            closest = x - g * out
+            n = -out
+            exact = False
+    if exact:
+        mid = mesh_id[o]
+        q = wp.mesh_query_point_sign_winding_number(mid, x, max_dist)
+        if q.result:
+            closest = wp.mesh_eval_position(mid, q.face, q.u, q.v)
+            e = x - closest
+            d = wp.length(e)
+            if d > min_dist:
+                s = float(1.0)
+                if q.sign < 0.0:
+                    s = -1.0
+                n = -s * e / d
+            else:
+                n = -wp.mesh_eval_face_normal(mid, q.face)
     closest_out[b, i] = closest
     normal_out[b, i] = n
 

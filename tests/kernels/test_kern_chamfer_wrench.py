@@ -11,16 +11,20 @@ from scipy.spatial import cKDTree
 import kernel_cases as kc
 import torch_reference as tr
 from adfg_warp.errors import KernelInputError
-from adfg_warp.losses import GraspEnergy, HandBatch, HandGeometry, LossWeights
+from adfg_warp.losses import GraspEnergy, HandBatch, HandGeometry, LossOptions, LossWeights
 from adfg_warp.objects.asset import ObjectAsset
 from adfg_warp.objects.model import ObjectModel
+
+
+MESH = LossOptions(contact_query="mesh")
+"""The exact contact query (the torch reference is exact brute force); the grid query is compared to it below."""
 
 
 def _terms(device, objects=(0, 1, 1, 0), seed=12):
     objs, hand = kc.build_objects(device), kc.build_hand(device)
     arr = kc.batch_arrays(list(objects), seed=seed)
     batch = kc.to_batch(arr, device)
-    energy = GraspEnergy(objs, hand, len(objects))
+    energy = GraspEnergy(objs, hand, len(objects), options=MESH)
     m = energy.metrics(batch)
     ref = tr.energy_terms(tr.TorchObjects.from_model(objs, dtype=torch.float64), kc.torch_hand(), kc.torch_batch(arr))
     return objs, arr, energy, batch, m, ref
@@ -79,13 +83,15 @@ def _box_face_contacts(rng, count):
 
 
 def test_force_closure_gradient_constant_normals(device):
+    # exact query: finite differences recompute the normals, so the flat-face normals must be exactly constant
+    # (the grid's normals vary slightly from cell to cell near the box edges on this coarse 24³ grid)
     objs, hand = kc.build_objects(device), kc.build_hand(device)
     rng = np.random.default_rng(23)
     for seed in (0, 1):
         arr = kc.batch_arrays([1, 1, 1], seed=seed)
         arr["contact_points"] = np.stack([_box_face_contacts(rng, kc.CONTACT_COUNT) for _ in range(3)])
         batch = kc.to_batch(arr, device)
-        energy = GraspEnergy(objs, hand, 3)
+        energy = GraspEnergy(objs, hand, 3, options=MESH)
         kc.check_gradient(energy, batch, "fc", "contact_points", seed=seed, h=1e-3)
         kc.check_gradient(energy, batch, "contact", "contact_points", seed=seed, h=1e-3)
 
@@ -102,7 +108,8 @@ def test_empty_affordance_set_raises():
     assert np.isfinite(energy.total.numpy()).all()
 
 
-def test_force_closure_values_and_known_case(device):
+@pytest.mark.parametrize("query", ["mesh", "grid"])
+def test_force_closure_values_and_known_case(device, query):
     objs, arr, energy, batch, m, ref = _terms(device, seed=14)
     np.testing.assert_allclose(m["fc"], ref["fc"].numpy(), rtol=1e-4, atol=1e-6)
     np.testing.assert_allclose(m["contact"], ref["contact"].numpy(), rtol=1e-4, atol=1e-7)
@@ -119,7 +126,8 @@ def test_force_closure_values_and_known_case(device):
                   anchor_func=one, anchor_grasp=one,
                   contact_points=wp.array(contacts.astype(np.float32), dtype=wp.vec3, device=device, requires_grad=True),
                   grasp_finger=wp.zeros(1, dtype=wp.int32, device=device))
-    e = GraspEnergy(objs, hand, 1, weights=LossWeights(lambda_f=0, lambda_g=0, lambda_ip=0, lambda_pen=0, lambda_sp=0))
+    e = GraspEnergy(objs, hand, 1, weights=LossWeights(lambda_f=0, lambda_g=0, lambda_ip=0, lambda_pen=0, lambda_sp=0),
+                    options=LossOptions(contact_query=query))
     e.evaluate(b)
     np.testing.assert_allclose(e.values["fc"].numpy(), [1e-6], atol=1e-6)
     np.testing.assert_allclose(e.values["contact"].numpy(), [0.01], atol=1e-6)
@@ -128,3 +136,79 @@ def test_force_closure_values_and_known_case(device):
     b.contact_points.assign(contacts.astype(np.float32))
     e.evaluate(b)
     np.testing.assert_allclose(e.values["fc"].numpy(), [0.005], rtol=1e-4)
+
+
+def _near_surface_points(objs, rng, count, band=0.02):
+    """Points within ``band`` [m] of each object's surface: surface samples moved along ±normal, object-major."""
+    pts, nrm, off = objs.points.numpy(), objs.normals.numpy(), objs.host["point_offsets"]
+    out = []
+    for o in range(objs.object_count):
+        pick = rng.integers(off[o], off[o + 1], size=count)
+        out.append(pts[pick] + nrm[pick] * rng.uniform(-band, band, size=(count, 1)))
+    return np.stack(out)
+
+
+def _contact_query(objs, contacts, query):
+    """(closest [B, K, 3], inward normal [B, K, 3]) of ``contacts [O, K, 3]`` (row o on object o)."""
+    O, K = contacts.shape[:2]
+    hand = HandGeometry.from_arrays(
+        link_count=1, prim_link=[0], prim_type=[0], prim_X_link=[[0, 0, 0, 0, 0, 0, 1]], prim_size=[[0.001, 0, 0]],
+        prim_pair=np.zeros((0, 2)), surface_link=[0], anchor_func_offsets=[0, 1], anchor_grasp_count=1,
+        contact_count=K, device=str(objs.device))
+    d = objs.device
+    one = wp.zeros((O, 1), dtype=wp.vec3, device=d, requires_grad=True)
+    b = HandBatch(grasp_object=wp.array(np.arange(O), dtype=wp.int32, device=d), surface_points=one,
+                  link_X_world=wp.zeros((O, 1), dtype=wp.transform, device=d), anchor_func=one, anchor_grasp=one,
+                  contact_points=wp.array(contacts.astype(np.float32), dtype=wp.vec3, device=d, requires_grad=True),
+                  grasp_finger=wp.zeros(O, dtype=wp.int32, device=d))
+    e = GraspEnergy(objs, hand, O, weights=LossWeights(lambda_f=0, lambda_g=0, lambda_ip=0, lambda_pen=0, lambda_sp=0),
+                    options=LossOptions(contact_query=query))
+    e.evaluate(b)
+    return e._closest.numpy(), e._normals.numpy(), e.values["contact"].numpy()
+
+
+def test_grid_contact_query_close_to_mesh(device):
+    """Grid nearest point / normal vs the exact BVH query, points within 2 cm of the sphere and box (24³ grid,
+    cells 5.1 mm / 6.4 mm). Bounds are from measured values with ~2× headroom (docs/kernels.md has the numbers)."""
+    objs = kc.build_objects(device)
+    rng = np.random.default_rng(5)
+    contacts = _near_surface_points(objs, rng, 400)
+    cg, ng, contact_g = _contact_query(objs, contacts, "grid")
+    cm, nm, contact_m = _contact_query(objs, contacts, "mesh")
+    cell = objs.sdf_cell.numpy()
+    for o in range(objs.object_count):
+        err = np.linalg.norm(cg[o] - cm[o], axis=1) / cell[o]
+        cos = np.clip((ng[o] * nm[o]).sum(axis=1), -1, 1)
+        angle = np.degrees(np.arccos(cos))
+        assert np.median(err) < 0.1 and np.percentile(err, 95) < 0.6, (o, np.median(err), np.percentile(err, 95))
+        # p95 of the box is at its edges, where the grid rounds the exact (edge-normal) direction: measured 30°
+        assert np.median(angle) < 3.0 and np.percentile(angle, 95) < 45.0, (o, np.median(angle), np.percentile(angle, 95))
+        np.testing.assert_allclose(np.linalg.norm(ng[o], axis=1), 1.0, atol=1e-5)
+    np.testing.assert_allclose(contact_g, contact_m, rtol=0.02)
+
+
+def test_grid_contact_query_far_points_are_exact(device):
+    """Outside the grid box the grid query falls back to the exact BVH query (bit-identical results)."""
+    objs = kc.build_objects(device)
+    rng = np.random.default_rng(6)
+    dirs = rng.normal(size=(objs.object_count, 32, 3))
+    contacts = 0.3 * dirs / np.linalg.norm(dirs, axis=2, keepdims=True)  # 30 cm out: beyond both grid boxes
+    cg, ng, _ = _contact_query(objs, contacts, "grid")
+    cm, nm, _ = _contact_query(objs, contacts, "mesh")
+    np.testing.assert_array_equal(cg, cm)
+    np.testing.assert_array_equal(ng, nm)
+
+
+def test_grid_contact_query_deterministic(device):
+    objs = kc.build_objects(device)
+    contacts = _near_surface_points(objs, np.random.default_rng(7), 64)
+    a = _contact_query(objs, contacts, "grid")
+    b = _contact_query(objs, contacts, "grid")
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_contact_query_option_is_checked():
+    objs, hand = kc.build_objects("cpu"), kc.build_hand("cpu")
+    with pytest.raises(KernelInputError, match="contact_query"):
+        GraspEnergy(objs, hand, 1, options=LossOptions(contact_query="bvh"))

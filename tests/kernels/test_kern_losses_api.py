@@ -10,7 +10,11 @@ import warp as wp
 import kernel_cases as kc
 import torch_reference as tr
 from adfg_warp.errors import ConfigError, KernelInputError
-from adfg_warp.losses import TERM_NAMES, GraspEnergy, LossWeights, load_loss_config, term_column
+from adfg_warp.losses import TERM_NAMES, GraspEnergy, LossOptions, LossWeights, load_loss_config, term_column
+
+MESH = LossOptions(contact_query="mesh")
+"""Exact contact query: the torch reference is exact brute force (the grid query is tested against the
+exact one in test_kern_chamfer_wrench.py)."""
 from adfg_warp.torch_ops import TorchGraspEnergy, grid_sdf
 
 
@@ -43,7 +47,7 @@ def test_mixed_batch_equals_one_grasp_at_a_time(device):
 def test_all_terms_vs_torch_reference_several_configs(device):
     objs, hand = kc.build_objects(device), kc.build_hand(device)
     to = tr.TorchObjects.from_model(objs, dtype=torch.float64)
-    e = GraspEnergy(objs, hand, 3)
+    e = GraspEnergy(objs, hand, 3, options=MESH)
     for seed in (17, 18, 19):
         arr = kc.batch_arrays([0, 1, 1], seed=seed)
         m = e.metrics(kc.to_batch(arr, device))
@@ -89,6 +93,9 @@ def test_input_checks(device):
 def test_loss_config_loads_and_rejects_typos():
     w, opts = load_loss_config(overrides=["weights.lambda_f=5"])
     assert w.lambda_f == 5.0 and opts.fc_eps > 0
+    assert opts.contact_query == "grid" and opts == LossOptions()  # the yaml matches the dataclass defaults
+    _, opts = load_loss_config(overrides=["options.contact_query=mesh"])
+    assert opts.contact_query == "mesh"
     with pytest.raises(ConfigError, match="lambda_q"):
         load_loss_config(overrides=["weights.lambda_q=1"])
 
@@ -96,7 +103,7 @@ def test_loss_config_loads_and_rejects_typos():
 def test_torch_energy_matches_reference_gradients():
     objs, hand = kc.build_objects("cpu"), kc.build_hand("cpu")
     arr = kc.batch_arrays([0, 1, 1], seed=21)
-    f = TorchGraspEnergy(GraspEnergy(objs, hand, 3, weights=LossWeights()))
+    f = TorchGraspEnergy(GraspEnergy(objs, hand, 3, weights=LossWeights(), options=MESH))
     names = ("surface_points", "link_X_world", "anchor_func", "anchor_grasp", "contact_points")
     t32 = {k: torch.tensor(arr[k], dtype=torch.float32, requires_grad=True) for k in names}
     energy = f(torch.as_tensor(arr["grasp_object"]), *[t32[k] for k in names], torch.as_tensor(arr["grasp_finger"]))

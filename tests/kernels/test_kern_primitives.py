@@ -120,3 +120,41 @@ def test_bad_hand_arrays_raise():
         HandGeometry.from_arrays(link_count=1, prim_link=[0], prim_type=[7], prim_X_link=[[0, 0, 0, 0, 0, 0, 1]],
                                  prim_size=[[0.01, 0, 0]], prim_pair=np.zeros((0, 2)), surface_link=[0],
                                  anchor_func_offsets=[0, 1], anchor_grasp_count=1, contact_count=1, device="cpu")
+
+
+def test_culled_kernels_equal_unculled(device):
+    """The culled L_SP / flagged L_IP path gives bit-identical partials and depths to the plain kernels, and the
+    culling is actually exercised (some pairs culled by the spheres, some active, some inactive after the scan)."""
+    from adfg_warp.kernels import primitives as pk
+
+    objs, hand = kc.build_objects(device), kc.build_hand(device)
+    arr = kc.batch_arrays([0, 1, 1, 0, 1, 0], seed=31)
+    batch = kc.to_batch(arr, device)
+    e = GraspEnergy(objs, hand, 6)
+    e.evaluate(batch)
+    B, S, C = 6, hand.sp_pair.shape[0], hand.prim_count
+    part, depth = wp.zeros((B, S), dtype=float, device=device), wp.zeros((B, S), dtype=float, device=device)
+    wp.launch(pk.self_penetration_kernel, dim=(B, S),
+              inputs=[hand.prim_link, hand.prim_type, hand.prim_X_link, hand.prim_size, hand.sp_pair,
+                      hand.link_point_offsets, hand.link_point_index, batch.link_X_world, batch.surface_points,
+                      batch.surface_points], outputs=[part, depth], device=device)
+    np.testing.assert_array_equal(e.sp_partial.numpy(), part.numpy())
+    np.testing.assert_array_equal(e.sp_depth.numpy(), depth.numpy())
+    active = e.sp_active.numpy()
+    assert 0 < active.sum() < active.size
+    # sphere test: the link point spheres really bound the points
+    sp, link = arr["surface_points"], np.repeat(np.arange(kc.LINK_COUNT), kc.SURFACE_PER_LINK)
+    centre, radius = e.link_center.numpy(), e.link_radius.numpy()
+    for l in range(kc.LINK_COUNT):
+        dist = np.linalg.norm(sp[:, link == l] - centre[:, l:l + 1], axis=2)
+        assert np.all(dist <= radius[:, l:l + 1])
+    ip_part, ip_depth = wp.zeros((B, C), dtype=float, device=device), wp.zeros((B, C), dtype=float, device=device)
+    wp.launch(pk.hand_part_penetration_kernel, dim=(B, C),
+              inputs=[objs.points, objs.sdf_origin, objs.cell_size, objs.cell_res, objs.cell_offsets,
+                      objs.cell_points, hand.prim_link, hand.prim_type, hand.prim_X_link, hand.prim_size,
+                      batch.grasp_object, batch.link_X_world], outputs=[ip_part, ip_depth], device=device)
+    np.testing.assert_array_equal(e.ip_partial.numpy(), ip_part.numpy())
+    np.testing.assert_array_equal(e.ip_depth.numpy(), ip_depth.numpy())
+    ip_active = e.ip_active.numpy()
+    assert 0 < ip_active.sum() < ip_active.size
+    np.testing.assert_array_equal(ip_active != 0, ip_part.numpy() > 0)
