@@ -73,9 +73,9 @@ class SixAxisConfig:
     ls_iterations: int = 30
     cone: str = "elliptic"
     impratio: float = 10.0
-    njmax: int = 600
+    njmax: int = 1600
     """Constraint rows per world (must not overflow: overflowing worlds would drop contacts)."""
-    nconmax: int = 200
+    nconmax: int = 400
     """Contacts per world."""
     func_force_threshold: float = 0.5
     """SR_func: functional finger force on the functional part must exceed this [N]."""
