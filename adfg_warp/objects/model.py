@@ -90,7 +90,7 @@ class ObjectModel:
         cell_res: int = 16,
         pad_fraction: float = 0.1,
         affordance_point_count: int = 0,
-        sdf_grids: list | None = None,
+        bases: list["ObjectBase | None"] | None = None,
     ) -> "ObjectModel":
         """Build the device model of ``assets`` on ``device``.
 
@@ -105,10 +105,11 @@ class ObjectModel:
             affordance_point_count: when > 0, the functional and grasping sets are sampled separately on their own
                 faces with this many points each (dense sets for the Chamfer terms and d_F / d_G, independent of
                 how small a part is); when 0 they are the labelled subsets of the surface samples.
-            sdf_grids: optional precomputed grids, one entry per asset: ``None`` (build it) or
-                ``(values [res³] float32, origin [3], cell)`` as returned by :meth:`grid_of` — e.g. the grid of
-                the same mesh at another scale, multiplied by the scale ratio (a uniformly scaled mesh has a
-                uniformly scaled SDF), which saves the grid build per (object, scale).
+            bases: optional, one entry per asset: ``None`` (compute everything) or the :class:`ObjectBase` of the
+                asset's unscaled mesh (:meth:`base_of`). A uniformly scaled mesh has uniformly scaled samples,
+                centre of mass and SDF, so the asset (``meta["scale_factor"]`` times its base) reuses them: only its
+                ``wp.Mesh`` is built. Every scale derived from the same base gives the same arrays whatever order
+                the scales are built in.
         """
         if not assets:
             raise AssetError("ObjectModel.build: empty asset list; pass at least one ObjectAsset")
@@ -120,6 +121,9 @@ class ObjectModel:
             raise AssetError(f"ObjectModel.build: cell_res={cell_res}; use ≥ 1")
         wp.init()
         meshes, pts, nrm, lab, coms, exts, origins, cells, tight = [], [], [], [], [], [], [], [], []
+        if bases is not None and len(bases) != len(assets):
+            raise AssetError(f"ObjectModel.build: {len(bases)} bases for {len(assets)} assets; one per asset")
+        func_parts, grasp_parts, grids = [], [], []
         for o, asset in enumerate(assets):
             verts, faces, labels = _check_asset(asset)
             mesh = wp.Mesh(
@@ -128,6 +132,22 @@ class ObjectModel:
                 support_winding_number=True,
             )
             meshes.append(mesh)
+            exts.append(asset.extent)
+            base = bases[o] if bases is not None else None
+            if base is not None:
+                f = base.factor_of(asset, sdf_res=sdf_res, point_count=point_count,
+                                   affordance_point_count=affordance_point_count)
+                pts.append(base.points * f)
+                nrm.append(base.normals)
+                lab.append(base.labels)
+                tight.append(base.watertight)
+                coms.append(base.com * f)
+                origins.append(base.grid_origin * f)
+                cells.append(base.grid_cell * f)
+                grids.append(base.grid_values * np.float32(f))
+                func_parts.append((base.func_points * f, base.func_normals))
+                grasp_parts.append((base.grasp_points * f, base.grasp_normals))
+                continue
             p, n, l = sample_surface(verts, faces, labels, point_count, seed=seed, stream=o)
             pts.append(p)
             nrm.append(n)
@@ -135,17 +155,17 @@ class ObjectModel:
             closed = is_watertight(faces)
             tight.append(closed)
             coms.append(center_of_mass(verts, faces, closed))
-            exts.append(asset.extent)
-            given = sdf_grids[o] if sdf_grids is not None else None
-            if given is not None:
-                origins.append(np.asarray(given[1], dtype=np.float64))
-                cells.append(float(given[2]))
-                continue
             lo, hi = verts.min(axis=0), verts.max(axis=0)
             side = float(np.max(hi - lo))
             total = side * (1.0 + 2.0 * pad_fraction) + 6.0 * side / (sdf_res - 1)
             origins.append((lo + hi) * 0.5 - 0.5 * total)
             cells.append(total / (sdf_res - 1))
+            grids.append(None)
+            if affordance_point_count > 0:
+                func_parts.append(_part_samples(verts, faces, labels, int(PartLabel.FUNCTIONAL), affordance_point_count,
+                                                seed=seed, stream=len(assets) * int(PartLabel.FUNCTIONAL) + o))
+                grasp_parts.append(_part_samples(verts, faces, labels, int(PartLabel.GRASP), affordance_point_count,
+                                                 seed=seed, stream=len(assets) * int(PartLabel.GRASP) + o))
 
         points = np.concatenate(pts).astype(np.float32)
         normals = np.concatenate(nrm).astype(np.float32)
@@ -154,15 +174,13 @@ class ObjectModel:
         point_offsets = _offsets(counts)
         obj_of_point = np.repeat(np.arange(len(assets)), counts)
         if affordance_point_count > 0:
-            sets = {}
-            for label in (PartLabel.FUNCTIONAL, PartLabel.GRASP):
-                part = [_part_samples(*_check_asset(a), int(label), affordance_point_count, seed=seed,
-                                      stream=len(assets) * int(label) + o) for o, a in enumerate(assets)]
-                sets[label] = (np.concatenate([p for p, _ in part]).reshape(-1, 3),
-                               np.concatenate([n for _, n in part]).reshape(-1, 3),
-                               _offsets(np.array([len(p) for p, _ in part])))
-            func_points_np, func_normals_np, func_offsets = sets[PartLabel.FUNCTIONAL]
-            grasp_points_np, _, grasp_offsets = sets[PartLabel.GRASP]
+            def csr(parts):
+                return (np.concatenate([p for p, _ in parts]).reshape(-1, 3),
+                        np.concatenate([n for _, n in parts]).reshape(-1, 3),
+                        _offsets(np.array([len(p) for p, _ in parts])))
+
+            func_points_np, func_normals_np, func_offsets = csr(func_parts)
+            grasp_points_np, _, grasp_offsets = csr(grasp_parts)
         else:
             func_sel = labels_all == int(PartLabel.FUNCTIONAL)
             grasp_sel = labels_all == int(PartLabel.GRASP)
@@ -173,16 +191,10 @@ class ObjectModel:
         origins_np = np.asarray(origins, dtype=np.float32)
         cells_np = np.asarray(cells, dtype=np.float32)
 
-        if sdf_grids is not None and len(sdf_grids) != len(assets):
-            raise AssetError(f"ObjectModel.build: {len(sdf_grids)} sdf_grids for {len(assets)} assets; one per asset")
         values = wp.zeros(len(assets) * sdf_res**3, dtype=float, device=device)
         for o, mesh in enumerate(meshes):
-            if sdf_grids is not None and sdf_grids[o] is not None:
-                grid = np.asarray(sdf_grids[o][0], dtype=np.float32).reshape(-1)
-                if grid.shape[0] != sdf_res**3:
-                    raise AssetError(f"ObjectModel.build: sdf_grids[{o}] has {grid.shape[0]} values, expected "
-                                     f"sdf_res³ = {sdf_res**3}")
-                wp.copy(values, wp.array(grid, dtype=float, device=device), dest_offset=o * sdf_res**3)
+            if grids[o] is not None:
+                wp.copy(values, wp.array(grids[o], dtype=float, device=device), dest_offset=o * sdf_res**3)
                 continue
             total = float(cells_np[o]) * (sdf_res - 1)
             wp.launch(
@@ -241,16 +253,92 @@ class ObjectModel:
         }
         return model
 
-    def grid_of(self, o: int) -> tuple[np.ndarray, np.ndarray, float]:
-        """Host copy ``(values [res³], origin [3], cell)`` of object ``o``'s SDF grid (see ``build(sdf_grids=)``)."""
-        n = self.sdf_res**3
-        values = self.sdf_values.numpy()[o * n:(o + 1) * n].copy()
-        return values, self.host["sdf_origin"][o].astype(np.float64), float(self.host["sdf_cell"][o])
+    @classmethod
+    def base_of(cls, asset: ObjectAsset, device: str, *, point_count: int = 2048, sdf_res: int = 64,
+                affordance_point_count: int = 0, seed: int = 0) -> "ObjectBase":
+        """The :class:`ObjectBase` of an unscaled asset (its samples, centre of mass and SDF grid on the host)."""
+        model = cls.build([asset], device, point_count=point_count, sdf_res=sdf_res, seed=seed,
+                          affordance_point_count=affordance_point_count)
+        n = sdf_res**3
+        h = model.host
+        func_n = model.func_normals.numpy()
+        grasp = model.grasp_points.numpy()
+        return ObjectBase(
+            name=asset.name, extent=asset.extent, sdf_res=sdf_res, point_count=point_count,
+            affordance_point_count=affordance_point_count,
+            points=model.points.numpy(), normals=model.normals.numpy(), labels=model.point_label.numpy(),
+            watertight=model.watertight[0], com=h["com"][0].copy(),
+            grid_values=model.sdf_values.numpy()[:n].copy(), grid_origin=h["sdf_origin"][0].astype(np.float64),
+            grid_cell=float(h["sdf_cell"][0]),
+            func_points=model.func_points.numpy()[:int(h["func_offsets"][1])],
+            func_normals=func_n[:int(h["func_offsets"][1])],
+            grasp_points=grasp[:int(h["grasp_offsets"][1])],
+            grasp_normals=np.zeros((int(h["grasp_offsets"][1]), 3), np.float32),
+            axes=_axes_of(asset),
+        )
 
     def set_sizes(self, name: str) -> np.ndarray:
         """Per-object size of the affordance set ``"func"`` or ``"grasp"``, shape [O] (host)."""
         off = self.host[f"{name}_offsets"]
         return np.diff(off)
+
+
+@dataclass(frozen=True)
+class ObjectBase:
+    """Host data of one object at its stored size, reused for every scale of it (``ObjectModel.build(bases=)``)."""
+
+    name: str
+    extent: float
+    """OBB max extent of the unscaled mesh [m]."""
+    sdf_res: int
+    point_count: int
+    affordance_point_count: int
+    points: np.ndarray
+    """Surface samples [N, 3] [m]; ``normals`` [N, 3], ``labels`` [N] go with them."""
+    normals: np.ndarray
+    labels: np.ndarray
+    watertight: bool
+    com: np.ndarray
+    grid_values: np.ndarray
+    """SDF grid [res³] [m]; node (i, j, k) at ``grid_origin + grid_cell · (i, j, k)``."""
+    grid_origin: np.ndarray
+    grid_cell: float
+    func_points: np.ndarray
+    func_normals: np.ndarray
+    grasp_points: np.ndarray
+    grasp_normals: np.ndarray
+    axes: tuple | None = None
+    """``(gf [3], fa [3], functional centroid [3], grasping centroid [3])`` of a labelled asset (see
+    ``objects.frame.part_axes``), ``None`` when it has no functional or grasping faces."""
+
+    def factor_of(self, asset: ObjectAsset, *, sdf_res: int, point_count: int, affordance_point_count: int) -> float:
+        """The scale factor of ``asset`` relative to this base; raises when the asset is not a scaled copy of it
+        or the build settings differ."""
+        if asset.name != self.name:
+            raise AssetError(f"ObjectModel.build: base {self.name!r} given for asset {asset.name!r}")
+        if (sdf_res, point_count, affordance_point_count) != (self.sdf_res, self.point_count,
+                                                                self.affordance_point_count):
+            raise AssetError(f"ObjectModel.build: base {self.name!r} was built with sdf_res/point_count/"
+                             f"affordance_point_count {self.sdf_res}/{self.point_count}/{self.affordance_point_count}, "
+                             f"not {sdf_res}/{point_count}/{affordance_point_count}")
+        f = float(asset.meta.get("scale_factor", 1.0))
+        if abs(asset.extent - f * self.extent) > 1e-6 * max(asset.extent, 1e-9):
+            raise AssetError(f"ObjectModel.build: asset {asset.name!r} (extent {asset.extent:.6g} m) is not its base "
+                             f"(extent {self.extent:.6g} m) scaled by meta['scale_factor'] = {f:.6g}")
+        return f
+
+
+def _axes_of(asset: ObjectAsset) -> tuple | None:
+    from adfg_warp.objects.frame import face_areas_normals, part_axes
+
+    labels = asset.face_labels
+    if labels is None or not np.any(labels == PartLabel.FUNCTIONAL) or not np.any(labels == PartLabel.GRASP):
+        return None
+    gf, fa = part_axes(asset)
+    areas, _, centroids = face_areas_normals(asset.vertices, asset.faces)
+    centre = [np.average(centroids[labels == lab], axis=0, weights=areas[labels == lab])
+              for lab in (PartLabel.FUNCTIONAL, PartLabel.GRASP)]
+    return gf, fa, centre[0], centre[1]
 
 
 def _offsets(counts: np.ndarray) -> np.ndarray:

@@ -58,21 +58,29 @@ class SynthContext:
 
     @classmethod
     def build(cls, hand: HandModel, spec: HandSpec, assets: list[ObjectAsset], config: dict, device: str, *,
-              sdf_grids: list | None = None):
-        """Build the device data; ``sdf_grids`` (optional, per asset) are precomputed grids, see ObjectModel."""
+              bases: list | None = None):
+        """Build the device data; ``bases`` (optional, per asset) are the assets' ObjectBase (see ObjectModel)."""
         oc = config["objects"]
         objects = ObjectModel.build(assets, device, point_count=int(oc["point_count"]), sdf_res=int(oc["sdf_res"]),
-                                    affordance_point_count=int(oc["affordance_points"]), sdf_grids=sdf_grids)
+                                    affordance_point_count=int(oc["affordance_points"]), bases=bases)
         gf, fa, centre, gcentre, finger = [], [], [], [], []
-        for asset in assets:
-            g, f = part_axes(asset)
+        for o, asset in enumerate(assets):
+            base = bases[o] if bases is not None else None
+            if base is not None and base.axes is not None:
+                factor = float(asset.meta.get("scale_factor", 1.0))
+                g, f, c_func, c_grasp = base.axes
+                c_func, c_grasp = c_func * factor, c_grasp * factor
+            else:
+                g, f = part_axes(asset)
+                areas, _, centroids = face_areas_normals(asset.vertices, asset.faces)
+                func = asset.face_labels == PartLabel.FUNCTIONAL
+                grasp = asset.face_labels == PartLabel.GRASP
+                c_func = np.average(centroids[func], axis=0, weights=areas[func])
+                c_grasp = np.average(centroids[grasp], axis=0, weights=areas[grasp])
             gf.append(g)
             fa.append(f)
-            areas, _, centroids = face_areas_normals(asset.vertices, asset.faces)
-            func = asset.face_labels == PartLabel.FUNCTIONAL
-            centre.append(np.average(centroids[func], axis=0, weights=areas[func]))
-            grasp = asset.face_labels == PartLabel.GRASP
-            gcentre.append(np.average(centroids[grasp], axis=0, weights=areas[grasp]))
+            centre.append(c_func)
+            gcentre.append(c_grasp)
             name = load_category(asset.category).functional_finger
             if name not in hand.functional_fingers:
                 raise ConfigError(f"category {asset.category!r} wants functional finger {name!r}, which hand "

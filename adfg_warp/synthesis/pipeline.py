@@ -21,6 +21,7 @@ from adfg_warp.hands.model import HandModel
 from adfg_warp.hands.spec import HandSpec, load_hand_spec, spec_to_dict
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
 from adfg_warp.objects.categories import CATEGORIES
+from adfg_warp.objects.model import ObjectBase, ObjectModel
 from adfg_warp.objects.scales import scale_sizes
 from adfg_warp.synthesis.optimize import LOSS_TERMS, SynthContext, synthesize_batch
 from adfg_warp.synthesis.plan import ObjectSource, SynthPlan, WorkUnit, file_objects, procedural_objects
@@ -118,49 +119,43 @@ def build_plan(req: SynthRequest) -> SynthPlan:
 
 def synthesize(hand: HandModel, spec: HandSpec, assets: list[ObjectAsset], object_index: np.ndarray,
                grasp_index: np.ndarray, config: dict, device: str, seed: int, *,
-               grids: "GridCache | None" = None) -> dict[str, np.ndarray]:
+               bases: BaseCache | None = None) -> dict[str, np.ndarray]:
     """Pure entry point: grasps for the given (already scaled) assets → per-grasp records (dict of arrays).
 
     ``object_index [B]`` selects each grasp's asset in ``assets``; ``grasp_index [B]`` is its index within its
-    (object, scale) entry (it picks the initialization variant). Same inputs and seed, same records. ``grids``
-    optionally reuses SDF grids of the same meshes at other scales (a speed-up only).
+    (object, scale) entry (it picks the initialization variant). Same inputs and seed, same records. ``bases``
+    optionally reuses the samples and SDF grids of the same meshes at other scales (a speed-up only).
     """
     ctx = SynthContext.build(hand, spec, assets, config, device,
-                             sdf_grids=grids.lookup(assets) if grids is not None else None)
+                             bases=bases.lookup(assets) if bases is not None else None)
     return synthesize_batch(ctx, object_index, grasp_index, seed)
 
 
-class GridCache:
-    """SDF grids per object at its stored size: a uniformly scaled mesh has a uniformly scaled SDF, so one grid per
-    object serves every scale (values, origin and cell multiplied by the asset's ``meta["scale_factor"]``). Every
-    scale is derived from the same base grid, so results do not depend on which scales a process saw first (a
-    resumed run computes exactly what an uninterrupted one does)."""
+class BaseCache:
+    """One :class:`ObjectBase` per object (samples, centre of mass, SDF grid at its stored size). A uniformly scaled
+    mesh has uniformly scaled samples and SDF, so every scale of an object is derived from its base; the results do
+    not depend on which scales a process saw first (a resumed run computes exactly what an uninterrupted one does),
+    and the host-side work per (object, scale) is only its BVH."""
 
-    def __init__(self, sdf_res: int, device: str):
-        self.sdf_res = int(sdf_res)
+    def __init__(self, config: dict, device: str):
+        oc = config["objects"]
+        self.settings = {"point_count": int(oc["point_count"]), "sdf_res": int(oc["sdf_res"]),
+                         "affordance_point_count": int(oc["affordance_points"])}
         self.device = device
-        self._grids: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
+        self._bases: dict[str, ObjectBase] = {}
 
     def add(self, base: ObjectAsset) -> None:
-        """Build the grid of an unscaled asset once."""
-        if base.name not in self._grids:
-            from adfg_warp.objects.model import ObjectModel
-
-            self._grids[base.name] = ObjectModel.build([base], self.device, point_count=1,
-                                                       sdf_res=self.sdf_res).grid_of(0)
+        """Compute the base of an unscaled asset once."""
+        if base.name not in self._bases:
+            self._bases[base.name] = ObjectModel.base_of(base, self.device, **self.settings)
 
     def lookup(self, assets: list[ObjectAsset]) -> list:
-        """Per asset, its grid derived from the base (``None`` for objects never added)."""
-        out = []
-        for a in assets:
-            base = self._grids.get(a.name)
-            f = float(a.meta.get("scale_factor", 1.0))
-            out.append(None if base is None else ((base[0] * f).astype(np.float32), base[1] * f, base[2] * f))
-        return out
+        """Per asset, its object's base (``None`` for objects never added)."""
+        return [self._bases.get(a.name) for a in assets]
 
 
 def _records_for_unit(hand, spec, plan: SynthPlan, unit: WorkUnit, cache: _ObjectCache, config, device,
-                      grids: GridCache):
+                      bases: BaseCache):
     obj, scale, within = plan.entries_of(unit)
     entries = sorted(set(zip(obj.tolist(), scale.tolist())))
     entry_of = {e: i for i, e in enumerate(entries)}
@@ -168,7 +163,7 @@ def _records_for_unit(hand, spec, plan: SynthPlan, unit: WorkUnit, cache: _Objec
     for o, s in entries:
         source = plan.objects[o]
         base = cache.get(source)
-        grids.add(base)
+        bases.add(base)
         assets.append(base.scaled(plan.scale_sizes[o][s]))
     for o in sorted(set(obj.tolist())):
         base = cache.get(plan.objects[o])
@@ -178,7 +173,7 @@ def _records_for_unit(hand, spec, plan: SynthPlan, unit: WorkUnit, cache: _Objec
                         "scale_sizes": np.asarray(plan.scale_sizes[o]), "vertices": base.vertices,
                         "faces": base.faces, "face_labels": base.face_labels})
     local = np.array([entry_of[(o, s)] for o, s in zip(obj.tolist(), scale.tolist())], np.int32)
-    rec = synthesize(hand, spec, assets, local, within, config, device, plan.unit_seed(unit), grids=grids)
+    rec = synthesize(hand, spec, assets, local, within, config, device, plan.unit_seed(unit), bases=bases)
     rec["object_name"] = [plan.objects[o].name for o in obj]
     rec["scale_index"] = scale.astype(np.int16)
     rec["object_scale"] = np.array([plan.scale_sizes[o][s] for o, s in zip(obj, scale)], np.float32)
@@ -217,7 +212,7 @@ def run_synth(req: SynthRequest) -> dict:
     units = plan.units()
     todo = [u for u in units if u.unit_id not in done]
     cache = _ObjectCache()
-    grids = GridCache(req.config["objects"]["sdf_res"], req.device)
+    bases = BaseCache(req.config, req.device)
     counts = {"grasps": 0, "accepted": 0, "stored": 0}
     rejected: dict[str, int] = {}
     t_compute = 0.0
@@ -225,7 +220,7 @@ def run_synth(req: SynthRequest) -> dict:
                desc="synth", unit="grasp", disable=not req.progress)
     for unit in todo:
         t0 = time.perf_counter()
-        rec, objects = _records_for_unit(hand, spec, plan, unit, cache, req.config, req.device, grids)
+        rec, objects = _records_for_unit(hand, spec, plan, unit, cache, req.config, req.device, bases)
         t_compute += time.perf_counter() - t0
         accepted = rec["accepted"].astype(bool)
         counts["grasps"] += len(accepted)
