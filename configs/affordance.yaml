@@ -9,6 +9,7 @@ features:                    # GeometricFeatures (adfg_warp.affordance.features.
   hypothesis_tilt_deg: 30.0
   symmetry_ratio: 1.15
   symmetry_step_deg: 20.0
+  symmetry_fine_deg: 5.0
   emphasis: 8.0              # functional template points are this much likelier in the alignment subsample
   align_points: 512
   icp_iterations: 30
@@ -24,7 +25,7 @@ features:                    # GeometricFeatures (adfg_warp.affordance.features.
   weight_xyz: 1.0
   weight_normal: 0.1
   weight_curvature: 0.0
-  weight_fpfh: 0.0
+  weight_fpfh: 0.3          # FPFH-like normal-angle histograms (ablation 4)
   weight_hks: 0.0
   hks_eigen_count: 32
   hks_times: 6

@@ -6,14 +6,13 @@ OUT=${OUT:-/tmp/gpu_out}
 mkdir -p "$OUT"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv > "$OUT/gpu.csv" 2>&1
 cat "$OUT/gpu.csv"
-timeout 240 python tools/bench_synth.py --device cuda:0 --grasps 16384 --torch-grasps 2048 --torch-steps 3 \
+timeout 190 python tools/bench_synth.py --device cuda:0 --grasps 16384 ${BENCH_ARGS:---torch-grasps 2048 --torch-steps 3} \
     --repeat 3 --json-out "$OUT/bench.json" > "$OUT/bench.txt" 2>&1
 tail -40 "$OUT/bench.txt"
-start=$(date +%s.%N)
-timeout 300 python -m adfg_warp.cli synth --device cuda:0 --category all --objects 7 --scales 15 --grasps 200 \
+SECONDS=0
+timeout 170 python -m adfg_warp.cli synth --device cuda:0 --category all --objects 7 --scales 15 --grasps 200 \
     --out /tmp/big.h5 --overwrite --json --no-progress > "$OUT/synth_100k.json" 2> "$OUT/synth_100k.err"
-end=$(date +%s.%N)
-echo "synth wall incl. start-up: $(echo "$end - $start" | bc) s" | tee -a "$OUT/synth_100k.json"
+echo "synth wall incl. start-up: ${SECONDS} s" | tee -a "$OUT/synth_100k.json"
 tail -2 "$OUT/synth_100k.json"; tail -5 "$OUT/synth_100k.err"
-timeout 60 python -m adfg_warp.cli dataset stats /tmp/big.h5 --json > "$OUT/stats_100k.json" 2>&1
+timeout 30 python -m adfg_warp.cli dataset stats /tmp/big.h5 --json > "$OUT/stats_100k.json" 2>&1
 tail -c 1500 "$OUT/stats_100k.json"
