@@ -12,7 +12,7 @@ import torch
 from scipy.spatial import cKDTree
 
 from adfg_warp.errors import AssetError, ConfigError
-from adfg_warp.objects.asset import PartLabel
+from adfg_warp.objects.asset import ObjectAsset, PartLabel
 from adfg_warp.affordance import geometry as geo
 from adfg_warp.affordance.features import FeatureExtractor, GeometricFeatures, check_cloud
 from adfg_warp.affordance.sampling import check_mesh
@@ -262,3 +262,44 @@ class AffordanceTransfer:
             vertices, faces = check_mesh(vertices, faces, name="instance mesh")
             face_labels = face_labels_from_points(vertices, faces, points, labels)
         return TransferResult(point_labels=labels, points=points, normals=normals, face_labels=face_labels)
+
+
+class CategoryLabeler:
+    """Labels unlabelled assets of one category from a template (default: the category's procedural object of
+    generator seed 0, whose part labels are exact), with the settings of ``configs/affordance.yaml``."""
+
+    def __init__(self, category: str, *, template: ObjectAsset | None = None, config: dict | None = None,
+                 seed: int = 0, device: str = "cpu") -> None:
+        from adfg_warp.affordance.annotate import labels_from_asset
+        from adfg_warp.affordance.features import GeometricConfig, GeometricFeatures
+        from adfg_warp.affordance.sampling import sample_surface
+        from adfg_warp.config import load_stage_config
+
+        if template is None:
+            from adfg_warp.objects.generators import generate
+
+            template = generate(category, 0)
+        self.cfg = config or load_stage_config("affordance")
+        self.seed = seed
+        self.template = template
+        samples = sample_surface(template.vertices, template.faces, int(self.cfg["sample"]["template_point_count"]),
+                                 seed=seed, name=template.name)
+        labels = labels_from_asset(template)[samples.face_index]
+        self.engine = AffordanceTransfer(
+            samples.points, samples.normals, labels,
+            extractor=GeometricFeatures(GeometricConfig.from_dict(self.cfg["features"]), device=device, seed=seed),
+            config=TransferConfig.from_dict(self.cfg["transfer"]), device=device)
+
+    def label(self, asset: ObjectAsset) -> ObjectAsset:
+        """A copy of ``asset`` with per-face labels transferred from the template."""
+        from adfg_warp.affordance.sampling import sample_surface
+
+        samples = sample_surface(asset.vertices, asset.faces, int(self.cfg["sample"]["point_count"]), seed=self.seed,
+                                 name=asset.name)
+        result = self.engine.transfer(samples.points, samples.normals, vertices=asset.vertices, faces=asset.faces)
+        if not np.any(result.face_labels == PartLabel.FUNCTIONAL) or not np.any(result.face_labels == PartLabel.GRASP):
+            raise AssetError(f"{asset.source}: template transfer found no functional or no grasping faces; label it "
+                             "with `adfg-warp affordance annotate ... --from-regions` instead")
+        return ObjectAsset(name=asset.name, category=asset.category, vertices=asset.vertices, faces=asset.faces,
+                           face_labels=result.face_labels, source=asset.source, seed=asset.seed,
+                           meta={**asset.meta, "labels_from_template": self.template.name})

@@ -61,8 +61,10 @@ def parse_categories(text: str | None) -> tuple[str, ...]:
 class _ObjectCache:
     """Loads (generates or reads) each object once per process."""
 
-    def __init__(self):
+    def __init__(self, device: str = "cpu", seed: int = 0):
         self._assets: dict[str, ObjectAsset] = {}
+        self._labelers: dict = {}
+        self.device, self.seed = device, seed
 
     def get(self, source: ObjectSource) -> ObjectAsset:
         if source.name not in self._assets:
@@ -76,11 +78,15 @@ class _ObjectCache:
             else:
                 from adfg_warp.objects.store import load_asset
 
-                asset = load_asset(source.path)
-                if asset.face_labels is None:
-                    from adfg_warp.affordance.transfer import label_asset
+                asset = load_asset(source.path, category=source.category)
+                if asset.face_labels is None or not np.any(asset.face_labels == PartLabel.FUNCTIONAL):
+                    if source.category not in self._labelers:
+                        from adfg_warp.affordance.transfer import CategoryLabeler
+                        from adfg_warp.device import torch_device
 
-                    asset = label_asset(asset)
+                        self._labelers[source.category] = CategoryLabeler(source.category, seed=self.seed,
+                                                                          device=torch_device(self.device))
+                    asset = self._labelers[source.category].label(asset)
             if asset.face_labels is None or not np.any(asset.face_labels == PartLabel.FUNCTIONAL):
                 raise AssetError(f"{source.path or source.name}: no functional-part faces; label it with "
                                  "`adfg-warp affordance transfer` first")
@@ -211,7 +217,7 @@ def run_synth(req: SynthRequest) -> dict:
     done = store.committed_units()
     units = plan.units()
     todo = [u for u in units if u.unit_id not in done]
-    cache = _ObjectCache()
+    cache = _ObjectCache(req.device, req.seed)
     bases = BaseCache(req.config, req.device)
     counts = {"grasps": 0, "accepted": 0, "stored": 0}
     rejected: dict[str, int] = {}
