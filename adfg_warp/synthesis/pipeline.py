@@ -182,9 +182,11 @@ def _records_for_unit(hand, spec, plan: SynthPlan, unit: WorkUnit, cache: _Objec
     rec = synthesize(hand, spec, assets, local, within, config, device, plan.unit_seed(unit), bases=bases)
     rec["object_name"] = [plan.objects[o].name for o in obj]
     rec["scale_index"] = scale.astype(np.int16)
-    rec["object_scale"] = np.array([plan.scale_sizes[o][s] for o, s in zip(obj, scale)], np.float32)
-    rec["scale_factor"] = np.array([plan.scale_sizes[o][s] / cache.get(plan.objects[o]).extent
-                                    for o, s in zip(obj, scale)], np.float32)
+    # Per (object, scale) entry, not per grasp (an asset's extent is a reduction over its vertices).
+    size = np.array([plan.scale_sizes[o][s] for o, s in entries], np.float64)
+    extent = np.array([cache.get(plan.objects[o]).extent for o, _ in entries], np.float64)
+    rec["object_scale"] = size[local].astype(np.float32)
+    rec["scale_factor"] = (size / extent)[local].astype(np.float32)
     rec["unit_id"] = np.full(len(obj), unit.unit_id, np.int32)
     return rec, objects
 
