@@ -6,48 +6,6 @@ import warp as wp
 
 
 @wp.kernel
-def adam_step_kernel(
-    # Model:
-    lr: wp.array(dtype=float),
-    lower: wp.array(dtype=float),
-    upper: wp.array(dtype=float),
-    beta1: float,
-    beta2: float,
-    eps: float,
-    step: int,
-    lr_scale: wp.array(dtype=float),
-    # Data in:
-    grad: wp.array2d(dtype=float),
-    active_in: wp.array(dtype=int),
-    # Data in/out (state of this optimizer, never read by the loss kernels):
-    x: wp.array2d(dtype=float),
-    m: wp.array2d(dtype=float),
-    v: wp.array2d(dtype=float),
-    # Data out:
-    finite_out: wp.array(dtype=int),
-):
-    """One Adam step on ``x [B, D]``; column ``d`` uses learning rate ``lr[d]`` and is clamped to
-    ``[lower[d], upper[d]]`` (use ±inf for free columns). A grasp whose gradient is not finite is left unchanged and
-    flagged in ``finite_out`` (0), so one bad grasp never poisons the batch. Inactive grasps (``active_in = 0``)
-    are frozen. ``step`` counts from 1 (bias correction); ``lr_scale[step - 1]`` is the learning-rate schedule."""
-    b, d = wp.tid()
-    g = grad[b, d]
-    if not wp.isfinite(g):
-        finite_out[b] = 0
-        return
-    if active_in[b] == 0:
-        return
-    m_new = beta1 * m[b, d] + (1.0 - beta1) * g
-    v_new = beta2 * v[b, d] + (1.0 - beta2) * g * g
-    m[b, d] = m_new
-    v[b, d] = v_new
-    m_hat = m_new / (1.0 - wp.pow(beta1, float(step)))
-    v_hat = v_new / (1.0 - wp.pow(beta2, float(step)))
-    x_new = x[b, d] - lr_scale[step - 1] * lr[d] * m_hat / (wp.sqrt(v_hat) + eps)
-    x[b, d] = wp.clamp(x_new, lower[d], upper[d])
-
-
-@wp.kernel
 def adam_step_counted_kernel(
     # Model:
     lr: wp.array(dtype=float),
