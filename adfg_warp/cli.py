@@ -58,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     import warp as wp
 
-    wp.config.quiet = True  # no init banner or per-module load lines between our progress bars and JSON
+    wp.config.log_level = wp.LOG_WARNING  # no init banner or per-module load lines between our progress bars and JSON
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -39,7 +39,7 @@ def main() -> None:
     parser.add_argument("--no-torch", action="store_true", help="skip the torch reference timing")
     args = parser.parse_args()
 
-    wp.config.quiet = True
+    wp.config.log_level = wp.LOG_WARNING
     wp.init()
     from adfg_warp.hands import layout
     from adfg_warp.hands.fk import HandFK

@@ -126,7 +126,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--torch-steps", type=int, default=1)
     ap.add_argument("--no-torch", action="store_true")
     args = ap.parse_args(argv)
-    wp.config.quiet = True
+    wp.config.log_level = wp.LOG_WARNING
     wp.init()
     asset = make_object(args.subdivisions)
     t0 = time.perf_counter()

@@ -389,7 +389,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--json-out", default="")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="synth config override")
     args = ap.parse_args(argv)
-    wp.config.quiet = True
+    wp.config.log_level = wp.LOG_WARNING
     wp.init()
     from adfg_warp.device import resolve_device
 

@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     from adfg_warp.objects.asset import ObjectAsset
     from adfg_warp.validation.six_axis import SixAxisConfig, validate_grasps
 
-    wp.config.quiet = True
+    wp.config.log_level = wp.LOG_WARNING
     device = resolve_device(args.device)
     cfg = SixAxisConfig.from_dict(load_stage_config("validation", None, args.overrides)["six_axis"])
     spec = load_hand_spec("allegro")
