@@ -225,7 +225,6 @@ def chamfer(anchors: torch.Tensor, sets: list[torch.Tensor], grasp_object: torch
 
     ``anchors [B, A, 3]``; object sets padded to a common length and masked, then one ``torch.cdist``.
     """
-    B = anchors.shape[0]
     m_max = max(len(s) for s in sets)
     pad = torch.zeros(len(sets), m_max, 3, dtype=anchors.dtype)
     mask = torch.zeros(len(sets), m_max, dtype=torch.bool)
@@ -281,7 +280,7 @@ def hand_part_penetration(objects: TorchObjects, grasp_object, link_X_world, pri
 
 def sp_mask(prim_link: torch.Tensor, prim_pair: torch.Tensor, surface_link: torch.Tensor) -> torch.Tensor:
     """``[P, C]`` mask: surface point p counts against primitive c (c paired with a primitive of p's link)."""
-    C, P = prim_link.shape[0], surface_link.shape[0]
+    C = prim_link.shape[0]
     allowed = torch.zeros(C, int(max(prim_link.max(), surface_link.max())) + 1, dtype=torch.bool)
     for i, j in prim_pair.tolist():
         if prim_link[i] != prim_link[j]:

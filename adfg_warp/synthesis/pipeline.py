@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from adfg_warp.config import load_stage_config
-from adfg_warp.dataset.store import GraspStore
+from adfg_warp.config import load_stage_config, merge
+from adfg_warp.dataset.store import REJECT_REASONS, GraspStore
 from adfg_warp.errors import AssetError, ConfigError
 from adfg_warp.hands.model import HandModel
 from adfg_warp.hands.spec import HandSpec, load_hand_spec, spec_to_dict
@@ -233,8 +233,6 @@ def run_synth(req: SynthRequest) -> dict:
         accepted = rec["accepted"].astype(bool)
         counts["grasps"] += len(accepted)
         counts["accepted"] += int(accepted.sum())
-        from adfg_warp.dataset.store import REJECT_REASONS
-
         for bit, name in enumerate(REJECT_REASONS):
             rejected[name] = rejected.get(name, 0) + int(np.count_nonzero(rec["reject_mask"] & (1 << bit)))
         if not req.keep_rejected:
@@ -264,8 +262,6 @@ def load_synth_config(user_file=None, overrides=None) -> dict:
 
 def config_for_hand(config: dict, hand: str) -> dict:
     """The config with its ``hand_overrides[hand]`` section merged in (unchanged when there is none)."""
-    from adfg_warp.config import merge
-
     section = (config.get("hand_overrides") or {}).get(hand)
     if not section:
         return config
