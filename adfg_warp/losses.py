@@ -601,11 +601,25 @@ def exact_object_sdf(objects: ObjectModel, grasp_object: wp.array, points: wp.ar
 
 
 def exact_penetration_depth(objects: ObjectModel, grasp_object: wp.array, points: wp.array, *,
-                            max_dist_scale: float = 2.0) -> np.ndarray:
-    """d_IP per grasp: max depth [m] of ``points [B, P]`` inside the object (0 when none is inside), host [B]."""
+                            max_dist_scale: float = 2.0, cull_cells: float | None = 2.0) -> np.ndarray:
+    """d_IP per grasp: max depth [m] of ``points [B, P]`` inside the object (0 when none is inside), host [B].
+
+    ``cull_cells``: points the SDF grid puts more than this many cells outside skip the exact query (the grid's
+    error is below half a cell, tests/kernels); ``None`` queries every point exactly.
+    """
     if points.shape[1] == 0:
         return np.zeros(points.shape[0])
-    _, depth = _exact(objects, grasp_object, points, max_dist_scale)
+    if cull_cells is None:
+        _, depth = _exact(objects, grasp_object, points, max_dist_scale)
+    else:
+        _check_object_index(objects, grasp_object)
+        _check_array("points", points, wp.vec3, (grasp_object.shape[0], points.shape[1]), objects.device)
+        depth = wp.zeros(points.shape, dtype=float, device=objects.device)
+        max_dist = float(max_dist_scale * objects.host["extent"].max() + 1e-3)
+        wp.launch(sdf_kernels.exact_depth_culled_kernel, dim=points.shape,
+                  inputs=[objects.mesh_id, objects.sdf_values, objects.sdf_origin, objects.sdf_cell, objects.sdf_res,
+                          max_dist, float(cull_cells), grasp_object, points],
+                  outputs=[depth], device=objects.device)
     out = wp.zeros(points.shape[0], dtype=float, device=objects.device)
     wp.launch(reduce_kernels.row_max_kernel, dim=points.shape[0], inputs=[depth], outputs=[out], device=objects.device)
     return out.numpy()

@@ -204,3 +204,32 @@ def grid_sdf_gradient(
     gy = grid_sdf_sample(values, base, res, origin, cell, p + ey) - grid_sdf_sample(values, base, res, origin, cell, p - ey)
     gz = grid_sdf_sample(values, base, res, origin, cell, p + ez) - grid_sdf_sample(values, base, res, origin, cell, p - ez)
     return wp.vec3(gx, gy, gz) / (2.0 * step)
+
+
+@wp.kernel
+def exact_depth_culled_kernel(
+    # Model:
+    mesh_id: wp.array(dtype=wp.uint64),
+    sdf_values: wp.array(dtype=float),
+    sdf_origin: wp.array(dtype=wp.vec3),
+    sdf_cell: wp.array(dtype=float),
+    sdf_res: int,
+    max_dist: float,
+    cull_cells: float,
+    # Data in:
+    grasp_object: wp.array(dtype=wp.int32),
+    points: wp.array2d(dtype=wp.vec3),
+    # Data out:
+    depth_out: wp.array2d(dtype=float),
+):
+    """Exact penetration depth ``relu(−sdf)`` [m] of hand points, skipping the BVH query for points the grid places
+    more than ``cull_cells`` cells outside (their depth is 0 for certain when the grid error is below that);
+    dim ``[grasp_count, P]``."""
+    b, p = wp.tid()
+    o = grasp_object[b]
+    x = points[b, p]
+    g = grid_sdf_sample(sdf_values, o * sdf_res * sdf_res * sdf_res, sdf_res, sdf_origin[o], sdf_cell[o], x)
+    depth = float(0.0)
+    if g <= cull_cells * sdf_cell[o]:
+        depth = wp.max(-mesh_sdf_exact(mesh_id[o], x, max_dist), 0.0)
+    depth_out[b, p] = depth
