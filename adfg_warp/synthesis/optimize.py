@@ -132,8 +132,8 @@ def initialize(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndar
 
     When GF and FA are nearly parallel (a drill's trigger is pulled back towards the handle) the roll about GF is
     ill-defined, so ``init.roll_candidates`` rolls about GF are searched too (the FA-aligned roll first) and the one
-    whose first contact is nearest the grasping part wins, then jittered by ``init.jitter_rotation``. All
-    candidates of all grasps are evaluated in one batched FK + grid-SDF launch.
+    whose first contact is nearest the grasping part wins, then jittered by ``init.jitter_rotation``. The
+    candidates of all grasps go through batched FK and a fused max-depth kernel in chunks (``_grid_penetration``).
     """
     ic = ctx.config["init"]
     rng = np.random.default_rng(seed)
