@@ -8,6 +8,7 @@ import torch
 import warp as wp
 
 import kernel_cases as kc
+import reference_kernels
 import torch_reference as tr
 from adfg_warp.losses import GraspEnergy, HandBatch, HandGeometry, LossWeights, primitive_sdf
 
@@ -125,8 +126,6 @@ def test_bad_hand_arrays_raise():
 def test_culled_kernels_equal_unculled(device):
     """The culled L_SP / flagged L_IP path gives bit-identical partials and depths to the plain kernels, and the
     culling is actually exercised (some pairs culled by the spheres, some active, some inactive after the scan)."""
-    from adfg_warp.kernels import primitives as pk
-
     objs, hand = kc.build_objects(device), kc.build_hand(device)
     arr = kc.batch_arrays([0, 1, 1, 0, 1, 0], seed=31)
     batch = kc.to_batch(arr, device)
@@ -134,7 +133,7 @@ def test_culled_kernels_equal_unculled(device):
     e.evaluate(batch)
     B, S, C = 6, hand.sp_pair.shape[0], hand.prim_count
     part, depth = wp.zeros((B, S), dtype=float, device=device), wp.zeros((B, S), dtype=float, device=device)
-    wp.launch(pk.self_penetration_kernel, dim=(B, S),
+    wp.launch(reference_kernels.self_penetration_kernel, dim=(B, S),
               inputs=[hand.prim_link, hand.prim_type, hand.prim_X_link, hand.prim_size, hand.sp_pair,
                       hand.link_point_offsets, hand.link_point_index, batch.link_X_world, batch.surface_points,
                       batch.surface_points], outputs=[part, depth], device=device)
@@ -149,7 +148,7 @@ def test_culled_kernels_equal_unculled(device):
         dist = np.linalg.norm(sp[:, link == l] - centre[:, l:l + 1], axis=2)
         assert np.all(dist <= radius[:, l:l + 1])
     ip_part, ip_depth = wp.zeros((B, C), dtype=float, device=device), wp.zeros((B, C), dtype=float, device=device)
-    wp.launch(pk.hand_part_penetration_kernel, dim=(B, C),
+    wp.launch(reference_kernels.hand_part_penetration_kernel, dim=(B, C),
               inputs=[objs.points, objs.sdf_origin, objs.cell_size, objs.cell_res, objs.cell_offsets,
                       objs.cell_points, hand.prim_link, hand.prim_type, hand.prim_X_link, hand.prim_size,
                       batch.grasp_object, batch.link_X_world], outputs=[ip_part, ip_depth], device=device)
