@@ -19,47 +19,6 @@ from .sdf import grid_sdf_gradient, grid_sdf_sample
 
 
 @wp.kernel
-def contact_normal_kernel(
-    # Model:
-    mesh_id: wp.array(dtype=wp.uint64),
-    max_dist: float,
-    min_dist: float,
-    # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    contacts: wp.array2d(dtype=wp.vec3),
-    # Data out:
-    closest_out: wp.array2d(dtype=wp.vec3),
-    normal_out: wp.array2d(dtype=wp.vec3),
-):
-    """Per contact: nearest surface point and inward unit normal ``c_i``; dim ``[B, K]``. Launch *unrecorded*.
-
-    ``c_i = −s · (x − cp)/‖x − cp‖`` (``s`` = winding-number sign, +1 outside): the exact inward normal at ``cp`` for
-    smooth surfaces and unique even when ``cp`` is on an edge or a vertex; within ``min_dist`` of the surface the
-    inward face normal is used. No nearest face within ``max_dist``: ``cp = x``, ``c = 0``.
-    """
-    b, i = wp.tid()
-    o = grasp_object[b]
-    x = contacts[b, i]
-    mid = mesh_id[o]
-    q = wp.mesh_query_point_sign_winding_number(mid, x, max_dist)
-    n = wp.vec3(0.0, 0.0, 0.0)
-    closest = x
-    if q.result:
-        closest = wp.mesh_eval_position(mid, q.face, q.u, q.v)
-        e = x - closest
-        d = wp.length(e)
-        if d > min_dist:
-            s = float(1.0)
-            if q.sign < 0.0:
-                s = -1.0
-            n = -s * e / d
-        else:
-            n = -wp.mesh_eval_face_normal(mid, q.face)
-    closest_out[b, i] = closest
-    normal_out[b, i] = n
-
-
-@wp.kernel
 def contact_normal_grid_kernel(
     # Model:
     mesh_id: wp.array(dtype=wp.uint64),
@@ -76,12 +35,16 @@ def contact_normal_grid_kernel(
     closest_out: wp.array2d(dtype=wp.vec3),
     normal_out: wp.array2d(dtype=wp.vec3),
 ):
-    """:func:`contact_normal_kernel` with the sign taken from the object's dense SDF grid where the grid is sure.
+    """Per contact, exactly: nearest surface point and inward unit normal ``c_i``; dim ``[B, K]``.
+
+    ``c_i = −s · (x − cp)/‖x − cp‖`` (``s`` = inside/outside sign, +1 outside): the exact inward normal at ``cp`` for
+    smooth surfaces and unique even when ``cp`` is on an edge or a vertex; within ``min_dist`` of the surface the
+    inward face normal is used. No nearest face within ``max_dist``: ``cp = x``, ``c = 0``.
 
     The grid holds exact SDF values at its nodes, so its trilinear sample is within √3 cells of the true SDF;
     where ``|grid SDF| > 2 cells`` its sign is the winding-number sign and the nearest point comes from an unsigned
-    BVH query (no winding-number evaluation); nearer the surface the exact winding-number query is used. Same
-    results as :func:`contact_normal_kernel`, cheaper for contacts away from the surface. Launch *unrecorded*.
+    BVH query (no winding-number evaluation); nearer the surface the winding-number query is used: the same
+    results as a winding-number query everywhere, cheaper for contacts away from the surface. Launch *unrecorded*.
     """
     b, i = wp.tid()
     o = grasp_object[b]
@@ -147,10 +110,10 @@ def contact_query_grid_kernel(
 
     Inside the grid box: ``g = SDF_grid(x)``, ``n = normalize(∇SDF_grid(x))`` (central differences with a step of
     ``fd_cells`` cells), ``cp = x − g·n`` and ``c = −n`` (the inward normal; for ``x`` outside the object ``−n``
-    points from ``x`` to ``cp``, as in :func:`contact_normal_kernel`). Approximate: error measured in
+    points from ``x`` to ``cp``, as in :func:`contact_normal_grid_kernel`). Approximate: error measured in
     docs/kernels.md. Outside the grid box, deeper inside the object than ``max_depth_cells`` cells (near the medial
     axis the grid's closest point is unreliable), or where the grid gradient vanishes (``‖∇‖ < 0.1``, a ridge
-    point), the exact :func:`contact_normal_kernel` query is used. Launch *unrecorded*.
+    point), the exact :func:`contact_normal_grid_kernel` query is used. Launch *unrecorded*.
     """
     b, i = wp.tid()
     o = grasp_object[b]
@@ -206,7 +169,7 @@ def contact_wrench_kernel(
 ):
     """Per contact: torque ``(x_i − com) × c_i`` and unsigned distance ``‖x_i − cp_i‖`` [m]; dim ``[B, K]``.
 
-    ``closest`` and ``normals`` come from :func:`contact_normal_kernel` (constants for the tape), so the gradient
+    ``closest`` and ``normals`` come from :func:`contact_normal_grid_kernel` (constants for the tape), so the gradient
     w.r.t. ``x_i`` is the lever-arm term and the distance gradient ``(x − cp)/‖x − cp‖``.
     """
     b, i = wp.tid()
