@@ -1,8 +1,9 @@
 """Throughput of the six-axis test: ``python tools/bench_validate.py --device cpu --grasps 8``.
 
 Validates ``--grasps`` perturbed copies of a hand-made Allegro grasp of a 5 × 10 × 5 cm box with the default
-``configs/validation.yaml`` (one world per grasp, one simulation), after a 1-grasp warm-up that pays Warp's kernel
-compilation; prints one JSON line with wall time, grasps/s and seconds per grasp.
+``configs/validation.yaml`` (one world per grasp, ``worlds_per_batch[_cuda]`` worlds per simulation), after a
+1-grasp warm-up that pays Warp's kernel compilation; prints one JSON line with wall time, grasps/s, seconds per
+grasp and the seconds of the model build, the settle phase and the six push phases.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     from adfg_warp.device import resolve_device
     from adfg_warp.hands.spec import load_hand_spec
     from adfg_warp.objects.asset import ObjectAsset
+    from adfg_warp.timing import StageTimes
     from adfg_warp.validation.six_axis import SixAxisConfig, validate_grasps
 
     wp.config.log_level = wp.LOG_WARNING
@@ -52,14 +54,17 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     validate_grasps(spec, [asset], q[:1], obj[:1], cfg, device)
     warmup = time.perf_counter() - t0
+    times = StageTimes(device)
     t0 = time.perf_counter()
-    result = validate_grasps(spec, [asset], q, obj, cfg, device)
+    result = validate_grasps(spec, [asset], q, obj, cfg, device, times=times)
     seconds = time.perf_counter() - t0
     steps = cfg.settle_steps + 6 * cfg.phase_steps
     print(json.dumps({"device": device, "grasps": args.grasps, "seconds": round(seconds, 3),
                       "grasps_per_s": round(args.grasps / seconds, 4),
                       "seconds_per_grasp": round(seconds / args.grasps, 4), "steps": steps,
                       "ms_per_step": round(1000 * seconds / steps, 3), "warmup_seconds": round(warmup, 3),
+                      "worlds_per_simulation": cfg.batch_size(device), "cuda_graph": cfg.cuda_graph,
+                      "timings_s": times.rounded(),
                       "success_rate": float(result.success.mean())}))
     return 0
 

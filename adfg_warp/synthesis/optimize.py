@@ -29,6 +29,7 @@ from adfg_warp.objects.model import ObjectModel
 from adfg_warp.rotations import matrix_to_quat
 from adfg_warp.synthesis.align import align_rotation, axis_angle_matrix
 from adfg_warp.synthesis.solver import optimize
+from adfg_warp.timing import StageTimes, stage_of
 
 LOSS_TERMS = TERM_NAMES
 """Order of the ``loss_terms`` columns stored per grasp."""
@@ -219,11 +220,22 @@ def _grid_penetration(ctx: SynthContext, q: np.ndarray, object_index: np.ndarray
     return out
 
 
-def synthesize_batch(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndarray, seed: int) -> dict:
-    """Initialize, optimize, measure and filter one batch; returns per-grasp records (``/grasps`` fields)."""
+def synthesize_batch(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndarray, seed: int, *,
+                     times: StageTimes | None = None) -> dict:
+    """Initialize, optimize, measure and filter one batch; returns per-grasp records (``/grasps`` fields).
+
+    ``times`` (optional) accumulates the seconds of the ``init``, ``optimize`` and ``metrics`` stages."""
+    stage = stage_of(times)
     object_index = np.asarray(object_index, np.int32)
-    q0, finger, option = initialize(ctx, object_index, np.asarray(grasp_index), seed)
-    q, energy, batch, finite, fk = optimize(ctx, q0, object_index, finger)
+    with stage("init"):
+        q0, finger, option = initialize(ctx, object_index, np.asarray(grasp_index), seed)
+    with stage("optimize"):
+        q, energy, batch, finite, fk = optimize(ctx, q0, object_index, finger)
+    with stage("metrics"):
+        return _records(ctx, object_index, q, energy, batch, finite, finger, option)
+
+
+def _records(ctx, object_index, q, energy, batch, finite, finger, option) -> dict:
     energy.evaluate(batch, check=False)
     weighted = energy.energy.numpy().copy()  # before metrics(), which re-evaluates with unit weights
     metrics = energy.metrics(batch)

@@ -25,6 +25,7 @@ from adfg_warp.objects.model import ObjectBase, ObjectModel
 from adfg_warp.objects.scales import scale_sizes
 from adfg_warp.synthesis.optimize import LOSS_TERMS, SynthContext, synthesize_batch
 from adfg_warp.synthesis.plan import ObjectSource, SynthPlan, WorkUnit, file_objects, procedural_objects
+from adfg_warp.timing import StageTimes, stage_of
 
 
 @dataclass
@@ -125,16 +126,18 @@ def build_plan(req: SynthRequest) -> SynthPlan:
 
 def synthesize(hand: HandModel, spec: HandSpec, assets: list[ObjectAsset], object_index: np.ndarray,
                grasp_index: np.ndarray, config: dict, device: str, seed: int, *,
-               bases: BaseCache | None = None) -> dict[str, np.ndarray]:
+               bases: BaseCache | None = None, times: StageTimes | None = None) -> dict[str, np.ndarray]:
     """Pure entry point: grasps for the given (already scaled) assets → per-grasp records (dict of arrays).
 
     ``object_index [B]`` selects each grasp's asset in ``assets``; ``grasp_index [B]`` is its index within its
     (object, scale) entry (it picks the initialization variant). Same inputs and seed, same records. ``bases``
-    optionally reuses the samples and SDF grids of the same meshes at other scales (a speed-up only).
+    optionally reuses the samples and SDF grids of the same meshes at other scales (a speed-up only); ``times``
+    (optional) accumulates the seconds of each stage (``context``, ``init``, ``optimize``, ``metrics``).
     """
-    ctx = SynthContext.build(hand, spec, assets, config, device,
-                             bases=bases.lookup(assets) if bases is not None else None)
-    return synthesize_batch(ctx, object_index, grasp_index, seed)
+    with stage_of(times)("context"):
+        ctx = SynthContext.build(hand, spec, assets, config, device,
+                                 bases=bases.lookup(assets) if bases is not None else None)
+    return synthesize_batch(ctx, object_index, grasp_index, seed, times=times)
 
 
 class BaseCache:
@@ -161,7 +164,24 @@ class BaseCache:
 
 
 def _records_for_unit(hand, spec, plan: SynthPlan, unit: WorkUnit, cache: _ObjectCache, config, device,
-                      bases: BaseCache):
+                      bases: BaseCache, times: StageTimes | None = None):
+    with stage_of(times)("objects"):
+        assets, objects, local, obj, scale, within, entries = _unit_objects(plan, unit, cache, bases)
+    rec = synthesize(hand, spec, assets, local, within, config, device, plan.unit_seed(unit), bases=bases,
+                     times=times)
+    rec["object_name"] = [plan.objects[o].name for o in obj]
+    rec["scale_index"] = scale.astype(np.int16)
+    # Per (object, scale) entry, not per grasp (an asset's extent is a reduction over its vertices).
+    size = np.array([plan.scale_sizes[o][s] for o, s in entries], np.float64)
+    extent = np.array([cache.get(plan.objects[o]).extent for o, _ in entries], np.float64)
+    rec["object_scale"] = size[local].astype(np.float32)
+    rec["scale_factor"] = (size / extent)[local].astype(np.float32)
+    rec["unit_id"] = np.full(len(obj), unit.unit_id, np.int32)
+    return rec, objects
+
+
+def _unit_objects(plan: SynthPlan, unit: WorkUnit, cache: _ObjectCache, bases: BaseCache):
+    """The scaled assets of a unit's (object, scale) entries, its /objects rows and each grasp's entry index."""
     obj, scale, within = plan.entries_of(unit)
     entries = sorted(set(zip(obj.tolist(), scale.tolist())))
     entry_of = {e: i for i, e in enumerate(entries)}
@@ -179,16 +199,7 @@ def _records_for_unit(hand, spec, plan: SynthPlan, unit: WorkUnit, cache: _Objec
                         "scale_sizes": np.asarray(plan.scale_sizes[o]), "vertices": base.vertices,
                         "faces": base.faces, "face_labels": base.face_labels})
     local = np.array([entry_of[(o, s)] for o, s in zip(obj.tolist(), scale.tolist())], np.int32)
-    rec = synthesize(hand, spec, assets, local, within, config, device, plan.unit_seed(unit), bases=bases)
-    rec["object_name"] = [plan.objects[o].name for o in obj]
-    rec["scale_index"] = scale.astype(np.int16)
-    # Per (object, scale) entry, not per grasp (an asset's extent is a reduction over its vertices).
-    size = np.array([plan.scale_sizes[o][s] for o, s in entries], np.float64)
-    extent = np.array([cache.get(plan.objects[o]).extent for o, _ in entries], np.float64)
-    rec["object_scale"] = size[local].astype(np.float32)
-    rec["scale_factor"] = (size / extent)[local].astype(np.float32)
-    rec["unit_id"] = np.full(len(obj), unit.unit_id, np.int32)
-    return rec, objects
+    return assets, objects, local, obj, scale, within, entries
 
 
 def run_synth(req: SynthRequest) -> dict:
@@ -224,12 +235,12 @@ def run_synth(req: SynthRequest) -> dict:
     counts = {"grasps": 0, "accepted": 0, "stored": 0}
     rejected: dict[str, int] = {}
     t_compute = 0.0
+    times = StageTimes(req.device)
     bar = tqdm(total=plan.grasp_count, initial=plan.grasp_count - sum(u.grasp_stop - u.grasp_start for u in todo),
                desc="synth", unit="grasp", disable=not req.progress)
     for unit in todo:
         t0 = time.perf_counter()
-        rec, objects = _records_for_unit(hand, spec, plan, unit, cache, req.config, req.device, bases)
-        t_compute += time.perf_counter() - t0
+        rec, objects = _records_for_unit(hand, spec, plan, unit, cache, req.config, req.device, bases, times)
         accepted = rec["accepted"].astype(bool)
         counts["grasps"] += len(accepted)
         counts["accepted"] += int(accepted.sum())
@@ -239,7 +250,9 @@ def run_synth(req: SynthRequest) -> dict:
             rec = {k: (np.asarray(v)[accepted] if k != "object_name" else [n for n, a in zip(v, accepted) if a])
                    for k, v in rec.items()}
         counts["stored"] += len(rec["object_name"])
-        store.commit_unit(unit.unit_id, rec, objects)
+        with times.stage("write"):
+            store.commit_unit(unit.unit_id, rec, objects)
+        t_compute += time.perf_counter() - t0
         bar.update(unit.grasp_stop - unit.grasp_start)
     bar.close()
     store.mark_complete()
@@ -250,7 +263,7 @@ def run_synth(req: SynthRequest) -> dict:
         "grasps_run": counts["grasps"], "accepted": counts["accepted"], "stored": counts["stored"],
         "dataset_grasps": store.grasp_count(), "rejected_by": rejected,
         "pass_rate": counts["accepted"] / counts["grasps"] if counts["grasps"] else None,
-        "wall_s": round(wall, 3), "compute_s": round(t_compute, 3),
+        "wall_s": round(wall, 3), "compute_s": round(t_compute, 3), "timings_s": times.rounded(),
         "grasps_per_s": round(counts["grasps"] / t_compute, 2) if t_compute > 0 else None,
     }
 

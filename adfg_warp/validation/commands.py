@@ -52,6 +52,7 @@ def _validate(args: argparse.Namespace) -> dict:
 
     from adfg_warp.config import load_stage_config
     from adfg_warp.device import resolve_device
+    from adfg_warp.timing import StageTimes
     from adfg_warp.validation.record import UsdRecorder
     from adfg_warp.validation.six_axis import SixAxisConfig, validate_grasps
 
@@ -61,6 +62,7 @@ def _validate(args: argparse.Namespace) -> dict:
     spec, assets, q, obj, finger, rows, store = load_validation_inputs(args.file, limit=args.limit,
                                                                        all_grasps=args.all)
     t0 = time.perf_counter()
+    times = StageTimes(device)
     recorder = None
     if args.record:
         recorder = UsdRecorder(args.record, fps=int(cfg_all.get("record", {}).get("fps", 60)), dt=cfg.dt)
@@ -72,7 +74,7 @@ def _validate(args: argparse.Namespace) -> dict:
             last[0] = done
 
         result = validate_grasps(spec, assets, q, obj, cfg, device, grasp_finger=finger, recorder=recorder,
-                                 progress=progress)
+                                 progress=progress, times=times)
     if recorder is not None:
         recorder.close()
     seconds = time.perf_counter() - t0
@@ -87,6 +89,7 @@ def _validate(args: argparse.Namespace) -> dict:
                "sr": float(result.success.mean()) if n else None,
                "sr_func": float(result.func_success.mean()) if n else None,
                "seconds": round(seconds, 3), "grasps_per_s": round(n / seconds, 4) if n and seconds > 0 else None,
+               "timings_s": times.rounded(), "objects": len(assets),
                "device": device, "record": args.record, "recorded_frames": recorder.frames if recorder else 0}
     if not args.json:
         print(f"{args.file}: validated {n} grasps on {device} in {seconds:.1f} s; SR {summary['sr']}, "

@@ -84,7 +84,11 @@ class SixAxisConfig:
     func_sample_every: int = 5
     """Sample contact forces every N steps of the second half of the settle phase."""
     worlds_per_batch: int = 64
-    """Maximum worlds in one simulation (memory bound; results do not depend on it)."""
+    """Maximum worlds in one simulation on the CPU (results do not depend on it)."""
+    worlds_per_batch_cuda: int = 2048
+    """The same on a CUDA device (memory bound: ~nconmax·W contacts and njmax·W constraint rows)."""
+    cuda_graph: bool = True
+    """On CUDA, replay each simulation step (collide + solve) as a captured CUDA graph."""
 
     @classmethod
     def from_dict(cls, data: dict[str, Any] | None) -> "SixAxisConfig":
@@ -97,6 +101,11 @@ class SixAxisConfig:
         out = {}
         for key, value in data.items():
             default = getattr(cls, key)
+            if isinstance(default, bool):
+                if not isinstance(value, bool):
+                    raise ConfigError(f"validation config six_axis.{key}: expected true or false, got {value!r}")
+                out[key] = value
+                continue
             try:
                 out[key] = type(default)(value)
             except (TypeError, ValueError):
@@ -108,7 +117,8 @@ class SixAxisConfig:
 
     def check(self) -> None:
         positive = ("dt", "settle_time", "phase_time", "max_displacement", "max_rotation_deg", "object_mass",
-                    "link_density", "worlds_per_batch", "njmax", "nconmax", "func_sample_every")
+                    "link_density", "worlds_per_batch", "worlds_per_batch_cuda", "njmax", "nconmax",
+                    "func_sample_every")
         for key in positive:
             if not getattr(self, key) > 0:
                 raise ConfigError(f"validation config six_axis.{key} = {getattr(self, key)!r}: must be > 0")
@@ -127,6 +137,12 @@ class SixAxisConfig:
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+    def batch_size(self, device: str) -> int:
+        """Worlds per simulation on ``device``."""
+        import warp as wp
+
+        return self.worlds_per_batch_cuda if wp.get_device(device).is_cuda else self.worlds_per_batch
 
 
 @dataclass
@@ -233,7 +249,8 @@ def _functional_links(spec, hand: HandArrays) -> list[list[int]]:
 
 def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarray, grasp_object: np.ndarray,
                     config: SixAxisConfig | dict | None = None, device: str = "cpu", *,
-                    grasp_finger: np.ndarray | None = None, recorder=None, progress=None) -> SixAxisResult:
+                    grasp_finger: np.ndarray | None = None, recorder=None, progress=None,
+                    times=None) -> SixAxisResult:
     """Run the six-axis test on a batch of grasps; a pure function of its inputs.
 
     Args:
@@ -248,6 +265,8 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
         recorder: Optional callable ``recorder(model, state, time)`` called every ``recorder.every`` steps of the
             first simulation batch (e.g. :class:`adfg_warp.validation.record.UsdRecorder`).
         progress: Optional callable ``progress(done_grasps)``.
+        times: Optional :class:`~adfg_warp.timing.StageTimes`; accumulates ``build`` (Newton model, solver and
+            collision pipeline), ``settle`` and ``push`` (the six force phases) seconds.
 
     Returns:
         :class:`SixAxisResult`.
@@ -288,10 +307,11 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
         labeler = _FaceLabeler(assets[o], cfg.func_contact_radius)
         object_stage = write_object_usd(assets[o], mass=cfg.object_mass)
         com_local = object_mass_properties(assets[o].vertices, assets[o].faces, cfg.object_mass).com
-        for start in range(0, len(rows), cfg.worlds_per_batch):
-            chunk = rows[start:start + cfg.worlds_per_batch]
+        per_batch = cfg.batch_size(device)
+        for start in range(0, len(rows), per_batch):
+            chunk = rows[start:start + per_batch]
             out = _simulate(hand, hand_stage, object_stage, com_local, labeler, func_links, q[chunk], finger[chunk],
-                            cfg, device, recorder if first else None)
+                            cfg, device, recorder if first else None, times)
             first = False
             for key, value in out.items():
                 getattr(result, key)[chunk] = value
@@ -304,124 +324,32 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
 
 def _simulate(hand: HandArrays, hand_stage, object_stage, com_local: np.ndarray, labeler: _FaceLabeler,
               func_links: list[list[int]], q: np.ndarray, finger: np.ndarray, cfg: SixAxisConfig, device: str,
-              recorder) -> dict[str, np.ndarray]:
+              recorder, times=None) -> dict[str, np.ndarray]:
     """Simulate ``W = len(q)`` worlds of one object; return the per-grasp result arrays."""
-    import warp as wp
-    import newton
+    from adfg_warp.timing import stage_of
 
+    stage = stage_of(times)
+    with stage("build"):
+        sim = _Simulation(hand, hand_stage, object_stage, com_local, labeler, func_links, q, cfg, device, recorder)
+    with stage("settle"):
+        com_start, _ = sim.object_pose()
+        func = sim.advance(cfg.settle_steps, None, sample_func=True)
+        com0, quat0 = sim.object_pose()
     W = len(q)
-    template = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
-    newton.solvers.SolverMuJoCo.register_custom_attributes(template)
-    template.default_shape_cfg.mu = cfg.friction
-    template.default_shape_cfg.gap = cfg.contact_gap
-    index = add_hand_usd(template, hand_stage, hand)
-    obj_body, obj_shapes = add_object_usd(template, object_stage)
-    mode = int(newton.JointTargetMode.POSITION)
-    for d in range(hand.dof_count):
-        k = int(index.dof_qd[d])
-        template.joint_target_ke[k] = cfg.joint_ke
-        template.joint_target_kd[k] = cfg.joint_kd
-        template.joint_target_mode[k] = mode
-        template.joint_effort_limit[k] = cfg.joint_effort_limit
-        template.joint_armature[k] = cfg.armature
-    obj_joint = next(j for j in range(template.joint_count) if template.joint_child[j] == obj_body)
-    obj_coord = template.joint_q_start[obj_joint]
-    coords, bodies, shapes = template.joint_coord_count, template.body_count, template.shape_count
-    builder = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
-    builder.replicate(template, W)
-    model = builder.finalize(device)
-
-    # Per-world initial state and targets.
-    joint_q = model.joint_q.numpy().reshape(W, coords)
-    target = model.joint_target_q.numpy().reshape(W, coords) if hasattr(model, "joint_target_q") else None
-    dof_q = q[:, 9:].astype(np.float64)
-    closed = np.clip(dof_q + cfg.flex_extra * hand.flexion_dof[None, :], hand.joint_lower, hand.joint_upper)
-    for w in range(W):
-        joint_q[w, index.dof_coord] = dof_q[w]
-        p, quat = object_pose_in_wrist(q[w])
-        joint_q[w, obj_coord:obj_coord + 3] = p
-        joint_q[w, obj_coord + 3:obj_coord + 7] = quat
-    model.joint_q.assign(joint_q.reshape(-1).astype(np.float32))
-    control = model.control()
-    ctrl_target = control.joint_target_q.numpy().reshape(W, coords)
-    ctrl_target[:, :] = joint_q
-    for w in range(W):
-        ctrl_target[w, index.dof_coord] = closed[w]
-    control.joint_target_q.assign(ctrl_target.reshape(-1).astype(np.float32))
-    if target is not None:
-        model.joint_target_q.assign(ctrl_target.reshape(-1).astype(np.float32))
-
-    state_0, state_1 = model.state(), model.state()
-    newton.eval_fk(model, model.joint_q, model.joint_qd, state_0)
-    solver = newton.solvers.SolverMuJoCo(
-        model, use_mujoco_contacts=False, solver="newton", integrator="implicitfast", cone=cfg.cone,
-        impratio=cfg.impratio, iterations=cfg.solver_iterations, ls_iterations=cfg.ls_iterations,
-        njmax=cfg.njmax, nconmax=cfg.nconmax)
-    # Room for every contact the solver can take (nconmax per world): the default buffer overflows on mesh
-    # objects held by a whole hand, and dropped contacts would change the result.
-    pipeline = newton.CollisionPipeline(model, deterministic=True, rigid_contact_max=cfg.nconmax * W)
-    contacts = pipeline.contacts()
-    observables = solver.observables(contacts=contacts, kinds={solver.ObservableKind.CONTACT_F})
-
-    obj_rows = obj_body + bodies * np.arange(W)
-    body_f = np.zeros((model.body_count, 6), dtype=np.float32)
-    # Functional finger shapes per world (local shape indices of the template).
-    finger_shapes = []
-    for fl in func_links:
-        local = sorted(s for l in fl for s in index.body_shapes.get(int(index.link_body[l]), []))
-        finger_shapes.append(np.array(local, dtype=np.int64))
-    obj_shape_set = set(obj_shapes)
-    sim_time = 0.0
-    step_count = 0
-
-    def object_pose() -> tuple[np.ndarray, np.ndarray]:
-        bq = state_0.body_q.numpy()[obj_rows].astype(np.float64)
-        R = np.stack([quat_to_matrix(r[3:]) for r in bq])
-        com = bq[:, :3] + np.einsum("wij,j->wi", R, com_local)
-        return com, bq[:, 3:]
-
-    def advance(n: int, force: np.ndarray | None, sample_func: bool = False) -> np.ndarray:
-        nonlocal state_0, state_1, sim_time, step_count
-        func_sum = np.zeros((W, max(1, len(func_links))), dtype=np.float64)
-        samples = 0
-        body_f[:] = 0.0
-        if force is not None:
-            body_f[obj_rows, :3] = force
-        body_f_wp = wp.array(body_f, dtype=wp.spatial_vector, device=device)
-        for i in range(n):
-            state_0.clear_forces()
-            if force is not None:
-                wp.copy(state_0.body_f, body_f_wp)
-            pipeline.collide(state_0, contacts)
-            sample = sample_func and (i >= n // 2) and (i % cfg.func_sample_every == 0)
-            solver.step(state_0, state_1, control, contacts, cfg.dt, observables=observables if sample else None)
-            state_0, state_1 = state_1, state_0
-            sim_time += cfg.dt
-            step_count += 1
-            if sample:
-                func_sum += _functional_force(contacts, observables, model, shapes, obj_shape_set, finger_shapes,
-                                              labeler, W)
-                samples += 1
-            if recorder is not None and step_count % recorder.every == 0:
-                recorder(model, state_0, sim_time)
-        return func_sum / max(samples, 1)
-
-    com_start, _ = object_pose()
-    func = advance(cfg.settle_steps, None, sample_func=True)
-    com0, quat0 = object_pose()
     settle_disp = np.linalg.norm(com0 - com_start, axis=1)
     R0 = np.stack([quat_to_matrix(r) for r in quat0])
     disp = np.zeros((W, 6))
     rot = np.zeros((W, 6))
-    for k, axis in enumerate(AXES):
-        if cfg.force_frame == "object":
-            force = cfg.force * np.einsum("wij,j->wi", R0, axis)
-        else:
-            force = np.tile(cfg.force * axis, (W, 1))
-        advance(cfg.phase_steps, force.astype(np.float32))
-        com, quat = object_pose()
-        disp[:, k] = np.linalg.norm(com - com0, axis=1)
-        rot[:, k] = _quat_angle(quat0, quat)
+    with stage("push"):
+        for k, axis in enumerate(AXES):
+            if cfg.force_frame == "object":
+                force = cfg.force * np.einsum("wij,j->wi", R0, axis)
+            else:
+                force = np.tile(cfg.force * axis, (W, 1))
+            sim.advance(cfg.phase_steps, force.astype(np.float32))
+            com, quat = sim.object_pose()
+            disp[:, k] = np.linalg.norm(com - com0, axis=1)
+            rot[:, k] = _quat_angle(quat0, quat)
     finite = np.isfinite(disp).all(axis=1) & np.isfinite(rot).all(axis=1)
     disp = np.where(np.isfinite(disp), disp, np.inf)
     rot = np.where(np.isfinite(rot), rot, np.inf)
@@ -440,7 +368,148 @@ def _simulate(hand: HandArrays, hand_stage, object_stage, com_local: np.ndarray,
             "settle_displacement": settle_disp.astype(np.float32)}
 
 
-def _functional_force(contacts, observables, model, shapes_per_world: int, obj_shapes: set, finger_shapes,
+class _Simulation:
+    """One Newton model of ``W`` worlds (hand + one object each) with its solver, contacts and step programs.
+
+    A step is: clear forces, apply the phase's object force, collide, solve, copy the new state into ``state_0``
+    (``State.assign`` rather than swapping references, so one captured step can be replayed any number of times).
+    On CUDA with ``cuda_graph`` the plain step is captured once and replayed; steps that sample contact forces and
+    steps seen by a recorder run eagerly. Eager and replayed steps launch the same kernels on the same buffers.
+    """
+
+    def __init__(self, hand, hand_stage, object_stage, com_local, labeler, func_links, q, cfg, device, recorder):
+        import warp as wp
+        import newton
+
+        W = len(q)
+        self.W, self.cfg, self.device, self.recorder = W, cfg, device, recorder
+        self.labeler, self.func_links, self.com_local = labeler, func_links, com_local
+        template = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
+        newton.solvers.SolverMuJoCo.register_custom_attributes(template)
+        template.default_shape_cfg.mu = cfg.friction
+        template.default_shape_cfg.gap = cfg.contact_gap
+        index = add_hand_usd(template, hand_stage, hand)
+        obj_body, obj_shapes = add_object_usd(template, object_stage)
+        mode = int(newton.JointTargetMode.POSITION)
+        for d in range(hand.dof_count):
+            k = int(index.dof_qd[d])
+            template.joint_target_ke[k] = cfg.joint_ke
+            template.joint_target_kd[k] = cfg.joint_kd
+            template.joint_target_mode[k] = mode
+            template.joint_effort_limit[k] = cfg.joint_effort_limit
+            template.joint_armature[k] = cfg.armature
+        obj_joint = next(j for j in range(template.joint_count) if template.joint_child[j] == obj_body)
+        obj_coord = template.joint_q_start[obj_joint]
+        coords, bodies, self.shapes = template.joint_coord_count, template.body_count, template.shape_count
+        builder = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
+        builder.replicate(template, W)
+        self.model = model = builder.finalize(device)
+
+        # Per-world initial state and targets.
+        joint_q = model.joint_q.numpy().reshape(W, coords)
+        target = model.joint_target_q.numpy().reshape(W, coords) if hasattr(model, "joint_target_q") else None
+        dof_q = q[:, 9:].astype(np.float64)
+        closed = np.clip(dof_q + cfg.flex_extra * hand.flexion_dof[None, :], hand.joint_lower, hand.joint_upper)
+        for w in range(W):
+            joint_q[w, index.dof_coord] = dof_q[w]
+            p, quat = object_pose_in_wrist(q[w])
+            joint_q[w, obj_coord:obj_coord + 3] = p
+            joint_q[w, obj_coord + 3:obj_coord + 7] = quat
+        model.joint_q.assign(joint_q.reshape(-1).astype(np.float32))
+        self.control = model.control()
+        ctrl_target = self.control.joint_target_q.numpy().reshape(W, coords)
+        ctrl_target[:, :] = joint_q
+        for w in range(W):
+            ctrl_target[w, index.dof_coord] = closed[w]
+        self.control.joint_target_q.assign(ctrl_target.reshape(-1).astype(np.float32))
+        if target is not None:
+            model.joint_target_q.assign(ctrl_target.reshape(-1).astype(np.float32))
+
+        self.state_0, self.state_1 = model.state(), model.state()
+        newton.eval_fk(model, model.joint_q, model.joint_qd, self.state_0)
+        self.solver = solver = newton.solvers.SolverMuJoCo(
+            model, use_mujoco_contacts=False, solver="newton", integrator="implicitfast", cone=cfg.cone,
+            impratio=cfg.impratio, iterations=cfg.solver_iterations, ls_iterations=cfg.ls_iterations,
+            njmax=cfg.njmax, nconmax=cfg.nconmax)
+        # Room for every contact the solver can take (nconmax per world): the default buffer overflows on mesh
+        # objects held by a whole hand, and dropped contacts would change the result.
+        self.pipeline = newton.CollisionPipeline(model, deterministic=True, rigid_contact_max=cfg.nconmax * W)
+        self.contacts = self.pipeline.contacts()
+        self.observables = solver.observables(contacts=self.contacts, kinds={solver.ObservableKind.CONTACT_F})
+
+        self.obj_rows = obj_body + bodies * np.arange(W)
+        self.body_f = wp.zeros(model.body_count, dtype=wp.spatial_vector, device=device)
+        # Functional finger shapes per world (local shape indices of the template).
+        self.finger_shapes = []
+        for fl in func_links:
+            local = sorted(s for l in fl for s in index.body_shapes.get(int(index.link_body[l]), []))
+            self.finger_shapes.append(np.array(local, dtype=np.int64))
+        self.obj_shape_set = set(obj_shapes)
+        self.sim_time = 0.0
+        self.step_count = 0
+        self.use_graph = wp.get_device(device).is_cuda and cfg.cuda_graph and recorder is None
+        self.graph = None
+
+    def _step(self, sample: bool) -> None:
+        """One step; no allocation and no host sync (so it can be captured)."""
+        import warp as wp
+
+        s0, s1 = self.state_0, self.state_1
+        s0.clear_forces()
+        wp.copy(s0.body_f, self.body_f)
+        self.pipeline.collide(s0, self.contacts)
+        self.solver.step(s0, s1, self.control, self.contacts, self.cfg.dt,
+                         observables=self.observables if sample else None)
+        s0.assign(s1)
+
+    def _plain_step(self) -> None:
+        import warp as wp
+
+        if not self.use_graph:
+            self._step(False)
+            return
+        if self.graph is None:
+            self._step(False)  # loads every module the step launches before capturing
+            with wp.ScopedCapture(device=self.device, force_module_load=False) as capture:
+                self._step(False)
+            self.graph = capture.graph
+            return
+        wp.capture_launch(self.graph)
+
+    def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        bq = self.state_0.body_q.numpy()[self.obj_rows].astype(np.float64)
+        R = np.stack([quat_to_matrix(r[3:]) for r in bq])
+        com = bq[:, :3] + np.einsum("wij,j->wi", R, self.com_local)
+        return com, bq[:, 3:]
+
+    def advance(self, n: int, force: np.ndarray | None, sample_func: bool = False) -> np.ndarray:
+        """``n`` steps with ``force [W, 3]`` [N] on the objects' centres of mass (``None``: no force); returns the
+        mean functional-finger force [W, F] over the sampled steps (zeros unless ``sample_func``)."""
+        cfg, W = self.cfg, self.W
+        func_sum = np.zeros((W, max(1, len(self.func_links))), dtype=np.float64)
+        samples = 0
+        body_f = np.zeros((self.model.body_count, 6), dtype=np.float32)
+        if force is not None:
+            body_f[self.obj_rows, :3] = force
+        self.body_f.assign(body_f)
+        for i in range(n):
+            sample = sample_func and (i >= n // 2) and (i % cfg.func_sample_every == 0)
+            if sample:
+                self._step(True)
+            else:
+                self._plain_step()
+            self.sim_time += cfg.dt
+            self.step_count += 1
+            if sample:
+                func_sum += _functional_force(self.contacts, self.observables, self.shapes, self.obj_shape_set,
+                                              self.finger_shapes, self.labeler, W)
+                samples += 1
+            if self.recorder is not None and self.step_count % self.recorder.every == 0:
+                self.recorder(self.model, self.state_0, self.sim_time)
+        return func_sum / max(samples, 1)
+
+
+def _functional_force(contacts, observables, shapes_per_world: int, obj_shapes: set, finger_shapes,
                       labeler: _FaceLabeler, W: int) -> np.ndarray:
     """Per world and functional finger, the summed contact force magnitude [N] between the finger's shapes and the
     object at contact points on the object's functional part. Returns [W, F]."""
@@ -453,11 +522,12 @@ def _functional_force(contacts, observables, model, shapes_per_world: int, obj_s
             contacts.rigid_contact_shape0.shape[0])
     if n == 0:
         return out
-    s0 = contacts.rigid_contact_shape0.numpy()[:n]
-    s1 = contacts.rigid_contact_shape1.numpy()[:n]
-    p0 = contacts.rigid_contact_point0.numpy()[:n]
-    p1 = contacts.rigid_contact_point1.numpy()[:n]
-    fvec = observables.contact_f.numpy()[:n, :3]
+    # Copy only the filled rows to the host (the buffers hold nconmax rows per world).
+    s0 = contacts.rigid_contact_shape0[:n].numpy()
+    s1 = contacts.rigid_contact_shape1[:n].numpy()
+    p0 = contacts.rigid_contact_point0[:n].numpy()
+    p1 = contacts.rigid_contact_point1[:n].numpy()
+    fvec = observables.contact_f[:n].numpy()[:, :3]
     valid = (s0 >= 0) & (s1 >= 0)
     world = np.where(valid, s0 // shapes_per_world, -1)
     l0, l1 = s0 % shapes_per_world, s1 % shapes_per_world
