@@ -161,28 +161,35 @@ def grid_penetration_kernel(
 
 
 @wp.kernel
-def link_points_max_depth_kernel(
+def rigid_candidates_max_depth_kernel(
     # Model:
     sdf_values: wp.array(dtype=float),
     sdf_origin: wp.array(dtype=wp.vec3),
     sdf_cell: wp.array(dtype=float),
     sdf_res: int,
-    point_link: wp.array(dtype=int),
-    point_local: wp.array(dtype=wp.vec3),
+    points_local: wp.array(dtype=wp.vec3),
+    distances: wp.array(dtype=float),
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    link_q: wp.array2d(dtype=wp.transform),
+    cand_object: wp.array(dtype=wp.int32),
+    cand_rot: wp.array(dtype=wp.mat33),
+    cand_origin: wp.array(dtype=wp.vec3),
+    cand_dir: wp.array(dtype=wp.vec3),
     # Data out:
-    depth_out: wp.array(dtype=float),
+    depth_out: wp.array2d(dtype=float),
 ):
-    """Max grid-SDF penetration depth [m] per grasp of link-attached points placed by ``link_q`` (no point buffer;
-    not differentiable: for searches). ``depth_out [B]`` must be zeroed; dim ``[B, P]``."""
-    b, i = wp.tid()
-    o = grasp_object[b]
-    p = wp.transform_point(link_q[b, point_link[i]], point_local[i])
-    d = grid_sdf_sample(sdf_values, o * sdf_res * sdf_res * sdf_res, sdf_res, sdf_origin[o], sdf_cell[o], p)
-    if d < 0.0:
-        wp.atomic_max(depth_out, b, -d)
+    """Max grid-SDF penetration depth [m] of a rigid point set along candidate rays (not differentiable: searches).
+
+    Candidate ``c`` places ``points_local [P]`` by ``x = cand_rot[c] · p + cand_origin[c] + distances[s] ·
+    cand_dir[c]`` for every ``s`` of ``distances [S]``; ``depth_out [C, S]`` (zeroed by the caller) receives the max
+    of ``−SDF`` over the points that are inside. Dim ``[C, P]``; each thread walks the ``S`` distances."""
+    c, i = wp.tid()
+    o = cand_object[c]
+    base = o * sdf_res * sdf_res * sdf_res
+    x0 = cand_rot[c] * points_local[i] + cand_origin[c]
+    for s in range(distances.shape[0]):
+        d = grid_sdf_sample(sdf_values, base, sdf_res, sdf_origin[o], sdf_cell[o], x0 + distances[s] * cand_dir[c])
+        if d < 0.0:
+            wp.atomic_max(depth_out, c, s, -d)
 
 
 @wp.func

@@ -93,8 +93,7 @@ def _sphere_asset(level: int, size: float):
 
 
 def initialize_chunked(ctx, obj, grasp_index, seed, chunk):
-    """``initialize`` in chunks of ``chunk`` grasps (seed + chunk number): its approach search allocates
-    ~B × roll_candidates × retreat_steps hand-surface point sets at once, which does not fit for large B."""
+    """``initialize`` in chunks of ``chunk`` grasps (seed + chunk number), as ``run_synth`` does per work unit."""
     from adfg_warp.synthesis.optimize import initialize
 
     parts = [initialize(ctx, obj[s:s + chunk], grasp_index[s:s + chunk], seed + i)
@@ -133,6 +132,20 @@ def end_to_end(args, config) -> dict:
             "hdf5_bytes": size}
 
 
+def _mixed_assets(count: int) -> list:
+    """``count`` procedural objects as a real work unit holds them: categories in turn, seeds 0, 1, .., scale
+    indices spread over the 15 scales."""
+    from adfg_warp.objects.categories import CATEGORIES
+
+    return [_asset(CATEGORIES[i % len(CATEGORIES)], (7 * i) % 15, seed=i // len(CATEGORIES)) for i in range(count)]
+
+
+def grasp_objects(args, B: int) -> np.ndarray:
+    """Each grasp's object: all 0, or with ``--mixed N`` N consecutive equal blocks (as a unit's entries)."""
+    n = max(1, args.mixed)
+    return np.minimum(np.arange(B) * n // max(B, 1), n - 1).astype(np.int32)
+
+
 def build_context(args, config, asset=None):
     from adfg_warp.hands.model import HandModel
     from adfg_warp.hands.spec import load_hand_spec
@@ -140,8 +153,13 @@ def build_context(args, config, asset=None):
 
     spec = load_hand_spec(args.hand)
     hand = HandModel.from_spec(spec, args.device, seed=args.seed)
-    asset = asset if asset is not None else _asset(args.category, args.scale_index)
-    return SynthContext.build(hand, spec, [asset], config, args.device)
+    if asset is not None:
+        assets = [asset]
+    elif args.mixed > 0:
+        assets = _mixed_assets(args.mixed)
+    else:
+        assets = [_asset(args.category, args.scale_index)]
+    return SynthContext.build(hand, spec, assets, config, args.device)
 
 
 def stages(args, config) -> tuple[dict, object, np.ndarray, np.ndarray, np.ndarray]:
@@ -154,7 +172,7 @@ def stages(args, config) -> tuple[dict, object, np.ndarray, np.ndarray, np.ndarr
     ctx = build_context(args, config)
     _sync(d)
     out["context_s"] = time.perf_counter() - t0
-    obj = np.zeros(B, np.int32)
+    obj = grasp_objects(args, B)
     t0 = time.perf_counter()
     q0, finger, _ = initialize_chunked(ctx, obj, np.arange(B), args.seed, args.unit)
     _sync(d)
@@ -374,6 +392,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--category", default="drill")
     ap.add_argument("--scale-index", type=int, default=14)
+    ap.add_argument("--mixed", type=int, default=0, metavar="N",
+                    help="stages and step profile over N objects (categories in turn, spread scales) instead of one")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--unit", type=int, default=4096,
                     help="grasps per work unit (batch.unit_grasps_*) of the end-to-end run, and init chunk")
@@ -400,6 +420,7 @@ def main(argv=None) -> dict:
     if args.no_graph:
         config["optimize"]["cuda_graph"] = False
     out = {"device": args.device, "device_name": name, "hand": args.hand, "grasps": args.grasps, "steps": args.steps,
+           "objects": max(1, args.mixed),
            "warp": wp.config.version, "date": time.strftime("%Y-%m-%d"),
            "cuda_graph": bool(dev.is_cuda and config["optimize"].get("cuda_graph", True))}
     if not args.no_e2e:

@@ -1,9 +1,13 @@
 """Throughput of the six-axis test: ``python tools/bench_validate.py --device cpu --grasps 8``.
 
-Validates ``--grasps`` perturbed copies of a hand-made Allegro grasp of a 5 × 10 × 5 cm box with the default
-``configs/validation.yaml`` (one world per grasp, ``worlds_per_batch[_cuda]`` worlds per simulation), after a
-1-grasp warm-up that pays Warp's kernel compilation; prints one JSON line with wall time, grasps/s, seconds per
-grasp and the seconds of the model build, the settle phase and the six push phases.
+Validates ``--grasps`` grasps in one simulation per batch size of ``--worlds`` (default: the config's
+``worlds_per_batch[_cuda]``), after a 1-grasp warm-up that pays Warp's kernel compilation. The grasps are perturbed
+copies of a hand-made Allegro grasp of a 5 × 10 × 5 cm box, or with ``--data FILE.h5`` the accepted grasps of the
+dataset's most common (object, scale) entry (tiled to ``--grasps``), e.g. Shadow grasps from ``adfg-warp synth``.
+Prints one JSON line per batch size: wall time, grasps/s, seconds per grasp, ms per simulation step and the seconds
+of the model build, the settle phase and the six push phases.
+
+    python tools/bench_validate.py --device cuda:0 --grasps 2048 --worlds 64,512,2048 --data grasps.h5
 """
 
 from __future__ import annotations
@@ -19,53 +23,84 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 
 
+def box_case(count: int, seed: int):
+    """(spec, [asset], q [count], finger [count]): the perturbed Allegro box grasp."""
+    import trimesh
+
+    from adfg_warp.hands.spec import load_hand_spec
+    from adfg_warp.objects.asset import ObjectAsset
+
+    spec = load_hand_spec("allegro")
+    mesh = trimesh.creation.box(extents=(0.05, 0.1, 0.05)).subdivide()
+    labels = np.where(mesh.triangles_center[:, 0] > 0.024, 2, 1).astype(np.int8)
+    asset = ObjectAsset("bench_box", "bench", np.asarray(mesh.vertices), np.asarray(mesh.faces), labels)
+    rng = np.random.default_rng(seed)
+    base = np.concatenate([[-0.045, 0.0, -0.04], [1, 0, 0, 0, 1, 0], [0, 0.5, 0.5, 0.5] * 3 + [1.2, 0.3, 0.3, 0.3]])
+    q = np.tile(base, (count, 1))
+    q[:, 0:3] += rng.uniform(-0.005, 0.005, size=(count, 3))
+    q[:, 9:] += rng.uniform(-0.1, 0.1, size=(count, spec.dof_count))
+    return spec, [asset], q.astype(np.float32), np.full(count, -1, np.int64)
+
+
+def data_case(path: str, count: int):
+    """The accepted grasps of the dataset's most common (object, scale) entry, tiled to ``count``."""
+    from adfg_warp.validation.commands import load_validation_inputs
+
+    spec, assets, q, obj, finger, _, _ = load_validation_inputs(path)
+    if len(q) == 0:
+        raise SystemExit(f"{path}: no accepted grasps to validate")
+    top = np.bincount(obj).argmax()
+    rows = np.flatnonzero(obj == top)
+    pick = rows[np.arange(count) % len(rows)]
+    return spec, [assets[top]], q[pick], finger[pick]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--grasps", type=int, default=8)
+    parser.add_argument("--worlds", default="", help="comma-separated worlds per simulation (default: config)")
+    parser.add_argument("--data", default=None, metavar="FILE.h5", help="grasps from a dataset instead of the box")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args(argv)
 
-    import trimesh
+    import dataclasses
+
     import warp as wp
 
     from adfg_warp.config import load_stage_config
     from adfg_warp.device import resolve_device
-    from adfg_warp.hands.spec import load_hand_spec
-    from adfg_warp.objects.asset import ObjectAsset
     from adfg_warp.timing import StageTimes
     from adfg_warp.validation.six_axis import SixAxisConfig, validate_grasps
 
     wp.config.log_level = wp.LOG_WARNING
     device = resolve_device(args.device)
     cfg = SixAxisConfig.from_dict(load_stage_config("validation", None, args.overrides)["six_axis"])
-    spec = load_hand_spec("allegro")
-    mesh = trimesh.creation.box(extents=(0.05, 0.1, 0.05)).subdivide()
-    labels = np.where(mesh.triangles_center[:, 0] > 0.024, 2, 1).astype(np.int8)
-    asset = ObjectAsset("bench_box", "bench", np.asarray(mesh.vertices), np.asarray(mesh.faces), labels)
-    rng = np.random.default_rng(args.seed)
-    base = np.concatenate([[-0.045, 0.0, -0.04], [1, 0, 0, 0, 1, 0], [0, 0.5, 0.5, 0.5] * 3 + [1.2, 0.3, 0.3, 0.3]])
-    q = np.tile(base, (args.grasps, 1))
-    q[:, 0:3] += rng.uniform(-0.005, 0.005, size=(args.grasps, 3))
-    q[:, 9:] += rng.uniform(-0.1, 0.1, size=(args.grasps, spec.dof_count))
-    q = q.astype(np.float32)
-    obj = np.zeros(args.grasps, dtype=np.int64)
+    spec, assets, q, finger = data_case(args.data, args.grasps) if args.data else box_case(args.grasps, args.seed)
+    obj = np.zeros(len(q), dtype=np.int64)
     t0 = time.perf_counter()
-    validate_grasps(spec, [asset], q[:1], obj[:1], cfg, device)
+    validate_grasps(spec, assets, q[:1], obj[:1], cfg, device, grasp_finger=finger[:1])
     warmup = time.perf_counter() - t0
-    times = StageTimes(device)
-    t0 = time.perf_counter()
-    result = validate_grasps(spec, [asset], q, obj, cfg, device, times=times)
-    seconds = time.perf_counter() - t0
+    name = wp.get_device(device).name if wp.get_device(device).is_cuda else "CPU"
+    worlds = [int(w) for w in args.worlds.split(",") if w] or [cfg.batch_size(device)]
     steps = cfg.settle_steps + 6 * cfg.phase_steps
-    print(json.dumps({"device": device, "grasps": args.grasps, "seconds": round(seconds, 3),
-                      "grasps_per_s": round(args.grasps / seconds, 4),
-                      "seconds_per_grasp": round(seconds / args.grasps, 4), "steps": steps,
-                      "ms_per_step": round(1000 * seconds / steps, 3), "warmup_seconds": round(warmup, 3),
-                      "worlds_per_simulation": cfg.batch_size(device), "cuda_graph": cfg.cuda_graph,
-                      "timings_s": times.rounded(),
-                      "success_rate": float(result.success.mean())}))
+    for w in worlds:
+        run_cfg = dataclasses.replace(cfg, worlds_per_batch=w, worlds_per_batch_cuda=w)
+        n = min(len(q), max(w, 1)) if args.worlds else len(q)
+        times = StageTimes(device)
+        t0 = time.perf_counter()
+        result = validate_grasps(spec, assets, q[:n], obj[:n], run_cfg, device, grasp_finger=finger[:n], times=times)
+        seconds = time.perf_counter() - t0
+        sims = -(-n // w)
+        print(json.dumps({"device": device, "device_name": name, "hand": spec.name, "case": args.data or "box",
+                          "grasps": n, "worlds_per_simulation": w, "cuda_graph": cfg.cuda_graph,
+                          "seconds": round(seconds, 3), "grasps_per_s": round(n / seconds, 4),
+                          "seconds_per_grasp": round(seconds / n, 5), "steps": steps,
+                          "ms_per_step": round(1000 * (times.seconds["settle"] + times.seconds["push"]) / (steps * sims), 3),
+                          "warmup_seconds": round(warmup, 3), "timings_s": times.rounded(),
+                          "success_rate": float(result.success.mean()),
+                          "func_success_rate": float(result.func_success.mean())}), flush=True)
     return 0
 
 

@@ -134,7 +134,8 @@ def initialize(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndar
     When GF and FA are nearly parallel (a drill's trigger is pulled back towards the handle) the roll about GF is
     ill-defined, so ``init.roll_candidates`` rolls about GF are searched too (the FA-aligned roll first) and the one
     whose first contact is nearest the grasping part wins, then jittered by ``init.jitter_rotation``. The
-    candidates of all grasps go through batched FK and a fused max-depth kernel in chunks (``_grid_penetration``).
+    candidates of all grasps are scored by one max-depth kernel over rigidly placed hand points
+    (``_approach_depths``).
     """
     ic = ctx.config["init"]
     rng = np.random.default_rng(seed)
@@ -146,9 +147,10 @@ def initialize(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndar
     gf_finger = ctx.hand.gf_finger.numpy()
     finger = ctx.object_finger[object_index]
     option = np.empty(B, np.int32)
-    for b in range(B):
-        choices = np.flatnonzero(gf_finger == finger[b])
-        option[b] = choices[grasp_index[b] % len(choices)]
+    for f in np.unique(finger):
+        choices = np.flatnonzero(gf_finger == f)
+        sel = finger == f
+        option[sel] = choices[grasp_index[sel] % len(choices)]
     gf_h = end[option] - start[option]
     fa_h = fa_n[finger]
     gf_o = ctx.object_gf[object_index].copy()
@@ -164,11 +166,9 @@ def initialize(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndar
     rot = axis_angle_matrix(np.repeat(gf_o, rolls, axis=0), np.tile(roll, B)).reshape(B, rolls, 3, 3) @ aligned[:, None]
     t0 = ctx.object_grasp_centre[object_index][:, None] - np.einsum("brij,j->bri", rot, grasp_centre)
     n_world = np.einsum("brij,j->bri", rot, palm_normal)
-    cand_t = t0[:, :, None] - distances[None, None, :, None] * n_world[:, :, None]
-    cand_r = np.broadcast_to(rot[:, :, None], (B, rolls, steps, 3, 3))
-    count = B * rolls * steps
-    cand_q = make_q(cand_t.reshape(count, 3), cand_r.reshape(count, 3, 3), np.repeat(joints[None], count, axis=0))
-    depth = _grid_penetration(ctx, cand_q, np.repeat(object_index, rolls * steps)).reshape(B, rolls, steps)
+    depth = _approach_depths(ctx, joints, rot.reshape(B * rolls, 3, 3), t0.reshape(B * rolls, 3),
+                             -n_world.reshape(B * rolls, 3), distances, np.repeat(object_index, rolls))
+    depth = depth.reshape(B, rolls, steps)
     ok = depth <= float(ic["contact_margin"])
     # First contact per roll: nearest free distance (the least penetrating one when none is free); then the roll
     # with the nearest first contact (ties: the FA-aligned roll, index 0, wins by argmin's first-index rule).
@@ -178,7 +178,8 @@ def initialize(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndar
     b = np.arange(B)
     spin = axis_angle_matrix(gf_o, rng.uniform(-1, 1, B) * float(ic["jitter_rotation"]))
     rot_best = spin @ rot[b, best]
-    t = cand_t[b, best, pick[b, best]] + rng.uniform(-1, 1, (B, 3)) * float(ic["jitter_translation"])
+    t = (t0[b, best] - distances[pick[b, best], None] * n_world[b, best]
+         + rng.uniform(-1, 1, (B, 3)) * float(ic["jitter_translation"]))
     # The spin turns about the GF axis through the grasp-part centroid, so the hand keeps its place on the part.
     pivot = ctx.object_grasp_centre[object_index]
     t = pivot + np.einsum("bij,bj->bi", spin, t - pivot)
@@ -186,35 +187,37 @@ def initialize(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndar
     return q0, finger.astype(np.int32), option
 
 
-def _grid_penetration(ctx: SynthContext, q: np.ndarray, object_index: np.ndarray) -> np.ndarray:
-    """Max grid-SDF penetration depth [m] of (a subsample of) the hand surface points per candidate ``q`` row.
+def _approach_depths(ctx: SynthContext, joints: np.ndarray, rot: np.ndarray, origin: np.ndarray, direction: np.ndarray,
+                     distances: np.ndarray, cand_object: np.ndarray) -> np.ndarray:
+    """Max grid-SDF penetration depth [m] of the hand at ``joints`` placed at ``rot [C, 3, 3]``, ``origin + d ·
+    direction [C, 3]`` for every ``d`` in ``distances [S]``: host ``[C, S]``.
 
-    Candidates are processed in chunks of ``init.search_chunk`` so that only their link transforms are ever stored
-    (never the points): memory is O(chunk · links) whatever the batch size. Uses every ``init.search_point_stride``-th
-    surface point (a coarse check is enough to find first contact).
+    The pre-grasp posture is the same for every candidate, so the hand's surface points (every
+    ``init.search_point_stride``-th) are placed once in the hand frame and the candidates differ only by a rigid
+    transform (``kernels/sdf.py: rigid_candidates_max_depth_kernel``): no per-candidate FK and no point buffer.
+    Launched in chunks of ``init.search_chunk`` (candidate × distance) rows.
     """
     from adfg_warp.kernels import sdf as sdf_kernels
 
     ic = ctx.config["init"]
-    hand, o, d = ctx.hand, ctx.objects, ctx.device
+    o, d = ctx.objects, ctx.device
     stride = max(1, int(ic["search_point_stride"]))
-    link = wp.array(hand.surface_link.numpy()[::stride], dtype=int, device=d)
-    local = wp.array(hand.surface_local.numpy()[::stride], dtype=wp.vec3, device=d)
-    chunk = max(1, int(ic["search_chunk"]))
-    out = np.empty(len(q), np.float32)
-    fk = HandFK(hand, min(chunk, len(q)), requires_grad=False)
-    depth = wp.zeros(min(chunk, len(q)), dtype=float, device=d)
-    for start in range(0, len(q), chunk):
-        stop = min(start + chunk, len(q))
-        n = stop - start
-        if n != fk.grasp_count:
-            fk.resize(n)
-            depth = wp.zeros(n, dtype=float, device=d)
-        fk.forward(wp.array(q[start:stop], dtype=float, device=d))
-        depth.zero_()
-        wp.launch(sdf_kernels.link_points_max_depth_kernel, dim=(n, link.shape[0]),
-                  inputs=[o.sdf_values, o.sdf_origin, o.sdf_cell, o.sdf_res, link, local,
-                          wp.array(object_index[start:stop].astype(np.int32), dtype=wp.int32, device=d), fk.link_q],
+    fk = HandFK(ctx.hand, 1, requires_grad=False)
+    fk.forward(wp.array(make_q(np.zeros((1, 3)), np.eye(3)[None], joints[None]), dtype=float, device=d))
+    local = wp.array(fk.points("surface")[0].numpy()[0][::stride], dtype=wp.vec3, device=d)
+    dist = wp.array(np.asarray(distances, np.float32), dtype=float, device=d)
+    C, S = len(rot), len(distances)
+    out = np.empty((C, S), np.float32)
+    chunk = max(1, int(ic["search_chunk"]) // max(S, 1))
+    for start in range(0, C, chunk):
+        stop = min(start + chunk, C)
+        depth = wp.zeros((stop - start, S), dtype=float, device=d)
+        wp.launch(sdf_kernels.rigid_candidates_max_depth_kernel, dim=(stop - start, local.shape[0]),
+                  inputs=[o.sdf_values, o.sdf_origin, o.sdf_cell, o.sdf_res, local, dist,
+                          wp.array(cand_object[start:stop].astype(np.int32), dtype=wp.int32, device=d),
+                          wp.array(rot[start:stop].astype(np.float32), dtype=wp.mat33, device=d),
+                          wp.array(origin[start:stop].astype(np.float32), dtype=wp.vec3, device=d),
+                          wp.array(direction[start:stop].astype(np.float32), dtype=wp.vec3, device=d)],
                   outputs=[depth], device=d)
         out[start:stop] = depth.numpy()
     return out

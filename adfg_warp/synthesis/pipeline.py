@@ -59,23 +59,53 @@ def parse_categories(text: str | None) -> tuple[str, ...]:
     return names
 
 
+def _generate(source: ObjectSource) -> ObjectAsset:
+    from adfg_warp.objects.generators import generate
+
+    asset = generate(source.category, source.seed)
+    return ObjectAsset(name=source.name, category=asset.category, vertices=asset.vertices, faces=asset.faces,
+                       face_labels=asset.face_labels, source=asset.source, seed=asset.seed, meta=asset.meta)
+
+
 class _ObjectCache:
-    """Loads (generates or reads) each object once per process."""
+    """Loads (generates or reads) each object once per process.
+
+    :meth:`prefetch` generates procedural objects on one background thread, in the order given, while the device
+    works on earlier units (generation is host-only and a pure function of category and seed, so the assets are
+    the same as when generated on first use)."""
 
     def __init__(self, device: str = "cpu", seed: int = 0):
         self._assets: dict[str, ObjectAsset] = {}
         self._labelers: dict = {}
+        self._pending: dict = {}
+        self._pool = None
         self.device, self.seed = device, seed
+
+    def prefetch(self, sources: list[ObjectSource]) -> None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        todo = [s for s in sources if s.path is None and s.name not in self._assets and s.name not in self._pending]
+        if not todo:
+            return
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="adfg-objects")
+        for source in todo:
+            self._pending[source.name] = self._pool.submit(_generate, source)
+
+    def close(self) -> None:
+        if self._pool is not None:
+            for future in self._pending.values():
+                future.cancel()
+            self._pool.shutdown(wait=True)
+            self._pool = None
+        self._pending.clear()
 
     def get(self, source: ObjectSource) -> ObjectAsset:
         if source.name not in self._assets:
-            if source.path is None:
-                from adfg_warp.objects.generators import generate
-
-                asset = generate(source.category, source.seed)
-                asset = ObjectAsset(name=source.name, category=asset.category, vertices=asset.vertices,
-                                    faces=asset.faces, face_labels=asset.face_labels, source=asset.source,
-                                    seed=asset.seed, meta=asset.meta)
+            if source.name in self._pending:
+                asset = self._pending.pop(source.name).result()
+            elif source.path is None:
+                asset = _generate(source)
             else:
                 from adfg_warp.objects.store import load_asset
 
@@ -232,12 +262,35 @@ def run_synth(req: SynthRequest) -> dict:
     todo = [u for u in units if u.unit_id not in done]
     cache = _ObjectCache(req.device, req.seed)
     bases = BaseCache(req.config, req.device)
-    counts = {"grasps": 0, "accepted": 0, "stored": 0}
+    first_use = dict.fromkeys(o for u in todo for o in np.unique(plan.entries_of(u)[0]).tolist())
+    cache.prefetch([plan.objects[o] for o in first_use])
+    counts = {"grasps": 0, "accepted": 0, "stored": 0, "compute_s": 0.0}
     rejected: dict[str, int] = {}
-    t_compute = 0.0
     times = StageTimes(req.device)
     bar = tqdm(total=plan.grasp_count, initial=plan.grasp_count - sum(u.grasp_stop - u.grasp_start for u in todo),
                desc="synth", unit="grasp", disable=not req.progress)
+    try:
+        _run_units(req, hand, spec, plan, todo, cache, bases, store, times, counts, rejected, bar)
+    finally:
+        cache.close()
+        bar.close()
+    t_compute = counts.pop("compute_s")
+    store.mark_complete()
+    wall = time.perf_counter() - t_start
+    return {
+        "out": str(req.out), "hand": spec.name, "device": req.device, "resumed": resumed,
+        "units_total": len(units), "units_run": len(todo), "grasps_planned": plan.grasp_count,
+        "grasps_run": counts["grasps"], "accepted": counts["accepted"], "stored": counts["stored"],
+        "dataset_grasps": store.grasp_count(), "rejected_by": rejected,
+        "pass_rate": counts["accepted"] / counts["grasps"] if counts["grasps"] else None,
+        "wall_s": round(wall, 3), "compute_s": round(t_compute, 3), "timings_s": times.rounded(),
+        "grasps_per_s": round(counts["grasps"] / t_compute, 2) if t_compute > 0 else None,
+    }
+
+
+def _run_units(req: SynthRequest, hand, spec, plan: SynthPlan, todo: list[WorkUnit], cache: _ObjectCache,
+               bases: BaseCache, store: GraspStore, times: StageTimes, counts: dict, rejected: dict, bar) -> None:
+    """Compute and commit each unit of ``todo`` in order (updates ``counts``, ``rejected`` and the progress bar)."""
     for unit in todo:
         t0 = time.perf_counter()
         rec, objects = _records_for_unit(hand, spec, plan, unit, cache, req.config, req.device, bases, times)
@@ -252,20 +305,8 @@ def run_synth(req: SynthRequest) -> dict:
         counts["stored"] += len(rec["object_name"])
         with times.stage("write"):
             store.commit_unit(unit.unit_id, rec, objects)
-        t_compute += time.perf_counter() - t0
+        counts["compute_s"] += time.perf_counter() - t0
         bar.update(unit.grasp_stop - unit.grasp_start)
-    bar.close()
-    store.mark_complete()
-    wall = time.perf_counter() - t_start
-    return {
-        "out": str(req.out), "hand": spec.name, "device": req.device, "resumed": resumed,
-        "units_total": len(units), "units_run": len(todo), "grasps_planned": plan.grasp_count,
-        "grasps_run": counts["grasps"], "accepted": counts["accepted"], "stored": counts["stored"],
-        "dataset_grasps": store.grasp_count(), "rejected_by": rejected,
-        "pass_rate": counts["accepted"] / counts["grasps"] if counts["grasps"] else None,
-        "wall_s": round(wall, 3), "compute_s": round(t_compute, 3), "timings_s": times.rounded(),
-        "grasps_per_s": round(counts["grasps"] / t_compute, 2) if t_compute > 0 else None,
-    }
 
 
 def load_synth_config(user_file=None, overrides=None) -> dict:

@@ -115,3 +115,53 @@ def test_sdf_deterministic(device):
     np.testing.assert_array_equal(a, b)
     other = kc.build_objects(device)
     np.testing.assert_array_equal(objs.sdf_values.numpy(), other.sdf_values.numpy())
+
+
+def _rigid_candidates(seed: int):
+    from adfg_warp.rotations import quat_to_matrix
+
+    rng = np.random.default_rng(seed)
+    C, P = 6, 40
+    quat = rng.normal(size=(C, 4))
+    rot = quat_to_matrix(quat / np.linalg.norm(quat, axis=1, keepdims=True))
+    local = rng.uniform(-0.03, 0.03, size=(P, 3))
+    origin = rng.uniform(-0.02, 0.02, size=(C, 3))
+    direction = rng.normal(size=(C, 3))
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    distances = np.linspace(0.0, 0.08, 5)
+    obj = np.array([0, 1, 1, 0, 1, 0], np.int32)
+    return rot, local, origin, direction, distances, obj
+
+
+def _candidate_depths(model, rot, local, origin, direction, distances, obj, device):
+    from adfg_warp.kernels import sdf as sdf_kernels
+
+    out = wp.zeros((len(rot), len(distances)), dtype=float, device=device)
+    wp.launch(sdf_kernels.rigid_candidates_max_depth_kernel, dim=(len(rot), len(local)),
+              inputs=[model.sdf_values, model.sdf_origin, model.sdf_cell, model.sdf_res,
+                      wp.array(local.astype(np.float32), dtype=wp.vec3, device=device),
+                      wp.array(distances.astype(np.float32), dtype=float, device=device),
+                      wp.array(obj, dtype=wp.int32, device=device),
+                      wp.array(rot.astype(np.float32), dtype=wp.mat33, device=device),
+                      wp.array(origin.astype(np.float32), dtype=wp.vec3, device=device),
+                      wp.array(direction.astype(np.float32), dtype=wp.vec3, device=device)],
+              outputs=[out], device=device)
+    return out.numpy()
+
+
+def test_rigid_candidate_depth_matches_reference_and_is_deterministic(device):
+    model = kc.build_objects(device)
+    rot, local, origin, direction, distances, obj = _rigid_candidates(7)
+    got = _candidate_depths(model, rot, local, origin, direction, distances, obj, device)
+    # Reference: place every point explicitly, sample the grid with the torch reference, max depth per row.
+    pts = (np.einsum("cij,pj->cpi", rot, local)[:, None] + origin[:, None, None]
+           + distances[None, :, None, None] * direction[:, None, None])  # [C, S, P, 3]
+    C, S, P = pts.shape[:3]
+    to = tr.TorchObjects.from_model(model, dtype=torch.float64)
+    sdf = tr.grid_sdf(to.sdf_values, to.sdf_origin, to.sdf_cell, torch.as_tensor(np.repeat(obj, S)).long(),
+                      torch.as_tensor(pts.reshape(C * S, P, 3)))
+    ref = np.maximum(-sdf.numpy().min(axis=1), 0.0).reshape(C, S)
+    np.testing.assert_allclose(got, ref, atol=2e-6)
+    assert (ref > 0).any() and (ref == 0).any()  # the case has both penetrating and free placements
+    again = _candidate_depths(model, rot, local, origin, direction, distances, obj, device)
+    np.testing.assert_array_equal(got, again)
