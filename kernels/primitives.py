@@ -57,6 +57,24 @@ def prim_bound_radius(prim_type: int, size: wp.vec3) -> float:
 
 
 @wp.func
+def prim_world_half_extent(prim_type: int, size: wp.vec3, X: wp.transform) -> wp.vec3:
+    """Half extents [m] of the world axis-aligned box about the primitive origin that contains the primitive at
+    pose ``X`` (tighter than :func:`prim_bound_radius` for boxes and tilted capsules)."""
+    if prim_type == PRIM_SPHERE:
+        return wp.vec3(size[0], size[0], size[0])
+    R = wp.quat_to_matrix(wp.transform_get_rotation(X))
+    if prim_type == PRIM_CAPSULE:
+        r = size[0]
+        h = size[1]
+        return wp.vec3(wp.abs(R[0, 2]) * h + r, wp.abs(R[1, 2]) * h + r, wp.abs(R[2, 2]) * h + r)
+    return wp.vec3(
+        wp.abs(R[0, 0]) * size[0] + wp.abs(R[0, 1]) * size[1] + wp.abs(R[0, 2]) * size[2],
+        wp.abs(R[1, 0]) * size[0] + wp.abs(R[1, 1]) * size[1] + wp.abs(R[1, 2]) * size[2],
+        wp.abs(R[2, 0]) * size[0] + wp.abs(R[2, 1]) * size[1] + wp.abs(R[2, 2]) * size[2],
+    )
+
+
+@wp.func
 def cell_coord(x: float, lo: float, size: float, res: int) -> int:
     return wp.min(wp.max(int(wp.floor((x - lo) / size)), 0), res - 1)
 
@@ -241,16 +259,16 @@ def hand_part_penetration_scan_kernel(
     X_inv = wp.transform_inverse(X)
     ptype = prim_type[c]
     size = prim_size[c]
-    radius = prim_bound_radius(ptype, size)
+    half = prim_world_half_extent(ptype, size, X)
     center = wp.transform_get_translation(X)
     lo = cell_origin[o]
     h = cell_size[o]
-    i0 = cell_coord(center[0] - radius, lo[0], h, cell_res)
-    i1 = cell_coord(center[0] + radius, lo[0], h, cell_res)
-    j0 = cell_coord(center[1] - radius, lo[1], h, cell_res)
-    j1 = cell_coord(center[1] + radius, lo[1], h, cell_res)
-    k0 = cell_coord(center[2] - radius, lo[2], h, cell_res)
-    k1 = cell_coord(center[2] + radius, lo[2], h, cell_res)
+    i0 = cell_coord(center[0] - half[0], lo[0], h, cell_res)
+    i1 = cell_coord(center[0] + half[0], lo[0], h, cell_res)
+    j0 = cell_coord(center[1] - half[1], lo[1], h, cell_res)
+    j1 = cell_coord(center[1] + half[1], lo[1], h, cell_res)
+    k0 = cell_coord(center[2] - half[2], lo[2], h, cell_res)
+    k1 = cell_coord(center[2] + half[2], lo[2], h, cell_res)
     cell_base = o * cell_res * cell_res * cell_res
     active = int(0)
     for i in range(i0, i1 + 1):
@@ -299,16 +317,16 @@ def hand_part_penetration_active_kernel(
         X_inv = wp.transform_inverse(X)
         ptype = prim_type[c]
         size = prim_size[c]
-        radius = prim_bound_radius(ptype, size)
+        half = prim_world_half_extent(ptype, size, X)
         center = wp.transform_get_translation(X)
         lo = cell_origin[o]
         h = cell_size[o]
-        i0 = cell_coord(center[0] - radius, lo[0], h, cell_res)
-        i1 = cell_coord(center[0] + radius, lo[0], h, cell_res)
-        j0 = cell_coord(center[1] - radius, lo[1], h, cell_res)
-        j1 = cell_coord(center[1] + radius, lo[1], h, cell_res)
-        k0 = cell_coord(center[2] - radius, lo[2], h, cell_res)
-        k1 = cell_coord(center[2] + radius, lo[2], h, cell_res)
+        i0 = cell_coord(center[0] - half[0], lo[0], h, cell_res)
+        i1 = cell_coord(center[0] + half[0], lo[0], h, cell_res)
+        j0 = cell_coord(center[1] - half[1], lo[1], h, cell_res)
+        j1 = cell_coord(center[1] + half[1], lo[1], h, cell_res)
+        k0 = cell_coord(center[2] - half[2], lo[2], h, cell_res)
+        k1 = cell_coord(center[2] + half[2], lo[2], h, cell_res)
         cell_base = o * cell_res * cell_res * cell_res
         deepest = int(-1)
         deepest_d = float(0.0)

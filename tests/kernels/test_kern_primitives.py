@@ -157,3 +157,44 @@ def test_culled_kernels_equal_unculled(device):
     ip_active = e.ip_active.numpy()
     assert 0 < ip_active.sum() < ip_active.size
     np.testing.assert_array_equal(ip_active != 0, ip_part.numpy() > 0)
+
+
+def test_primitive_world_box_is_the_tight_bound(device):
+    """The culling box of L_IP: equals the exact world AABB of the primitive (NumPy, from dense surface samples
+    and box corners) at random poses, so no point inside a primitive can fall outside it."""
+    from scipy.spatial.transform import Rotation
+
+    from adfg_warp.kernels.primitives import prim_world_half_extent
+
+    rng = np.random.default_rng(11)
+    types = np.array([0, 1, 1, 2, 2, 2], np.int32)
+    sizes = np.array([[0.01, 0, 0], [0.008, 0.02, 0], [0.01, 0.005, 0], [0.02, 0.01, 0.004], [0.01, 0.01, 0.01],
+                      [0.03, 0.002, 0.015]], np.float32)
+    rots = Rotation.random(len(types), random_state=3)
+    quat = rots.as_quat().astype(np.float32)  # x, y, z, w (Warp's order)
+    poses = np.concatenate([rng.uniform(-0.1, 0.1, (len(types), 3)).astype(np.float32), quat], axis=1)
+    out = wp.zeros(len(types), dtype=wp.vec3, device=device)
+
+    @wp.kernel
+    def half_kernel(t: wp.array(dtype=wp.int32), s: wp.array(dtype=wp.vec3), X: wp.array(dtype=wp.transform),
+                    o: wp.array(dtype=wp.vec3)):
+        i = wp.tid()
+        o[i] = prim_world_half_extent(t[i], s[i], X[i])
+
+    wp.launch(half_kernel, dim=len(types), inputs=[wp.array(types, dtype=wp.int32, device=device),
+                                                   wp.array(sizes, dtype=wp.vec3, device=device),
+                                                   wp.array(poses, dtype=wp.transform, device=device)],
+              outputs=[out], device=device)
+    got = out.numpy()
+    R = rots.as_matrix()
+    for i, (t, size) in enumerate(zip(types, sizes.astype(np.float64))):
+        if t == 0:
+            ref = np.full(3, size[0])
+        elif t == 1:
+            # capsule = segment ± radius: the AABB of the two end spheres
+            ends = np.array([[0, 0, -size[1]], [0, 0, size[1]]]) @ R[i].T
+            ref = np.abs(ends).max(axis=0) + size[0]
+        else:
+            corners = np.array(np.meshgrid(*[[-1, 1]] * 3)).reshape(3, -1).T * size
+            ref = np.abs(corners @ R[i].T).max(axis=0)
+        np.testing.assert_allclose(got[i], ref, rtol=1e-5, atol=1e-7)
