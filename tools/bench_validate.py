@@ -8,6 +8,7 @@ Prints one JSON line per batch size: wall time, grasps/s, seconds per grasp, ms 
 of the model build, the settle phase and the six push phases.
 
     python tools/bench_validate.py --device cuda:0 --grasps 2048 --worlds 64,512,2048 --data grasps.h5
+    python tools/bench_validate.py --data grasps.h5 --grasps 8 --worlds 8 --probe 5 --set six_axis.collider_max_faces=2000
 """
 
 from __future__ import annotations
@@ -61,6 +62,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--grasps", type=int, default=8)
     parser.add_argument("--worlds", default="", help="comma-separated worlds per simulation (default: config)")
     parser.add_argument("--data", default=None, metavar="FILE.h5", help="grasps from a dataset instead of the box")
+    parser.add_argument("--probe", type=int, default=0, metavar="STEPS",
+                        help="instead: contact_probe (triangle pairs, contacts, collide/solve ms) at each --worlds")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args(argv)
@@ -72,18 +75,24 @@ def main(argv: list[str] | None = None) -> int:
     from adfg_warp.config import load_stage_config
     from adfg_warp.device import resolve_device
     from adfg_warp.timing import StageTimes
-    from adfg_warp.validation.six_axis import SixAxisConfig, validate_grasps
+    from adfg_warp.validation.six_axis import SixAxisConfig, contact_probe, validate_grasps
 
     wp.config.log_level = wp.LOG_WARNING
     device = resolve_device(args.device)
     cfg = SixAxisConfig.from_dict(load_stage_config("validation", None, args.overrides)["six_axis"])
     spec, assets, q, finger = data_case(args.data, args.grasps) if args.data else box_case(args.grasps, args.seed)
     obj = np.zeros(len(q), dtype=np.int64)
+    name = wp.get_device(device).name if wp.get_device(device).is_cuda else "CPU"
+    worlds = [int(w) for w in args.worlds.split(",") if w] or [cfg.batch_size(device)]
+    if args.probe:
+        for w in worlds:
+            probe = contact_probe(spec, assets[0], q[:w], cfg, device, steps=args.probe)
+            print(json.dumps({"device": device, "device_name": name, "hand": spec.name, "case": args.data or "box",
+                              **probe}), flush=True)
+        return 0
     t0 = time.perf_counter()
     validate_grasps(spec, assets, q[:1], obj[:1], cfg, device, grasp_finger=finger[:1])
     warmup = time.perf_counter() - t0
-    name = wp.get_device(device).name if wp.get_device(device).is_cuda else "CPU"
-    worlds = [int(w) for w in args.worlds.split(",") if w] or [cfg.batch_size(device)]
     steps = cfg.settle_steps + 6 * cfg.phase_steps
     for w in worlds:
         run_cfg = dataclasses.replace(cfg, worlds_per_batch=w, worlds_per_batch_cuda=w)

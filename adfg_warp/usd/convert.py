@@ -503,12 +503,13 @@ def object_prim_name(name: str) -> str:
     return out if out and not out[0].isdigit() else f"obj_{out}"
 
 
-def write_object_usd(asset, path: str | Path | None = None, *, mass: float = 1.0) -> Usd.Stage:
+def write_object_usd(asset, path: str | Path | None = None, *, mass: float = 1.0, collider=None) -> Usd.Stage:
     """Author an :class:`~adfg_warp.objects.asset.ObjectAsset` as one free rigid body; return the stage.
 
     Layout: ``/<object>`` (default prim, RigidBodyAPI + MassAPI with ``mass`` [kg] and the uniform-density inertia,
     at the canonical frame) → ``collision`` (UsdGeom.Mesh, CollisionAPI + MeshCollisionAPI with approximation
-    ``none`` so the triangle mesh itself collides; per-face ``adfg:faceLabel``).
+    ``none`` so the triangle mesh itself collides; per-face ``adfg:faceLabel``). ``collider`` (optional, an asset in
+    the same frame, e.g. a decimated copy) replaces the collision mesh; the mass properties stay ``asset``'s.
     """
     vertices = np.asarray(asset.vertices, dtype=np.float64)
     faces = np.asarray(asset.faces, dtype=np.int64)
@@ -530,6 +531,10 @@ def write_object_usd(asset, path: str | Path | None = None, *, mass: float = 1.0
     prim.SetCustomDataByKey("adfg:category", asset.category)
     UsdPhysics.RigidBodyAPI.Apply(prim)
     props = object_mass_properties(vertices, faces, mass)
+    if collider is not None:
+        asset = collider
+        vertices = np.asarray(collider.vertices, dtype=np.float64)
+        faces = np.asarray(collider.faces, dtype=np.int64)
     mapi = UsdPhysics.MassAPI.Apply(prim)
     mapi.CreateMassAttr(float(props.mass))
     mapi.CreateCenterOfMassAttr(Gf.Vec3f(*map(float, props.com)))

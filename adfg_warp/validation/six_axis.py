@@ -83,6 +83,9 @@ class SixAxisConfig:
     """A finger contact counts as on the functional part when a functional surface sample is this close [m]."""
     func_sample_every: int = 5
     """Sample contact forces every N steps of the second half of the settle phase."""
+    collider_max_faces: int = 0
+    """Object collision mesh: decimated (quadric, fast-simplification through trimesh) to at most this many faces;
+    0 keeps the mesh. Mass properties and the functional-part labels always come from the full mesh."""
     worlds_per_batch: int = 64
     """Maximum worlds in one simulation on the CPU (results do not depend on it)."""
     worlds_per_batch_cuda: int = 2048
@@ -236,6 +239,30 @@ class _FaceLabeler:
         return dist < self.radius
 
 
+def collision_asset(asset: ObjectAsset, max_faces: int) -> ObjectAsset | None:
+    """A copy of ``asset`` decimated to at most ``max_faces`` faces (quadric error metric), face labels carried over
+    from the nearest original face; ``None`` when the mesh is already small enough or ``max_faces`` is 0."""
+    if max_faces <= 0 or len(asset.faces) <= max_faces:
+        return None
+    import trimesh
+    from scipy.spatial import cKDTree
+
+    mesh = trimesh.Trimesh(np.asarray(asset.vertices, np.float64), np.asarray(asset.faces, np.int64), process=False)
+    try:
+        small = mesh.simplify_quadric_decimation(face_count=int(max_faces))
+    except (ImportError, ModuleNotFoundError) as exc:
+        raise ConfigError(f"validation config six_axis.collider_max_faces = {max_faces}: decimation needs the "
+                          f"fast-simplification package ({exc}); pip install fast-simplification, or set it to 0") from None
+    labels = None
+    if asset.face_labels is not None:
+        centres = np.asarray(asset.vertices, np.float64)[np.asarray(asset.faces)].mean(axis=1)
+        _, nearest = cKDTree(centres).query(np.asarray(small.triangles_center))
+        labels = np.asarray(asset.face_labels)[nearest].astype(np.int8)
+    return ObjectAsset(name=asset.name, category=asset.category, vertices=np.asarray(small.vertices),
+                       faces=np.asarray(small.faces, np.int64), face_labels=labels, source=asset.source,
+                       seed=asset.seed, meta=dict(asset.meta))
+
+
 def _functional_links(spec, hand: HandArrays) -> list[list[int]]:
     """Per functional finger, the link indices its functional anchors sit on."""
     out = []
@@ -296,21 +323,17 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
         settle_displacement=np.full(B, np.nan, dtype=np.float32))
     if B == 0:
         return result
-    hand_stage = write_hand_usd(hand, options=HandUsdOptions(
-        density=cfg.link_density, drive_stiffness=cfg.joint_ke, drive_damping=cfg.joint_kd,
-        drive_max_force=cfg.joint_effort_limit, armature=cfg.armature))
+    hand_stage = _hand_stage(hand, cfg)
     func_links = _functional_links(hand_spec, hand)
     done = 0
     first = True
     for o in np.unique(obj):
         rows = np.nonzero(obj == o)[0]
-        labeler = _FaceLabeler(assets[o], cfg.func_contact_radius)
-        object_stage = write_object_usd(assets[o], mass=cfg.object_mass)
-        com_local = object_mass_properties(assets[o].vertices, assets[o].faces, cfg.object_mass).com
+        object_inputs = _object_inputs(assets[o], cfg)
         per_batch = cfg.batch_size(device)
         for start in range(0, len(rows), per_batch):
             chunk = rows[start:start + per_batch]
-            out = _simulate(hand, hand_stage, object_stage, com_local, labeler, func_links, q[chunk], finger[chunk],
+            out = _simulate(hand, hand_stage, *object_inputs, func_links, q[chunk], finger[chunk],
                             cfg, device, recorder if first else None, times)
             first = False
             for key, value in out.items():
@@ -320,6 +343,61 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
                 progress(done)
     result.func_success = result.success & (result.func_force > cfg.func_force_threshold)
     return result
+
+
+def _hand_stage(hand: HandArrays, cfg: SixAxisConfig):
+    return write_hand_usd(hand, options=HandUsdOptions(
+        density=cfg.link_density, drive_stiffness=cfg.joint_ke, drive_damping=cfg.joint_kd,
+        drive_max_force=cfg.joint_effort_limit, armature=cfg.armature))
+
+
+def _object_inputs(asset: ObjectAsset, cfg: SixAxisConfig) -> tuple:
+    """``(object_stage, com_local, labeler)`` of one object: its USD body (collider per ``collider_max_faces``), its
+    centre of mass in the canonical frame and its functional-part labeler (both from the full mesh)."""
+    stage = write_object_usd(asset, mass=cfg.object_mass, collider=collision_asset(asset, cfg.collider_max_faces))
+    com_local = object_mass_properties(asset.vertices, asset.faces, cfg.object_mass).com
+    return stage, com_local, _FaceLabeler(asset, cfg.func_contact_radius)
+
+
+def contact_probe(hand_spec, asset: ObjectAsset, grasps_q: np.ndarray, config: SixAxisConfig | dict | None = None,
+                  device: str = "cpu", steps: int = 5) -> dict[str, float]:
+    """Collision and solver load of one simulation of ``grasps_q`` (one world each) on ``asset``, for sizing buffers
+    and choosing ``collider_max_faces``: after one warm-up step, ``steps`` steps with collide and solve timed apart
+    (device synchronised). Returns ``worlds``, ``collider_faces``, ``triangle_pairs`` (narrow-phase pairs of the last
+    step; Newton drops contacts beyond ``max_triangle_pairs``), ``max_triangle_pairs``, ``contacts``,
+    ``collide_ms`` and ``solve_ms`` per step."""
+    import time
+
+    import warp as wp
+
+    cfg = config if isinstance(config, SixAxisConfig) else SixAxisConfig.from_dict(config)
+    hand = hand_arrays_from_spec(hand_spec)
+    q = np.asarray(grasps_q, dtype=np.float32)
+    stage, com_local, labeler = _object_inputs(asset, cfg)
+    sim = _Simulation(hand, _hand_stage(hand, cfg), stage, com_local, labeler, _functional_links(hand_spec, hand), q,
+                      cfg, device, None)
+    sim._step(False)
+    collide = solve = 0.0
+    for _ in range(max(1, steps)):
+        wp.synchronize_device(device)
+        t0 = time.perf_counter()
+        sim.pipeline.collide(sim.state_0, sim.contacts)
+        wp.synchronize_device(device)
+        t1 = time.perf_counter()
+        sim.solver.step(sim.state_0, sim.state_1, sim.control, sim.contacts, cfg.dt)
+        sim.state_0.assign(sim.state_1)
+        wp.synchronize_device(device)
+        collide += t1 - t0
+        solve += time.perf_counter() - t1
+    narrow = sim.pipeline.narrow_phase
+    pairs = narrow.triangle_pairs_count
+    collider = collision_asset(asset, cfg.collider_max_faces)
+    n = max(1, steps)
+    return {"worlds": len(q), "collider_faces": len((collider or asset).faces),
+            "triangle_pairs": int(pairs.numpy()[0]) if pairs is not None else 0,
+            "max_triangle_pairs": int(narrow.max_triangle_pairs),
+            "contacts": int(sim.contacts.rigid_contact_count.numpy()[0]),
+            "collide_ms": round(1e3 * collide / n, 3), "solve_ms": round(1e3 * solve / n, 3)}
 
 
 def _simulate(hand: HandArrays, hand_stage, object_stage, com_local: np.ndarray, labeler: _FaceLabeler,

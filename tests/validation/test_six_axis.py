@@ -101,3 +101,44 @@ def test_bad_input_raises(spec):
         SixAxisConfig.from_dict({"phase_tme": 1.0})
     with pytest.raises(ConfigError, match="force_frame"):
         SixAxisConfig.from_dict({"force_frame": "hand"})
+    with pytest.raises(ConfigError, match="true or false"):
+        SixAxisConfig.from_dict({"cuda_graph": "yes"})
+
+
+def _sphere_asset() -> ObjectAsset:
+    mesh = trimesh.creation.icosphere(subdivisions=4, radius=0.04)  # 5,120 faces
+    labels = np.where(mesh.triangles_center[:, 0] > 0.02, PartLabel.FUNCTIONAL, PartLabel.GRASP).astype(np.int8)
+    return ObjectAsset("ball", "test", np.asarray(mesh.vertices), np.asarray(mesh.faces), labels)
+
+
+def test_collision_asset_decimates_and_keeps_labels_and_mass():
+    from adfg_warp.usd.convert import object_mass_properties, write_object_usd
+    from adfg_warp.validation.six_axis import collision_asset
+
+    ball = _sphere_asset()
+    assert collision_asset(ball, 0) is None and collision_asset(ball, 10_000) is None
+    small = collision_asset(ball, 500)
+    assert 0 < len(small.faces) <= 500
+    # Every decimated vertex stays near the sphere; labels follow the side they came from.
+    np.testing.assert_allclose(np.linalg.norm(small.vertices, axis=1), 0.04, atol=0.002)
+    centres = small.vertices[small.faces].mean(axis=1)
+    func = small.face_labels == PartLabel.FUNCTIONAL
+    assert func.any() and np.all(centres[func, 0] > 0.015) and np.all(centres[~func, 0] < 0.025)
+    # The USD body takes its collider from the decimated copy and its mass properties from the full mesh.
+    from pxr import UsdGeom, UsdPhysics
+
+    stage = write_object_usd(ball, mass=1.0, collider=small)
+    body = stage.GetDefaultPrim()
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath(body.GetPath().AppendChild("collision")))
+    assert len(mesh.GetFaceVertexCountsAttr().Get()) == len(small.faces)
+    com = np.array(UsdPhysics.MassAPI(body).GetCenterOfMassAttr().Get())
+    np.testing.assert_allclose(com, object_mass_properties(ball.vertices, ball.faces, 1.0).com, atol=1e-6)
+
+
+def test_contact_probe_reports_the_collision_load(spec):
+    from adfg_warp.validation.six_axis import contact_probe
+
+    full = contact_probe(spec, _box("far"), np.stack([ENCLOSE, ENCLOSE]), CFG, "cpu", steps=1)
+    assert full["worlds"] == 2 and full["collider_faces"] == len(_box("far").faces)
+    assert full["triangle_pairs"] > 0 and full["contacts"] > 0 and full["collide_ms"] > 0 and full["solve_ms"] > 0
+    assert full["triangle_pairs"] <= full["max_triangle_pairs"]
