@@ -325,22 +325,28 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
         return result
     hand_stage = _hand_stage(hand, cfg)
     func_links = _functional_links(hand_spec, hand)
+    # Batches across objects: grasps sorted by object, then chunked; each batch is one simulation whose worlds may hold
+    # different objects (same bodies and joints, per-world collision meshes and mass properties).
+    order = np.argsort(obj, kind="stable")
+    per_batch = cfg.batch_size(device)
+    inputs: dict[int, tuple] = {}
     done = 0
-    first = True
-    for o in np.unique(obj):
-        rows = np.nonzero(obj == o)[0]
-        object_inputs = _object_inputs(assets[o], cfg)
-        per_batch = cfg.batch_size(device)
-        for start in range(0, len(rows), per_batch):
-            chunk = rows[start:start + per_batch]
-            out = _simulate(hand, hand_stage, *object_inputs, func_links, q[chunk], finger[chunk],
-                            cfg, device, recorder if first else None, times)
-            first = False
-            for key, value in out.items():
-                getattr(result, key)[chunk] = value
-            done += len(chunk)
-            if progress is not None:
-                progress(done)
+    for start in range(0, B, per_batch):
+        chunk = order[start:start + per_batch]
+        for o in np.unique(obj[chunk]):
+            if o not in inputs:
+                inputs[o] = _object_inputs(assets[o], cfg)
+        used = sorted(set(obj[chunk].tolist()))
+        out = _simulate(hand, hand_stage, [inputs[o] for o in used], np.searchsorted(used, obj[chunk]), func_links,
+                        q[chunk], finger[chunk], cfg, device, recorder if start == 0 else None, times)
+        for o in list(inputs):
+            if o < obj[order[min(start + per_batch, B) - 1]]:
+                del inputs[o]  # sorted order: never needed again
+        for key, value in out.items():
+            getattr(result, key)[chunk] = value
+        done += len(chunk)
+        if progress is not None:
+            progress(done)
     result.func_success = result.success & (result.func_force > cfg.func_force_threshold)
     return result
 
@@ -373,9 +379,8 @@ def contact_probe(hand_spec, asset: ObjectAsset, grasps_q: np.ndarray, config: S
     cfg = config if isinstance(config, SixAxisConfig) else SixAxisConfig.from_dict(config)
     hand = hand_arrays_from_spec(hand_spec)
     q = np.asarray(grasps_q, dtype=np.float32)
-    stage, com_local, labeler = _object_inputs(asset, cfg)
-    sim = _Simulation(hand, _hand_stage(hand, cfg), stage, com_local, labeler, _functional_links(hand_spec, hand), q,
-                      cfg, device, None)
+    sim = _Simulation(hand, _hand_stage(hand, cfg), [_object_inputs(asset, cfg)], np.zeros(len(q), np.int64),
+                      _functional_links(hand_spec, hand), q, cfg, device, None)
     sim._step(False)
     collide = solve = 0.0
     for _ in range(max(1, steps)):
@@ -400,15 +405,41 @@ def contact_probe(hand_spec, asset: ObjectAsset, grasps_q: np.ndarray, config: S
             "collide_ms": round(1e3 * collide / n, 3), "solve_ms": round(1e3 * solve / n, 3)}
 
 
-def _simulate(hand: HandArrays, hand_stage, object_stage, com_local: np.ndarray, labeler: _FaceLabeler,
+def _world_template(hand: HandArrays, hand_stage, object_stage, cfg: SixAxisConfig):
+    """One world: the hand (drives set from ``cfg``) and the free object; returns ``(builder, layout)`` with layout
+    ``(hand index, object body, object shapes, object joint's first coordinate, coordinates, bodies, shapes)``."""
+    import newton
+
+    template = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
+    newton.solvers.SolverMuJoCo.register_custom_attributes(template)
+    template.default_shape_cfg.mu = cfg.friction
+    template.default_shape_cfg.gap = cfg.contact_gap
+    index = add_hand_usd(template, hand_stage, hand)
+    obj_body, obj_shapes = add_object_usd(template, object_stage)
+    mode = int(newton.JointTargetMode.POSITION)
+    for d in range(hand.dof_count):
+        k = int(index.dof_qd[d])
+        template.joint_target_ke[k] = cfg.joint_ke
+        template.joint_target_kd[k] = cfg.joint_kd
+        template.joint_target_mode[k] = mode
+        template.joint_effort_limit[k] = cfg.joint_effort_limit
+        template.joint_armature[k] = cfg.armature
+    obj_joint = next(j for j in range(template.joint_count) if template.joint_child[j] == obj_body)
+    layout = (index, obj_body, tuple(obj_shapes), template.joint_q_start[obj_joint], template.joint_coord_count,
+              template.body_count, template.shape_count)
+    return template, layout
+
+
+def _simulate(hand: HandArrays, hand_stage, objects: list[tuple], world_object: np.ndarray,
               func_links: list[list[int]], q: np.ndarray, finger: np.ndarray, cfg: SixAxisConfig, device: str,
               recorder, times=None) -> dict[str, np.ndarray]:
-    """Simulate ``W = len(q)`` worlds of one object; return the per-grasp result arrays."""
+    """Simulate ``W = len(q)`` worlds, world ``w`` holding ``objects[world_object[w]]`` (``_object_inputs`` tuples;
+    ``world_object`` sorted); return the per-grasp result arrays."""
     from adfg_warp.timing import stage_of
 
     stage = stage_of(times)
     with stage("build"):
-        sim = _Simulation(hand, hand_stage, object_stage, com_local, labeler, func_links, q, cfg, device, recorder)
+        sim = _Simulation(hand, hand_stage, objects, world_object, func_links, q, cfg, device, recorder)
     with stage("settle"):
         com_start, _ = sim.object_pose()
         func = sim.advance(cfg.settle_steps, None, sample_func=True)
@@ -449,38 +480,41 @@ def _simulate(hand: HandArrays, hand_stage, object_stage, com_local: np.ndarray,
 class _Simulation:
     """One Newton model of ``W`` worlds (hand + one object each) with its solver, contacts and step programs.
 
+    Worlds are built per object (``ModelBuilder.replicate`` of a hand + object template, one call per object, in
+    ``world_object`` order), so every world has the same bodies, joints and shape count and only the object's mesh
+    and mass properties differ between worlds.
+
     A step is: clear forces, apply the phase's object force, collide, solve, copy the new state into ``state_0``
     (``State.assign`` rather than swapping references, so one captured step can be replayed any number of times).
     On CUDA with ``cuda_graph`` the plain step is captured once and replayed; steps that sample contact forces and
     steps seen by a recorder run eagerly. Eager and replayed steps launch the same kernels on the same buffers.
     """
 
-    def __init__(self, hand, hand_stage, object_stage, com_local, labeler, func_links, q, cfg, device, recorder):
+    def __init__(self, hand, hand_stage, objects, world_object, func_links, q, cfg, device, recorder):
         import warp as wp
         import newton
 
         W = len(q)
+        world_object = np.asarray(world_object, dtype=np.int64)
+        if W and np.any(np.diff(world_object) < 0):
+            raise SimulationError("_Simulation: world_object must be sorted (worlds are built per object)")
         self.W, self.cfg, self.device, self.recorder = W, cfg, device, recorder
-        self.labeler, self.func_links, self.com_local = labeler, func_links, com_local
-        template = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
-        newton.solvers.SolverMuJoCo.register_custom_attributes(template)
-        template.default_shape_cfg.mu = cfg.friction
-        template.default_shape_cfg.gap = cfg.contact_gap
-        index = add_hand_usd(template, hand_stage, hand)
-        obj_body, obj_shapes = add_object_usd(template, object_stage)
-        mode = int(newton.JointTargetMode.POSITION)
-        for d in range(hand.dof_count):
-            k = int(index.dof_qd[d])
-            template.joint_target_ke[k] = cfg.joint_ke
-            template.joint_target_kd[k] = cfg.joint_kd
-            template.joint_target_mode[k] = mode
-            template.joint_effort_limit[k] = cfg.joint_effort_limit
-            template.joint_armature[k] = cfg.armature
-        obj_joint = next(j for j in range(template.joint_count) if template.joint_child[j] == obj_body)
-        obj_coord = template.joint_q_start[obj_joint]
-        coords, bodies, self.shapes = template.joint_coord_count, template.body_count, template.shape_count
+        self.func_links = func_links
+        self.world_object = world_object
+        self.labelers = [labeler for _, _, labeler in objects]
+        self.com_local = np.stack([com for _, com, _ in objects])[world_object]
         builder = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
-        builder.replicate(template, W)
+        layout = None
+        for o, (object_stage, _, _) in enumerate(objects):
+            count = int(np.count_nonzero(world_object == o))
+            if count == 0:
+                continue
+            template, this = _world_template(hand, hand_stage, object_stage, cfg)
+            if layout is not None and this[1:] != layout[1:]:
+                raise SimulationError("_Simulation: objects give different world layouts; one rigid body each expected")
+            layout = layout or this
+            builder.replicate(template, count)
+        index, obj_body, obj_shapes, obj_coord, coords, bodies, self.shapes = layout
         self.model = model = builder.finalize(device)
 
         # Per-world initial state and targets.
@@ -515,7 +549,7 @@ class _Simulation:
         self.contacts = self.pipeline.contacts()
         self.observables = solver.observables(contacts=self.contacts, kinds={solver.ObservableKind.CONTACT_F})
 
-        self.obj_rows = obj_body + bodies * np.arange(W)
+        self.obj_rows = obj_body + bodies * np.arange(W)  # every world has the same body count
         self.body_f = wp.zeros(model.body_count, dtype=wp.spatial_vector, device=device)
         # Functional finger shapes per world (local shape indices of the template).
         self.finger_shapes = []
@@ -557,7 +591,7 @@ class _Simulation:
     def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
         bq = self.state_0.body_q.numpy()[self.obj_rows].astype(np.float64)
         R = np.stack([quat_to_matrix(r[3:]) for r in bq])
-        com = bq[:, :3] + np.einsum("wij,j->wi", R, self.com_local)
+        com = bq[:, :3] + np.einsum("wij,wj->wi", R, self.com_local)
         return com, bq[:, 3:]
 
     def advance(self, n: int, force: np.ndarray | None, sample_func: bool = False) -> np.ndarray:
@@ -580,7 +614,7 @@ class _Simulation:
             self.step_count += 1
             if sample:
                 func_sum += _functional_force(self.contacts, self.observables, self.shapes, self.obj_shape_set,
-                                              self.finger_shapes, self.labeler, W)
+                                              self.finger_shapes, self.labelers, self.world_object, W)
                 samples += 1
             if self.recorder is not None and self.step_count % self.recorder.every == 0:
                 self.recorder(self.model, self.state_0, self.sim_time)
@@ -588,12 +622,12 @@ class _Simulation:
 
 
 def _functional_force(contacts, observables, shapes_per_world: int, obj_shapes: set, finger_shapes,
-                      labeler: _FaceLabeler, W: int) -> np.ndarray:
+                      labelers: list[_FaceLabeler], world_object: np.ndarray, W: int) -> np.ndarray:
     """Per world and functional finger, the summed contact force magnitude [N] between the finger's shapes and the
     object at contact points on the object's functional part. Returns [W, F]."""
     F = max(1, len(finger_shapes))
     out = np.zeros((W, F))
-    if not labeler.has_functional or not finger_shapes:
+    if not finger_shapes or not any(lab.has_functional for lab in labelers):
         return out
     # The contact-force observable can hold fewer rows than the contact buffer: read what both have.
     n = min(int(contacts.rigid_contact_count.numpy()[0]), observables.contact_f.shape[0],
@@ -617,7 +651,11 @@ def _functional_force(contacts, observables, shapes_per_world: int, obj_shapes: 
     if not np.any(touching):
         return out
     on_func = np.zeros(n, dtype=bool)
-    on_func[touching] = labeler.near_functional(obj_point[touching].astype(np.float64))
+    contact_object = np.where(touching, world_object[np.clip(world, 0, W - 1)], -1)
+    for o, labeler in enumerate(labelers):
+        sel = touching & (contact_object == o)
+        if sel.any():
+            on_func[sel] = labeler.near_functional(obj_point[sel].astype(np.float64))
     mag = np.linalg.norm(fvec, axis=1)
     for fi, shapes in enumerate(finger_shapes):
         sel = on_func & np.isin(other, shapes)

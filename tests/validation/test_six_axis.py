@@ -142,3 +142,24 @@ def test_contact_probe_reports_the_collision_load(spec):
     assert full["worlds"] == 2 and full["collider_faces"] == len(_box("far").faces)
     assert full["triangle_pairs"] > 0 and full["contacts"] > 0 and full["collide_ms"] > 0 and full["solve_ms"] > 0
     assert full["triangle_pairs"] <= full["max_triangle_pairs"]
+
+
+def test_worlds_with_different_objects_match_separate_simulations(spec):
+    """One simulation may hold different objects (per-world meshes and mass properties); each world's result is
+    the one it gets in a simulation of its object alone."""
+    wide = _box("far")
+    mesh = trimesh.creation.box(extents=(0.04, 0.08, 0.06)).subdivide()
+    labels = np.where(mesh.triangles_center[:, 0] > 0.019, PartLabel.FUNCTIONAL, PartLabel.GRASP).astype(np.int8)
+    narrow = ObjectAsset("box_small", "test", np.asarray(mesh.vertices), np.asarray(mesh.faces), labels)
+    q = np.stack([ENCLOSE, ENCLOSE, PINCH])
+    obj = np.array([1, 0, 1])
+    mixed = validate_grasps(spec, [wide, narrow], q, obj, CFG, "cpu")
+    alone_wide = validate_grasps(spec, [wide], q[1:2], np.array([0]), CFG, "cpu")
+    alone_narrow = validate_grasps(spec, [narrow], q[[0, 2]], np.array([0, 0]), CFG, "cpu")
+    np.testing.assert_array_equal(mixed.displacement[1], alone_wide.displacement[0])
+    np.testing.assert_array_equal(mixed.displacement[[0, 2]], alone_narrow.displacement)
+    np.testing.assert_array_equal(mixed.rotation[[0, 2]], alone_narrow.rotation)
+    np.testing.assert_array_equal(mixed.func_force[[0, 2]], alone_narrow.func_force)
+    assert mixed.func_force[1] == alone_wide.func_force[0]
+    # the two objects really behave differently under the same grasp
+    assert not np.array_equal(mixed.displacement[0], mixed.displacement[1])
