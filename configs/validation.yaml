@@ -26,6 +26,8 @@ six_axis:
   func_contact_radius: 0.003 # a contact within this of a functional surface sample counts as functional [m]
   func_sample_every: 5      # contact-force samples every N steps in the second half of settling
   collider_max_faces: 0     # object collision mesh decimated to at most this many faces (0: the full mesh)
+  triangle_pairs_per_world: 16384 # narrow-phase triangle pairs budgeted per world (contact_probe measures it)
+  deterministic: true       # bit-identical results whatever the batch; caps worlds per simulation at 2^20 / the above
   worlds_per_batch: 64      # worlds per simulation on the CPU (results do not depend on it)
   worlds_per_batch_cuda: 2048 # and on a CUDA device (memory bound: nconmax and njmax rows per world)
   cuda_graph: true          # on CUDA, replay each step (collide + solve) as a captured CUDA graph

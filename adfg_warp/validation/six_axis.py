@@ -31,6 +31,8 @@ from adfg_warp.usd.newton_io import add_hand_usd, add_object_usd
 AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
 """Push directions of the six phases, in order (+x, −x, +y, −y, +z, −z)."""
 AXIS_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
+DETERMINISTIC_TRIANGLE_PAIRS = (1 << 20) - 1
+"""Newton's limit on triangle pairs per collision pipeline with deterministic contact reduction."""
 
 
 @dataclass(frozen=True)
@@ -86,6 +88,13 @@ class SixAxisConfig:
     collider_max_faces: int = 0
     """Object collision mesh: decimated (quadric, fast-simplification through trimesh) to at most this many faces;
     0 keeps the mesh. Mass properties and the functional-part labels always come from the full mesh."""
+    triangle_pairs_per_world: int = 16384
+    """Narrow-phase triangle-pair budget per world (Newton's ``max_triangle_pairs`` = this × worlds); contacts beyond
+    it are dropped, with a warning. ``contact_probe`` measures it: ~800 for a Shadow hand on a 2,000-face collider,
+    7,000–17,000 on 11–14k-face meshes."""
+    deterministic: bool = True
+    """Deterministic contact order: bit-identical results whatever the batch. Newton then holds at most 2^20 − 1
+    triangle pairs per simulation, so a simulation takes at most (2^20 − 1) // ``triangle_pairs_per_world`` worlds."""
     worlds_per_batch: int = 64
     """Maximum worlds in one simulation on the CPU (results do not depend on it)."""
     worlds_per_batch_cuda: int = 2048
@@ -121,7 +130,7 @@ class SixAxisConfig:
     def check(self) -> None:
         positive = ("dt", "settle_time", "phase_time", "max_displacement", "max_rotation_deg", "object_mass",
                     "link_density", "worlds_per_batch", "worlds_per_batch_cuda", "njmax", "nconmax",
-                    "func_sample_every")
+                    "func_sample_every", "triangle_pairs_per_world")
         for key in positive:
             if not getattr(self, key) > 0:
                 raise ConfigError(f"validation config six_axis.{key} = {getattr(self, key)!r}: must be > 0")
@@ -145,7 +154,15 @@ class SixAxisConfig:
         """Worlds per simulation on ``device``."""
         import warp as wp
 
-        return self.worlds_per_batch_cuda if wp.get_device(device).is_cuda else self.worlds_per_batch
+        size = self.worlds_per_batch_cuda if wp.get_device(device).is_cuda else self.worlds_per_batch
+        if self.deterministic:
+            size = min(size, max(1, DETERMINISTIC_TRIANGLE_PAIRS // self.triangle_pairs_per_world))
+        return size
+
+    def triangle_pairs(self, worlds: int) -> int:
+        """``max_triangle_pairs`` of a simulation of ``worlds`` worlds."""
+        pairs = self.triangle_pairs_per_world * max(1, worlds)
+        return min(pairs, DETERMINISTIC_TRIANGLE_PAIRS) if self.deterministic else pairs
 
 
 @dataclass
@@ -545,7 +562,9 @@ class _Simulation:
             njmax=cfg.njmax, nconmax=cfg.nconmax)
         # Room for every contact the solver can take (nconmax per world): the default buffer overflows on mesh
         # objects held by a whole hand, and dropped contacts would change the result.
-        self.pipeline = newton.CollisionPipeline(model, deterministic=True, rigid_contact_max=cfg.nconmax * W)
+        self.pipeline = newton.CollisionPipeline(model, deterministic=cfg.deterministic,
+                                                 rigid_contact_max=cfg.nconmax * W,
+                                                 max_triangle_pairs=cfg.triangle_pairs(W))
         self.contacts = self.pipeline.contacts()
         self.observables = solver.observables(contacts=self.contacts, kinds={solver.ObservableKind.CONTACT_F})
 

@@ -163,3 +163,17 @@ def test_worlds_with_different_objects_match_separate_simulations(spec):
     assert mixed.func_force[1] == alone_wide.func_force[0]
     # the two objects really behave differently under the same grasp
     assert not np.array_equal(mixed.displacement[0], mixed.displacement[1])
+
+
+def test_batch_size_respects_the_deterministic_triangle_budget():
+    from dataclasses import replace
+
+    from adfg_warp.validation.six_axis import DETERMINISTIC_TRIANGLE_PAIRS
+
+    cfg = SixAxisConfig(worlds_per_batch=64, triangle_pairs_per_world=16384)
+    assert cfg.batch_size("cpu") == DETERMINISTIC_TRIANGLE_PAIRS // 16384 == 63
+    assert cfg.triangle_pairs(63) == 63 * 16384 <= DETERMINISTIC_TRIANGLE_PAIRS
+    assert cfg.triangle_pairs(1000) == DETERMINISTIC_TRIANGLE_PAIRS
+    free = replace(cfg, deterministic=False)
+    assert free.batch_size("cpu") == 64 and free.triangle_pairs(64) == 64 * 16384
+    assert SixAxisConfig(worlds_per_batch=8, triangle_pairs_per_world=1024).batch_size("cpu") == 8
