@@ -14,7 +14,7 @@ init:
   retreat_max: 0.15       # approach search: farthest retreat from the aligned pose along the palm normal [m]
   retreat_steps: 25       # candidates of the approach search
   search_point_stride: 3  # the approach search checks every 3rd hand surface point against the SDF grid
-  search_chunk: 262144    # candidates per launch of the approach search (bounds its memory)
+  search_chunk: 262144    # (candidate x distance) rows per launch of the approach search
   roll_candidates: 8      # rolls about GF searched when placing the hand (the FA-aligned roll is the first)
   contact_margin: 0.004   # "first contact": max hand penetration accepted at the chosen approach distance [m]
   jitter_rotation: 0.25   # uniform jitter of the rotation about the GF axis [rad] (± this)

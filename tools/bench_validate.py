@@ -97,6 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     for w in worlds:
         run_cfg = dataclasses.replace(cfg, worlds_per_batch=w, worlds_per_batch_cuda=w)
         n = min(len(q), max(w, 1)) if args.worlds else len(q)
+        w = run_cfg.batch_size(device)  # what the triangle-pair budget allows (deterministic contacts)
         times = StageTimes(device)
         t0 = time.perf_counter()
         result = validate_grasps(spec, assets, q[:n], obj[:n], run_cfg, device, grasp_finger=finger[:n], times=times)
