@@ -79,6 +79,13 @@ def cell_coord(x: float, lo: float, size: float, res: int) -> int:
     return wp.min(wp.max(int(wp.floor((x - lo) / size)), 0), res - 1)
 
 
+@wp.func
+def cell_of(p: wp.vec3, lo: wp.vec3, size: float, res: int) -> wp.vec3i:
+    """Cell (i, j, k) of the culling grid holding ``p``, clamped to the grid."""
+    return wp.vec3i(cell_coord(p[0], lo[0], size, res), cell_coord(p[1], lo[1], size, res),
+                    cell_coord(p[2], lo[2], size, res))
+
+
 @wp.kernel
 def prim_sdf_points_kernel(
     # Model (hand):
@@ -261,19 +268,13 @@ def hand_part_penetration_scan_kernel(
     size = prim_size[c]
     half = prim_world_half_extent(ptype, size, X)
     center = wp.transform_get_translation(X)
-    lo = cell_origin[o]
-    h = cell_size[o]
-    i0 = cell_coord(center[0] - half[0], lo[0], h, cell_res)
-    i1 = cell_coord(center[0] + half[0], lo[0], h, cell_res)
-    j0 = cell_coord(center[1] - half[1], lo[1], h, cell_res)
-    j1 = cell_coord(center[1] + half[1], lo[1], h, cell_res)
-    k0 = cell_coord(center[2] - half[2], lo[2], h, cell_res)
-    k1 = cell_coord(center[2] + half[2], lo[2], h, cell_res)
+    c0 = cell_of(center - half, cell_origin[o], cell_size[o], cell_res)
+    c1 = cell_of(center + half, cell_origin[o], cell_size[o], cell_res)
     cell_base = o * cell_res * cell_res * cell_res
     active = int(0)
-    for i in range(i0, i1 + 1):
-        for j in range(j0, j1 + 1):
-            for k in range(k0, k1 + 1):
+    for i in range(c0[0], c1[0] + 1):
+        for j in range(c0[1], c1[1] + 1):
+            for k in range(c0[2], c1[2] + 1):
                 if active == 0:
                     cid = cell_base + (i * cell_res + j) * cell_res + k
                     for s in range(cell_offsets[cid], cell_offsets[cid + 1]):
@@ -319,20 +320,14 @@ def hand_part_penetration_active_kernel(
         size = prim_size[c]
         half = prim_world_half_extent(ptype, size, X)
         center = wp.transform_get_translation(X)
-        lo = cell_origin[o]
-        h = cell_size[o]
-        i0 = cell_coord(center[0] - half[0], lo[0], h, cell_res)
-        i1 = cell_coord(center[0] + half[0], lo[0], h, cell_res)
-        j0 = cell_coord(center[1] - half[1], lo[1], h, cell_res)
-        j1 = cell_coord(center[1] + half[1], lo[1], h, cell_res)
-        k0 = cell_coord(center[2] - half[2], lo[2], h, cell_res)
-        k1 = cell_coord(center[2] + half[2], lo[2], h, cell_res)
+        c0 = cell_of(center - half, cell_origin[o], cell_size[o], cell_res)
+        c1 = cell_of(center + half, cell_origin[o], cell_size[o], cell_res)
         cell_base = o * cell_res * cell_res * cell_res
         deepest = int(-1)
         deepest_d = float(0.0)
-        for i in range(i0, i1 + 1):
-            for j in range(j0, j1 + 1):
-                for k in range(k0, k1 + 1):
+        for i in range(c0[0], c1[0] + 1):
+            for j in range(c0[1], c1[1] + 1):
+                for k in range(c0[2], c1[2] + 1):
                     cid = cell_base + (i * cell_res + j) * cell_res + k
                     for s in range(cell_offsets[cid], cell_offsets[cid + 1]):
                         n = cell_points[s]

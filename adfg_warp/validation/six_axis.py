@@ -11,8 +11,9 @@ force on the object's functional part, averaged over the second half of the sett
 ``func_force_threshold``. Physics: SolverMuJoCo on mujoco_warp (the same code path on CPU and CUDA), contacts from
 Newton's collision pipeline (primitives against the object's triangles, so concave parts stay concave).
 
-Grasps are grouped by object (every world of one simulation has the same object) and chunked into
-``worlds_per_batch``; worlds never interact, so a grasp's result does not depend on its batch companions.
+Grasps are sorted by object and chunked into batches (``worlds_per_batch`` on the CPU, ``worlds_per_batch_cuda`` on
+CUDA, at most what the deterministic triangle-pair budget allows); one batch is one simulation, whose worlds may hold
+different objects. Worlds never interact, so a grasp's result does not depend on its batch companions.
 """
 
 from __future__ import annotations
@@ -95,7 +96,7 @@ class SixAxisConfig:
     deterministic: bool = True
     """Deterministic contact order: bit-identical results whatever the batch. Newton then holds at most 2^20 − 1
     triangle pairs per simulation, so a simulation takes at most (2^20 − 1) // ``triangle_pairs_per_world`` worlds."""
-    worlds_per_batch: int = 64
+    worlds_per_batch: int = 16
     """Maximum worlds in one simulation on the CPU (results do not depend on it)."""
     worlds_per_batch_cuda: int = 2048
     """The same on a CUDA device (memory bound: ~nconmax·W contacts and njmax·W constraint rows)."""
