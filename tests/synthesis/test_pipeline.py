@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -109,8 +111,13 @@ def test_cli_writes_dataset_stats_preview(tmp_path, capsys):
     args = ["synth", "--out", str(out), "--category", "spray_bottle", "--scale-subset", "14", "--grasps", "3",
             "--steps", "20", "--keep-rejected", "--no-progress", "--json", "--preview", str(tmp_path / "p.png")]
     assert main(args) == 0
-    summary = capsys.readouterr().out.strip().splitlines()[-1]
-    assert '"grasps_run": 3' in summary
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["grasps_run"] == 3
+    # Per-stage seconds; together they are the compute time (the rest of a unit is bookkeeping).
+    stages = summary["timings_s"]
+    assert set(stages) == {"objects", "context", "init", "optimize", "metrics", "write"}
+    assert all(v >= 0 for v in stages.values()) and stages["optimize"] > 0
+    assert sum(stages.values()) <= summary["compute_s"] + 0.01 <= summary["wall_s"] + 0.02
     store = GraspStore.open(out)
     assert store.grasp_count() == 3 and store.attrs()["complete"]
     assert (tmp_path / "p.png").stat().st_size > 10_000

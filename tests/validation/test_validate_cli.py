@@ -42,6 +42,7 @@ def test_validate_command_writes_results_and_record(tmp_path, capsys):
     assert rc == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["validated"] == 2 and summary["success"] == 1
+    assert set(summary["timings_s"]) == {"build", "settle", "push"} and summary["timings_s"]["push"] > 0
     g = GraspStore.open(data).read_grasps(["validated", "valid_success", "valid_displacement", "valid_func_force"])
     assert g["validated"].all()
     assert list(g["valid_success"]) == [True, False]
