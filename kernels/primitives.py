@@ -105,7 +105,7 @@ def prim_sdf_points_kernel(
     sdf_out[b, n, c] = prim_sdf(prim_type[c], prim_size[c], wp.transform_point(wp.transform_inverse(X), points[b, n]))
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def link_point_bounds_kernel(
     # Model (hand):
     link_point_offsets: wp.array(dtype=wp.int32),
@@ -141,7 +141,7 @@ def link_point_bounds_kernel(
     radius_out[b, link] = radius
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def self_penetration_scan_kernel(
     # Model (hand):
     prim_link: wp.array(dtype=wp.int32),
@@ -238,7 +238,7 @@ def self_penetration_active_kernel(
     depth_out[b, s] = depth
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def hand_part_penetration_scan_kernel(
     # Model (object):
     points: wp.array(dtype=wp.vec3),

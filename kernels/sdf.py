@@ -81,7 +81,7 @@ def grid_sdf_sample(
     return v0 + (v1 - v0) * fx + outside
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def build_grid_kernel(
     # Model:
     mesh_id: wp.uint64,
@@ -99,7 +99,7 @@ def build_grid_kernel(
     values_out[base + (i * res + j) * res + k] = mesh_sdf_exact(mesh_id, p, max_dist)
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def exact_sdf_points_kernel(
     # Model:
     mesh_id: wp.array(dtype=wp.uint64),
@@ -160,7 +160,7 @@ def grid_penetration_kernel(
     depth_out[b, p] = wp.max(-d, 0.0)
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def rigid_candidates_max_depth_kernel(
     # Model:
     sdf_values: wp.array(dtype=float),
@@ -213,7 +213,7 @@ def grid_sdf_gradient(
     return wp.vec3(gx, gy, gz) / (2.0 * step)
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def exact_depth_culled_kernel(
     # Model:
     mesh_id: wp.array(dtype=wp.uint64),

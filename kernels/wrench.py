@@ -18,7 +18,7 @@ import warp as wp
 from .sdf import grid_sdf_gradient, grid_sdf_sample
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def contact_normal_grid_kernel(
     # Model:
     mesh_id: wp.array(dtype=wp.uint64),
@@ -87,7 +87,7 @@ def contact_normal_grid_kernel(
     normal_out[b, i] = n
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def contact_query_grid_kernel(
     # Model:
     mesh_id: wp.array(dtype=wp.uint64),
