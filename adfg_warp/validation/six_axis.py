@@ -388,8 +388,9 @@ def contact_probe(hand_spec, asset: ObjectAsset, grasps_q: np.ndarray, config: S
     """Collision and solver load of one simulation of ``grasps_q`` (one world each) on ``asset``, for sizing buffers
     and choosing ``collider_max_faces``: after one warm-up step, ``steps`` steps with collide and solve timed apart
     (device synchronised). Returns ``worlds``, ``collider_faces``, ``triangle_pairs`` (narrow-phase pairs of the last
-    step; Newton drops contacts beyond ``max_triangle_pairs``), ``max_triangle_pairs``, ``contacts``,
-    ``collide_ms`` and ``solve_ms`` per step."""
+    step; Newton drops pairs beyond ``max_triangle_pairs``), ``max_triangle_pairs``, ``contact_candidates`` and
+    ``dropped_candidates`` (mesh contact candidates before reduction, held in a buffer of ``max_triangle_pairs``
+    entries; the excess is dropped), ``contacts``, ``collide_ms`` and ``solve_ms`` per step."""
     import time
 
     import warp as wp
@@ -414,11 +415,14 @@ def contact_probe(hand_spec, asset: ObjectAsset, grasps_q: np.ndarray, config: S
         solve += time.perf_counter() - t1
     narrow = sim.pipeline.narrow_phase
     pairs = narrow.triangle_pairs_count
+    reducer = getattr(narrow, "global_contact_reducer", None)
     collider = collision_asset(asset, cfg.collider_max_faces)
     n = max(1, steps)
     return {"worlds": len(q), "collider_faces": len((collider or asset).faces),
             "triangle_pairs": int(pairs.numpy()[0]) if pairs is not None else 0,
             "max_triangle_pairs": int(narrow.max_triangle_pairs),
+            "contact_candidates": int(reducer.contact_count.numpy()[0]) if reducer is not None else 0,
+            "dropped_candidates": int(reducer.buffer_overflows.numpy()[0]) if reducer is not None else 0,
             "contacts": int(sim.contacts.rigid_contact_count.numpy()[0]),
             "collide_ms": round(1e3 * collide / n, 3), "solve_ms": round(1e3 * solve / n, 3)}
 
