@@ -110,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
                           "ms_per_step": round(1000 * (times.seconds["settle"] + times.seconds["push"]) / (steps * sims), 3),
                           "warmup_seconds": round(warmup, 3), "timings_s": times.rounded(),
                           "success_rate": float(result.success.mean()),
-                          "func_success_rate": float(result.func_success.mean())}), flush=True)
+                          "func_success_rate": float(result.func_success.mean()),
+                          "contact_overflow": int(result.contact_overflow.sum())}), flush=True)
     return 0
 
 

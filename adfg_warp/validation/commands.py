@@ -90,7 +90,15 @@ def _validate(args: argparse.Namespace) -> dict:
                "sr_func": float(result.func_success.mean()) if n else None,
                "seconds": round(seconds, 3), "grasps_per_s": round(n / seconds, 4) if n and seconds > 0 else None,
                "timings_s": times.rounded(), "objects": len(assets),
+               "contact_overflow": int(result.contact_overflow.sum()),
                "device": device, "record": args.record, "recorded_frames": recorder.frames if recorder else 0}
+    if summary["contact_overflow"]:
+        import sys
+
+        print(f"adfg-warp validate: warning: {summary['contact_overflow']} of {n} grasps were simulated in batches "
+              "that dropped contacts (Newton's triangle-pair buffer was full); their results are less reliable: "
+              "rerun with a larger --set six_axis.triangle_pairs_per_world=N (now "
+              f"{cfg.triangle_pairs_per_world})", file=sys.stderr)
     if not args.json:
         print(f"{args.file}: validated {n} grasps on {device} in {seconds:.1f} s; SR {summary['sr']}, "
               f"SR_func {summary['sr_func']}")

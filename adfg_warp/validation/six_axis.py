@@ -184,10 +184,13 @@ class SixAxisResult:
     """Index of the first failed phase (0..5 in :data:`AXIS_NAMES` order), −1 when held throughout, [B] int32."""
     settle_displacement: np.ndarray
     """How far the object moved during settling, from its grasp pose [m], [B] float32."""
+    contact_overflow: np.ndarray
+    """The grasp's simulation dropped contacts at some step (Newton's triangle-pair or contact-reduction buffer was
+    full: raise ``triangle_pairs_per_world``), [B] bool."""
 
     def as_dict(self) -> dict[str, np.ndarray]:
         return {k: getattr(self, k) for k in ("success", "func_success", "displacement", "rotation", "func_force",
-                                              "failed_phase", "settle_displacement")}
+                                              "failed_phase", "settle_displacement", "contact_overflow")}
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -338,7 +341,7 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
         success=np.zeros(B, dtype=bool), func_success=np.zeros(B, dtype=bool),
         displacement=np.full((B, 6), np.nan, dtype=np.float32), rotation=np.full((B, 6), np.nan, dtype=np.float32),
         func_force=np.zeros(B, dtype=np.float32), failed_phase=np.zeros(B, dtype=np.int32),
-        settle_displacement=np.full(B, np.nan, dtype=np.float32))
+        settle_displacement=np.full(B, np.nan, dtype=np.float32), contact_overflow=np.zeros(B, dtype=bool))
     if B == 0:
         return result
     hand_stage = _hand_stage(hand, cfg)
@@ -496,7 +499,8 @@ def _simulate(hand: HandArrays, hand_stage, objects: list[tuple], world_object: 
         func_force = np.zeros(W)
     return {"success": success, "displacement": disp.astype(np.float32), "rotation": rot.astype(np.float32),
             "func_force": func_force.astype(np.float32), "failed_phase": failed,
-            "settle_displacement": settle_disp.astype(np.float32)}
+            "settle_displacement": settle_disp.astype(np.float32),
+            "contact_overflow": np.full(W, sim.contacts_dropped(), dtype=bool)}
 
 
 class _Simulation:
@@ -585,15 +589,26 @@ class _Simulation:
         self.step_count = 0
         self.use_graph = wp.get_device(device).is_cuda and cfg.cuda_graph and recorder is None
         self.graph = None
+        narrow = self.pipeline.narrow_phase
+        reducer = getattr(narrow, "global_contact_reducer", None)
+        zero = wp.zeros(1, dtype=wp.int32, device=device)
+        pairs = getattr(narrow, "triangle_pairs_count", None)
+        self._overflow_inputs = [pairs if pairs is not None else zero, int(getattr(narrow, "max_triangle_pairs", 0)),
+                                 reducer.buffer_overflows if reducer is not None else zero]
+        self.overflow = wp.zeros(1, dtype=wp.int32, device=device)
 
     def _step(self, sample: bool) -> None:
         """One step; no allocation and no host sync (so it can be captured)."""
         import warp as wp
 
+        from adfg_warp.kernels import contacts as contact_kernels
+
         s0, s1 = self.state_0, self.state_1
         s0.clear_forces()
         wp.copy(s0.body_f, self.body_f)
         self.pipeline.collide(s0, self.contacts)
+        wp.launch(contact_kernels.note_contact_overflow_kernel, dim=1, inputs=self._overflow_inputs,
+                  outputs=[self.overflow], device=self.device)
         self.solver.step(s0, s1, self.control, self.contacts, self.cfg.dt,
                          observables=self.observables if sample else None)
         s0.assign(s1)
@@ -611,6 +626,10 @@ class _Simulation:
             self.graph = capture.graph
             return
         wp.capture_launch(self.graph)
+
+    def contacts_dropped(self) -> bool:
+        """Whether any step so far dropped contacts (the sticky device flag of ``note_contact_overflow_kernel``)."""
+        return bool(self.overflow.numpy()[0])
 
     def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
         bq = self.state_0.body_q.numpy()[self.obj_rows].astype(np.float64)

@@ -177,3 +177,14 @@ def test_batch_size_respects_the_deterministic_triangle_budget():
     free = replace(cfg, deterministic=False)
     assert free.batch_size("cpu") == 64 and free.triangle_pairs(64) == 64 * 16384
     assert SixAxisConfig(worlds_per_batch=8, triangle_pairs_per_world=1024).batch_size("cpu") == 8
+
+
+def test_contact_overflow_is_reported(spec):
+    """A triangle-pair budget far below what the grasp stages flags the batch; the default budget does not."""
+    from dataclasses import replace
+
+    q, obj = np.stack([ENCLOSE, ENCLOSE]), np.zeros(2, int)
+    tight = validate_grasps(spec, [_box("far")], q, obj, replace(CFG, triangle_pairs_per_world=4), "cpu")
+    assert tight.contact_overflow.all()
+    roomy = validate_grasps(spec, [_box("far")], q, obj, CFG, "cpu")
+    assert not roomy.contact_overflow.any()
