@@ -239,6 +239,7 @@ def synthesize_batch(ctx: SynthContext, object_index: np.ndarray, grasp_index: n
 
 
 def _records(ctx, object_index, q, energy, batch, finite, finger, option) -> dict:
+    """Final energy, metrics and filter bits at the optimized ``q`` → the per-grasp record arrays."""
     energy.evaluate(batch, check=False)
     weighted = energy.energy.numpy().copy()  # before metrics(), which re-evaluates with unit weights
     metrics = energy.metrics(batch)
