@@ -8,12 +8,20 @@ import time
 import numpy as np
 
 
-def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: bool = False):
+def selected_rows(g: dict, *, limit: int | None = None, all_grasps: bool = False) -> np.ndarray:
+    """Rows a validate command covers: accepted ones (all with ``all_grasps``), the first ``limit`` when given."""
+    rows = np.arange(len(g["accepted"])) if all_grasps else np.nonzero(g["accepted"])[0]
+    return rows if limit is None else rows[: max(0, int(limit))]
+
+
+def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: bool = False,
+                           skip_validated: bool = False):
     """Read what :func:`~adfg_warp.validation.six_axis.validate_grasps` needs from an HDF5 grasp store.
 
-    Returns ``(spec, assets, q [B, 9+dof], grasp_object [B], grasp_finger [B], rows [B])``: one asset per distinct
-    (stored object, scale factor) pair, the stored mesh scaled by the grasp's ``scale_factor``. Only accepted grasps
-    unless ``all_grasps``; the first ``limit`` of them when given.
+    Returns ``(spec, assets, q [B, 9+dof], grasp_object [B], grasp_finger [B], rows [B], store)``: one asset per
+    distinct (stored object, scale factor) pair, the stored mesh scaled by the grasp's ``scale_factor``. Only
+    accepted grasps unless ``all_grasps``; the first ``limit`` of them when given; of those, only the ones not yet
+    validated when ``skip_validated`` (so the same command resumes where it stopped).
     """
     import yaml
 
@@ -27,10 +35,10 @@ def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: b
     if "hand_spec" not in attrs:
         raise DatasetError(f"{path}: attribute hand_spec missing; the file was not written by `adfg-warp synth`")
     spec = spec_from_dict(yaml.safe_load(attrs["hand_spec"]), source=f"{path}:/hand_spec")
-    g = store.read_grasps(["q", "object_index", "scale_factor", "functional_finger", "accepted"])
-    rows = np.arange(len(g["q"])) if all_grasps else np.nonzero(g["accepted"])[0]
-    if limit is not None:
-        rows = rows[: max(0, int(limit))]
+    g = store.read_grasps(["q", "object_index", "scale_factor", "functional_finger", "accepted", "validated"])
+    rows = selected_rows(g, limit=limit, all_grasps=all_grasps)
+    if skip_validated:
+        rows = rows[~g["validated"][rows].astype(bool)]
     objects = store.read_objects()
     keys = sorted({(int(g["object_index"][r]), float(g["scale_factor"][r])) for r in rows})
     key_index = {k: i for i, k in enumerate(keys)}
@@ -60,37 +68,43 @@ def _validate(args: argparse.Namespace) -> dict:
     cfg_all = load_stage_config("validation", args.config, args.overrides)
     cfg = SixAxisConfig.from_dict(cfg_all.get("six_axis"))
     spec, assets, q, obj, finger, rows, store = load_validation_inputs(args.file, limit=args.limit,
-                                                                       all_grasps=args.all)
+                                                                       all_grasps=args.all, skip_validated=not args.redo)
+    flags = store.read_grasps(["accepted", "validated"])
+    chosen = selected_rows(flags, limit=args.limit, all_grasps=args.all)
+    already = 0 if args.redo else len(chosen) - len(rows)
     t0 = time.perf_counter()
     times = StageTimes(device)
     recorder = None
     if args.record:
         recorder = UsdRecorder(args.record, fps=int(cfg_all.get("record", {}).get("fps", 60)), dt=cfg.dt)
+    # One simulation batch at a time, in object order (as validate_grasps batches), each written back at once: an
+    # interrupted run keeps its finished batches and the same command continues with the rest.
+    order = np.argsort(obj, kind="stable")
+    per_batch = cfg.batch_size(device)
+    success = func_success = overflow = 0
     with tqdm(total=len(rows), desc="validate", unit="grasp", disable=args.json) as bar:
-        last = [0]
-
-        def progress(done: int) -> None:
-            bar.update(done - last[0])
-            last[0] = done
-
-        result = validate_grasps(spec, assets, q, obj, cfg, device, grasp_finger=finger, recorder=recorder,
-                                 progress=progress, times=times)
+        for start in range(0, len(rows), per_batch):
+            idx = order[start:start + per_batch]
+            result = validate_grasps(spec, assets, q[idx], obj[idx], cfg, device, grasp_finger=finger[idx],
+                                     recorder=recorder if start == 0 else None, times=times)
+            store.update_grasps(rows[idx], {
+                "validated": np.ones(len(idx), dtype=bool), "valid_success": result.success,
+                "valid_func_success": result.func_success, "valid_displacement": result.displacement,
+                "valid_rotation": result.rotation, "valid_func_force": result.func_force})
+            success += int(result.success.sum())
+            func_success += int(result.func_success.sum())
+            overflow += int(result.contact_overflow.sum())
+            bar.update(len(idx))
     if recorder is not None:
         recorder.close()
     seconds = time.perf_counter() - t0
-    if len(rows):
-        store.update_grasps(rows, {
-            "validated": np.ones(len(rows), dtype=bool), "valid_success": result.success,
-            "valid_func_success": result.func_success, "valid_displacement": result.displacement,
-            "valid_rotation": result.rotation, "valid_func_force": result.func_force})
     n = len(rows)
-    summary = {"file": args.file, "validated": n, "success": int(result.success.sum()),
-               "func_success": int(result.func_success.sum()),
-               "sr": float(result.success.mean()) if n else None,
-               "sr_func": float(result.func_success.mean()) if n else None,
+    summary = {"file": args.file, "validated": n, "already_validated": already, "success": success,
+               "func_success": func_success, "sr": success / n if n else None,
+               "sr_func": func_success / n if n else None,
                "seconds": round(seconds, 3), "grasps_per_s": round(n / seconds, 4) if n and seconds > 0 else None,
                "timings_s": times.rounded(), "objects": len(assets),
-               "contact_overflow": int(result.contact_overflow.sum()),
+               "contact_overflow": overflow,
                "device": device, "record": args.record, "recorded_frames": recorder.frames if recorder else 0}
     if summary["contact_overflow"]:
         import sys
@@ -111,6 +125,8 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p.add_argument("file", help="HDF5 dataset written by `adfg-warp synth`")
     p.add_argument("--limit", type=int, default=None, metavar="N", help="validate only the first N grasps")
     p.add_argument("--all", action="store_true", help="validate rejected grasps too (default: accepted only)")
+    p.add_argument("--redo", action="store_true",
+                   help="validate grasps that already have results again (default: skip them, i.e. resume)")
     p.add_argument("--record", default=None, metavar="RUN.usd",
                    help="write the simulation of the first batch as a time-sampled USD stage (usdview can play it)")
     p.set_defaults(handler=_validate)

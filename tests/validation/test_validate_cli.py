@@ -57,3 +57,22 @@ def test_validate_bad_file_is_one_line_error(tmp_path, capsys):
     assert rc == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "missing.h5" in err[0]
+
+
+def test_validate_resumes_and_redo_revalidates(tmp_path, capsys):
+    """Results are written per batch; the same command skips what is done; --redo runs it again."""
+    data = tmp_path / "data.h5"
+    _store(data)
+    fast = ["--set", "six_axis.settle_time=0.1", "--set", "six_axis.phase_time=0.1",
+            "--set", "six_axis.worlds_per_batch=1"]
+    assert main(["validate", str(data), "--device", "cpu", "--json", "--limit", "1", *fast]) == 0
+    first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert first["validated"] == 1 and first["already_validated"] == 0
+    assert list(GraspStore.open(data).read_grasps(["validated"])["validated"]) == [True, False]
+    assert main(["validate", str(data), "--device", "cpu", "--json", *fast]) == 0
+    second = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert second["validated"] == 1 and second["already_validated"] == 1
+    assert GraspStore.open(data).read_grasps(["validated"])["validated"].all()
+    assert main(["validate", str(data), "--device", "cpu", "--json", "--redo", *fast]) == 0
+    third = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert third["validated"] == 2 and third["already_validated"] == 0
