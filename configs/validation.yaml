@@ -29,7 +29,7 @@ six_axis:
   triangle_pairs_per_world: 16384 # narrow-phase triangle pairs budgeted per world (contact_probe measures it)
   deterministic: true       # bit-identical results whatever the batch; caps worlds per simulation at 2^20 / the above
   worlds_per_batch: 16      # worlds per simulation on the CPU (results do not depend on it; progress per batch)
-  worlds_per_batch_cuda: 2048 # and on a CUDA device (memory bound: nconmax and njmax rows per world)
+  worlds_per_batch_cuda: 2048 # and on a CUDA device; both capped by the deterministic triangle-pair budget (63 here)
   cuda_graph: true          # on CUDA, replay each step (collide + solve) as a captured CUDA graph
 record:
   fps: 60                   # frames per second of the recorded stage
