@@ -55,11 +55,25 @@ def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: b
     return (spec, assets, g["q"][rows], grasp_object, g["functional_finger"][rows].astype(np.int64), rows, store)
 
 
+def _validate_batch(spec, assets, q, obj, finger, cfg, device):
+    """One batch in a worker process: ``(SixAxisResult, stage seconds)`` (module level so it can be pickled)."""
+    import warp as wp
+
+    from adfg_warp.timing import StageTimes
+    from adfg_warp.validation.six_axis import validate_grasps
+
+    wp.config.log_level = wp.LOG_WARNING
+    times = StageTimes(device)
+    result = validate_grasps(spec, assets, q, obj, cfg, device, grasp_finger=finger, times=times)
+    return result, times.seconds
+
+
 def _validate(args: argparse.Namespace) -> dict:
     from tqdm import tqdm
 
     from adfg_warp.config import load_stage_config
     from adfg_warp.device import resolve_device
+    from adfg_warp.errors import ConfigError
     from adfg_warp.timing import StageTimes
     from adfg_warp.validation.record import UsdRecorder
     from adfg_warp.validation.six_axis import SixAxisConfig, validate_grasps
@@ -67,6 +81,14 @@ def _validate(args: argparse.Namespace) -> dict:
     device = resolve_device(args.device)
     cfg_all = load_stage_config("validation", args.config, args.overrides)
     cfg = SixAxisConfig.from_dict(cfg_all.get("six_axis"))
+    workers = int(args.workers)
+    if workers < 1:
+        raise ConfigError(f"--workers {workers}: need at least 1")
+    if workers > 1 and device != "cpu":
+        raise ConfigError(f"--workers {workers}: parallel processes are for the CPU device; on {device} one process "
+                          "simulates a whole batch at once")
+    if workers > 1 and args.record:
+        raise ConfigError("--record needs --workers 1 (the recorded batch is simulated in this process)")
     spec, assets, q, obj, finger, rows, store = load_validation_inputs(args.file, limit=args.limit,
                                                                        all_grasps=args.all, skip_validated=not args.redo)
     flags = store.read_grasps(["accepted", "validated"])
@@ -78,23 +100,45 @@ def _validate(args: argparse.Namespace) -> dict:
     if args.record:
         recorder = UsdRecorder(args.record, fps=int(cfg_all.get("record", {}).get("fps", 60)), dt=cfg.dt)
     # One simulation batch at a time, in object order (as validate_grasps batches), each written back at once: an
-    # interrupted run keeps its finished batches and the same command continues with the rest.
+    # interrupted run keeps its finished batches and the same command continues with the rest. With --workers N
+    # (CPU) N processes simulate batches side by side; a grasp's result does not depend on its batch, so the
+    # results are the same as with one process.
     order = np.argsort(obj, kind="stable")
     per_batch = cfg.batch_size(device)
-    success = func_success = overflow = 0
+    batches = [order[start:start + per_batch] for start in range(0, len(rows), per_batch)]
+    counts = {"success": 0, "func_success": 0, "overflow": 0}
+
+    def write(idx, result) -> None:
+        store.update_grasps(rows[idx], {
+            "validated": np.ones(len(idx), dtype=bool), "valid_success": result.success,
+            "valid_func_success": result.func_success, "valid_displacement": result.displacement,
+            "valid_rotation": result.rotation, "valid_func_force": result.func_force})
+        counts["success"] += int(result.success.sum())
+        counts["func_success"] += int(result.func_success.sum())
+        counts["overflow"] += int(result.contact_overflow.sum())
+        bar.update(len(idx))
+
     with tqdm(total=len(rows), desc="validate", unit="grasp", disable=args.json) as bar:
-        for start in range(0, len(rows), per_batch):
-            idx = order[start:start + per_batch]
-            result = validate_grasps(spec, assets, q[idx], obj[idx], cfg, device, grasp_finger=finger[idx],
-                                     recorder=recorder if start == 0 else None, times=times)
-            store.update_grasps(rows[idx], {
-                "validated": np.ones(len(idx), dtype=bool), "valid_success": result.success,
-                "valid_func_success": result.func_success, "valid_displacement": result.displacement,
-                "valid_rotation": result.rotation, "valid_func_force": result.func_force})
-            success += int(result.success.sum())
-            func_success += int(result.func_success.sum())
-            overflow += int(result.contact_overflow.sum())
-            bar.update(len(idx))
+        if workers == 1:
+            for k, idx in enumerate(batches):
+                write(idx, validate_grasps(spec, assets, q[idx], obj[idx], cfg, device, grasp_finger=finger[idx],
+                                           recorder=recorder if k == 0 else None, times=times))
+        else:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
+            with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+                jobs = {}
+                for idx in batches:
+                    used = np.unique(obj[idx])
+                    jobs[pool.submit(_validate_batch, spec, [assets[o] for o in used], q[idx],
+                                     np.searchsorted(used, obj[idx]), finger[idx], cfg, device)] = idx
+                for job in as_completed(jobs):
+                    result, seconds = job.result()
+                    for name, value in seconds.items():
+                        times.seconds[name] = times.seconds.get(name, 0.0) + value
+                    write(jobs[job], result)
+    success, func_success, overflow = counts["success"], counts["func_success"], counts["overflow"]
     if recorder is not None:
         recorder.close()
     seconds = time.perf_counter() - t0
@@ -127,6 +171,8 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p.add_argument("--all", action="store_true", help="validate rejected grasps too (default: accepted only)")
     p.add_argument("--redo", action="store_true",
                    help="validate grasps that already have results again (default: skip them, i.e. resume)")
+    p.add_argument("--workers", type=int, default=1, metavar="N",
+                   help="CPU only: simulate batches in N processes side by side (same results; one per core)")
     p.add_argument("--record", default=None, metavar="RUN.usd",
                    help="write the simulation of the first batch as a time-sampled USD stage (usdview can play it)")
     p.set_defaults(handler=_validate)

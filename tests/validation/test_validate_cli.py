@@ -76,3 +76,21 @@ def test_validate_resumes_and_redo_revalidates(tmp_path, capsys):
     assert main(["validate", str(data), "--device", "cpu", "--json", "--redo", *fast]) == 0
     third = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert third["validated"] == 2 and third["already_validated"] == 0
+
+
+def test_validate_workers_give_the_same_results(tmp_path, capsys):
+    """--workers 2 (two spawned processes, one batch each) writes exactly what one process writes."""
+    fast = ["--set", "six_axis.settle_time=0.1", "--set", "six_axis.phase_time=0.1",
+            "--set", "six_axis.worlds_per_batch=1", "--json"]
+    one, two = tmp_path / "one.h5", tmp_path / "two.h5"
+    _store(one)
+    _store(two)
+    assert main(["validate", str(one), "--device", "cpu", *fast]) == 0
+    assert main(["validate", str(two), "--device", "cpu", "--workers", "2", *fast]) == 0
+    fields = ["valid_success", "valid_displacement", "valid_rotation", "valid_func_force", "validated"]
+    a, b = GraspStore.open(one).read_grasps(fields), GraspStore.open(two).read_grasps(fields)
+    for name in fields:
+        np.testing.assert_array_equal(a[name], b[name])
+    capsys.readouterr()
+    assert main(["validate", str(two), "--device", "cpu", "--workers", "0"]) == 2
+    assert "--workers" in capsys.readouterr().err
