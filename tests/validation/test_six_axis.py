@@ -188,3 +188,13 @@ def test_contact_overflow_is_reported(spec):
     assert tight.contact_overflow.all()
     roomy = validate_grasps(spec, [_box("far")], q, obj, CFG, "cpu")
     assert not roomy.contact_overflow.any()
+
+
+def test_non_deterministic_contacts_run_and_agree_on_clear_cases(spec):
+    """``deterministic: false`` (no triangle-pair cap, for large GPU batches) runs the same test: the enclosing grasp
+    holds and the open hand fails, as with deterministic contacts."""
+    from dataclasses import replace
+
+    out = validate_grasps(spec, [_box("far")], np.stack([ENCLOSE, OPEN]), np.zeros(2, int),
+                          replace(CFG, deterministic=False), "cpu")
+    assert out.success.tolist() == [True, False]
