@@ -86,6 +86,15 @@ def cell_of(p: wp.vec3, lo: wp.vec3, size: float, res: int) -> wp.vec3i:
                     cell_coord(p[2], lo[2], size, res))
 
 
+@wp.func
+def prim_cell_range(X: wp.transform, ptype: int, size: wp.vec3, lo: wp.vec3, cell: float, res: int):
+    """First and last culling-grid cells ``(c0, c1)`` of the world box that holds primitive ``ptype`` at pose ``X``
+    (:func:`prim_world_half_extent`): only object points in these cells can be inside the primitive."""
+    half = prim_world_half_extent(ptype, size, X)
+    center = wp.transform_get_translation(X)
+    return cell_of(center - half, lo, cell, res), cell_of(center + half, lo, cell, res)
+
+
 @wp.kernel
 def prim_sdf_points_kernel(
     # Model (hand):
@@ -164,7 +173,7 @@ def self_penetration_scan_kernel(
 
     Conservative culling first: when the link's point sphere (:func:`link_point_bounds_kernel`) misses the
     primitive's bounding sphere (:func:`prim_bound_radius` about its origin), no point can be inside (SDF > 0);
-    otherwise the points are tested with the same SDF as :func:`self_penetration_kernel` until one is inside.
+    otherwise the points are tested with the same SDF as the active kernel until one is inside.
     """
     b, s = wp.tid()
     pair = sp_pair[s]
@@ -203,10 +212,11 @@ def self_penetration_active_kernel(
     partial_out: wp.array2d(dtype=float),
     depth_out: wp.array2d(dtype=float),
 ):
-    """:func:`self_penetration_kernel` restricted to the pairs flagged by :func:`self_penetration_scan_kernel`.
+    """L_SP per (grasp, pair): Σ −SDF_c(x) over the points x of link l inside primitive c, for the pairs flagged by
+    :func:`self_penetration_scan_kernel`.
 
     Unflagged pairs write 0 and do no work in the forward or the adjoint (their true value is 0: no point inside);
-    flagged pairs run the same loop as :func:`self_penetration_kernel`, so values and depths are identical. Most
+    flagged pairs run the unculled loop (``tests/kernels/reference_kernels.py``), so values and depths are identical. Most
     pairs of a grasp are unflagged, which is what makes the adjoint cheap (it replays the point loop of every pair
     it enters). Dim ``[B, S]``.
     """
@@ -259,17 +269,14 @@ def hand_part_penetration_scan_kernel(
     active_out: wp.array2d(dtype=wp.int32),
 ):
     """1 where some object surface point lies inside primitive ``c`` of grasp ``b``, else 0: ``active_out [B, C]``;
-    dim ``[B, C]``. Same cell culling and SDF as :func:`hand_part_penetration_kernel`. Launch *unrecorded*."""
+    dim ``[B, C]``. Same cell culling and SDF as the active kernel. Launch *unrecorded*."""
     b, c = wp.tid()
     o = grasp_object[b]
     X = link_X_world[b, prim_link[c]] * prim_X_link[c]
     X_inv = wp.transform_inverse(X)
     ptype = prim_type[c]
     size = prim_size[c]
-    half = prim_world_half_extent(ptype, size, X)
-    center = wp.transform_get_translation(X)
-    c0 = cell_of(center - half, cell_origin[o], cell_size[o], cell_res)
-    c1 = cell_of(center + half, cell_origin[o], cell_size[o], cell_res)
+    c0, c1 = prim_cell_range(X, ptype, size, cell_origin[o], cell_size[o], cell_res)
     cell_base = o * cell_res * cell_res * cell_res
     active = int(0)
     for i in range(c0[0], c1[0] + 1):
@@ -306,9 +313,10 @@ def hand_part_penetration_active_kernel(
     partial_out: wp.array2d(dtype=float),
     depth_out: wp.array2d(dtype=float),
 ):
-    """:func:`hand_part_penetration_kernel` restricted to the (grasp, primitive) rows flagged by
-    :func:`hand_part_penetration_scan_kernel`; unflagged rows write 0 and cost nothing in the adjoint; flagged rows
-    run the same loop (identical values). Dim ``[B, C]``."""
+    """L_IP per (grasp, primitive): Σ −SDF_prim over the object points inside the primitive (``partial_out``) and the
+    deepest one's depth (``depth_out``), for the rows flagged by :func:`hand_part_penetration_scan_kernel`; unflagged
+    rows write 0 and cost nothing in the adjoint. Same values as the unculled loop over every object point
+    (``tests/kernels/reference_kernels.py``). Dim ``[B, C]``."""
     b, c = wp.tid()
     acc = float(0.0)
     depth = float(0.0)
@@ -318,10 +326,7 @@ def hand_part_penetration_active_kernel(
         X_inv = wp.transform_inverse(X)
         ptype = prim_type[c]
         size = prim_size[c]
-        half = prim_world_half_extent(ptype, size, X)
-        center = wp.transform_get_translation(X)
-        c0 = cell_of(center - half, cell_origin[o], cell_size[o], cell_res)
-        c1 = cell_of(center + half, cell_origin[o], cell_size[o], cell_res)
+        c0, c1 = prim_cell_range(X, ptype, size, cell_origin[o], cell_size[o], cell_res)
         cell_base = o * cell_res * cell_res * cell_res
         deepest = int(-1)
         deepest_d = float(0.0)
