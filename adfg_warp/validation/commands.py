@@ -76,7 +76,7 @@ def _validate(args: argparse.Namespace) -> dict:
     from adfg_warp.errors import ConfigError
     from adfg_warp.timing import StageTimes
     from adfg_warp.validation.record import UsdRecorder
-    from adfg_warp.validation.six_axis import SixAxisConfig, validate_grasps
+    from adfg_warp.validation.six_axis import SixAxisConfig, simulation_batches, validate_grasps
 
     device = resolve_device(args.device)
     cfg_all = load_stage_config("validation", args.config, args.overrides)
@@ -99,13 +99,11 @@ def _validate(args: argparse.Namespace) -> dict:
     recorder = None
     if args.record:
         recorder = UsdRecorder(args.record, fps=int(cfg_all.get("record", {}).get("fps", 60)), dt=cfg.dt)
-    # One simulation batch at a time, in object order (as validate_grasps batches), each written back at once: an
+    # One simulation batch at a time (validate_grasps's batches), each written back at once: an
     # interrupted run keeps its finished batches and the same command continues with the rest. With --workers N
     # (CPU) N processes simulate batches side by side; a grasp's result does not depend on its batch, so the
     # results are the same as with one process.
-    order = np.argsort(obj, kind="stable")
-    per_batch = cfg.batch_size(device)
-    batches = [order[start:start + per_batch] for start in range(0, len(rows), per_batch)]
+    batches = simulation_batches(obj, cfg, device)
     counts = {"success": 0, "func_success": 0, "overflow": 0}
 
     def write(idx, result) -> None:

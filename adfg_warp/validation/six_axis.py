@@ -22,8 +22,10 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any, Sequence
 
 import numpy as np
+import warp as wp
 
 from adfg_warp.errors import ConfigError, SimulationError
+from adfg_warp.kernels.contacts import note_contact_overflow_kernel
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
 from adfg_warp.usd.convert import (HandArrays, HandUsdOptions, hand_arrays_from_spec, quat_to_matrix,
                                    matrix_to_quat, object_mass_properties, write_hand_usd, write_object_usd)
@@ -153,8 +155,6 @@ class SixAxisConfig:
 
     def batch_size(self, device: str) -> int:
         """Worlds per simulation on ``device``."""
-        import warp as wp
-
         size = self.worlds_per_batch_cuda if wp.get_device(device).is_cuda else self.worlds_per_batch
         if self.deterministic:
             size = min(size, max(1, DETERMINISTIC_TRIANGLE_PAIRS // self.triangle_pairs_per_world))
@@ -346,23 +346,18 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
         return result
     hand_stage = _hand_stage(hand, cfg)
     func_links = _functional_links(hand_spec, hand)
-    # Batches across objects: grasps sorted by object, then chunked; each batch is one simulation whose worlds may hold
-    # different objects (same bodies and joints, per-world collision meshes and mass properties).
-    order = np.argsort(obj, kind="stable")
-    per_batch = cfg.batch_size(device)
     inputs: dict[int, tuple] = {}
     done = 0
-    for start in range(0, B, per_batch):
-        chunk = order[start:start + per_batch]
-        for o in np.unique(obj[chunk]):
+    for k, chunk in enumerate(simulation_batches(obj, cfg, device)):
+        used = np.unique(obj[chunk])
+        for o in list(inputs):
+            if o < used[0]:
+                del inputs[o]  # batches follow object order: never needed again
+        for o in used:
             if o not in inputs:
                 inputs[o] = _object_inputs(assets[o], cfg)
-        used = sorted(set(obj[chunk].tolist()))
         out = _simulate(hand, hand_stage, [inputs[o] for o in used], np.searchsorted(used, obj[chunk]), func_links,
-                        q[chunk], finger[chunk], cfg, device, recorder if start == 0 else None, times)
-        for o in list(inputs):
-            if o < obj[order[min(start + per_batch, B) - 1]]:
-                del inputs[o]  # sorted order: never needed again
+                        q[chunk], finger[chunk], cfg, device, recorder if k == 0 else None, times)
         for key, value in out.items():
             getattr(result, key)[chunk] = value
         done += len(chunk)
@@ -372,16 +367,27 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
     return result
 
 
+def simulation_batches(grasp_object: np.ndarray, config: SixAxisConfig, device: str) -> list[np.ndarray]:
+    """How :func:`validate_grasps` splits grasps into simulations: indices sorted by object (stable), chunked into
+    ``config.batch_size(device)``. One simulation per chunk; its worlds may hold different objects (same bodies and
+    joints, per-world collision meshes and mass properties)."""
+    order = np.argsort(np.asarray(grasp_object), kind="stable")
+    size = config.batch_size(device)
+    return [order[start:start + size] for start in range(0, len(order), size)]
+
+
 def _hand_stage(hand: HandArrays, cfg: SixAxisConfig):
     return write_hand_usd(hand, options=HandUsdOptions(
         density=cfg.link_density, drive_stiffness=cfg.joint_ke, drive_damping=cfg.joint_kd,
         drive_max_force=cfg.joint_effort_limit, armature=cfg.armature))
 
 
-def _object_inputs(asset: ObjectAsset, cfg: SixAxisConfig) -> tuple:
-    """``(object_stage, com_local, labeler)`` of one object: its USD body (collider per ``collider_max_faces``), its
-    centre of mass in the canonical frame and its functional-part labeler (both from the full mesh)."""
-    stage = write_object_usd(asset, mass=cfg.object_mass, collider=collision_asset(asset, cfg.collider_max_faces))
+def _object_inputs(asset: ObjectAsset, cfg: SixAxisConfig, collider: ObjectAsset | None = None) -> tuple:
+    """``(object_stage, com_local, labeler)`` of one object: its USD body (collider per ``collider_max_faces`` unless
+    given), its centre of mass in the canonical frame and its functional-part labeler (both from the full mesh)."""
+    if collider is None:
+        collider = collision_asset(asset, cfg.collider_max_faces)
+    stage = write_object_usd(asset, mass=cfg.object_mass, collider=collider)
     com_local = object_mass_properties(asset.vertices, asset.faces, cfg.object_mass).com
     return stage, com_local, _FaceLabeler(asset, cfg.func_contact_radius)
 
@@ -396,12 +402,11 @@ def contact_probe(hand_spec, asset: ObjectAsset, grasps_q: np.ndarray, config: S
     entries; the excess is dropped), ``contacts``, ``collide_ms`` and ``solve_ms`` per step."""
     import time
 
-    import warp as wp
-
     cfg = config if isinstance(config, SixAxisConfig) else SixAxisConfig.from_dict(config)
     hand = hand_arrays_from_spec(hand_spec)
     q = np.asarray(grasps_q, dtype=np.float32)
-    sim = _Simulation(hand, _hand_stage(hand, cfg), [_object_inputs(asset, cfg)], np.zeros(len(q), np.int64),
+    collider = collision_asset(asset, cfg.collider_max_faces) or asset
+    sim = _Simulation(hand, _hand_stage(hand, cfg), [_object_inputs(asset, cfg, collider)], np.zeros(len(q), np.int64),
                       _functional_links(hand_spec, hand), q, cfg, device, None)
     sim._step(False)
     collide = solve = 0.0
@@ -419,9 +424,8 @@ def contact_probe(hand_spec, asset: ObjectAsset, grasps_q: np.ndarray, config: S
     narrow = sim.pipeline.narrow_phase
     pairs = narrow.triangle_pairs_count
     reducer = getattr(narrow, "global_contact_reducer", None)
-    collider = collision_asset(asset, cfg.collider_max_faces)
     n = max(1, steps)
-    return {"worlds": len(q), "collider_faces": len((collider or asset).faces),
+    return {"worlds": len(q), "collider_faces": len(collider.faces),
             "triangle_pairs": int(pairs.numpy()[0]) if pairs is not None else 0,
             "max_triangle_pairs": int(narrow.max_triangle_pairs),
             "contact_candidates": int(reducer.contact_count.numpy()[0]) if reducer is not None else 0,
@@ -517,7 +521,6 @@ class _Simulation:
     """
 
     def __init__(self, hand, hand_stage, objects, world_object, func_links, q, cfg, device, recorder):
-        import warp as wp
         import newton
 
         W = len(q)
@@ -599,23 +602,17 @@ class _Simulation:
 
     def _step(self, sample: bool) -> None:
         """One step; no allocation and no host sync (so it can be captured)."""
-        import warp as wp
-
-        from adfg_warp.kernels import contacts as contact_kernels
-
         s0, s1 = self.state_0, self.state_1
         s0.clear_forces()
         wp.copy(s0.body_f, self.body_f)
         self.pipeline.collide(s0, self.contacts)
-        wp.launch(contact_kernels.note_contact_overflow_kernel, dim=1, inputs=self._overflow_inputs,
-                  outputs=[self.overflow], device=self.device)
+        wp.launch(note_contact_overflow_kernel, dim=1, inputs=self._overflow_inputs, outputs=[self.overflow],
+                  device=self.device)
         self.solver.step(s0, s1, self.control, self.contacts, self.cfg.dt,
                          observables=self.observables if sample else None)
         s0.assign(s1)
 
     def _plain_step(self) -> None:
-        import warp as wp
-
         if not self.use_graph:
             self._step(False)
             return
