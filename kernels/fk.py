@@ -3,6 +3,11 @@
 Layout of ``q`` (docs/conventions.md): ``[grasp_count, 9 + dof]`` = translation (3), 6-D rotation columns (6), joint
 angles. Each launch reads its inputs and writes its outputs only (no read-after-write inside one launch), so the tape
 adjoint is exact.
+
+The point kernels have a hand-written adjoint, :func:`fk_points_adjoint`: the generated one adds every point's
+gradient into its link's transform with an atomic, so on a GPU hundreds of threads collide on each link's seven floats
+and the sum's order (hence its last bits) changes from run to run. The hand-written one gathers a link's points in a
+fixed order, one thread per (grasp, link).
 """
 
 from __future__ import annotations
@@ -95,3 +100,59 @@ def fk_points_normals(
     X = link_q[g, point_link[i]]
     points_out[g, i] = wp.transform_point(X, point_local[i])
     normals_out[g, i] = wp.transform_vector(X, point_normal[i])
+
+
+@wp.kernel(enable_backward=False)
+def fk_points_adjoint(
+    # Model:
+    point_order: wp.array(dtype=int),
+    link_start: wp.array(dtype=int),
+    point_local: wp.array(dtype=wp.vec3),
+    point_normal: wp.array(dtype=wp.vec3),
+    # Data in:
+    link_q: wp.array2d(dtype=wp.transform),
+    adj_points: wp.array2d(dtype=wp.vec3),
+    adj_normals: wp.array2d(dtype=wp.vec3),
+    with_normals: int,
+    # Data out (accumulated):
+    adj_link_q: wp.array2d(dtype=wp.transform),
+):
+    """Adjoint of :func:`fk_points` (``with_normals = 0``) or :func:`fk_points_normals` (``1``), one thread per
+    (grasp, link), no atomics: ``adj_link_q[g, l] +=`` the gradient of ``E = Σ_i a_i·(R x_i + t) + b_i·(R n_i)`` over the
+    link's points ``i`` (``point_order[link_start[l]:link_start[l + 1]]``), with ``a``/``b`` the point/normal adjoints.
+
+    Warp rotates by a quaternion ``(v, w)`` as ``R x = (2w² − 1) x + 2w v × x + 2 v (v·x)``, so with
+    ``S = Σ a·x``, ``C = Σ x × a`` and ``M = Σ a xᵀ`` (normals added alike) ``E = (2w² − 1) S + 2w v·C + 2 vᵀMv + t·Σa``:
+    ``∂E/∂t = Σa``, ``∂E/∂v = 2w C + 2 (M + Mᵀ) v``, ``∂E/∂w = 4w S + 2 v·C`` — the exact derivative of the forward
+    formula (unit or not), matching the generated adjoint up to rounding.
+    """
+    g, l = wp.tid()
+    sum_a = wp.vec3(0.0)
+    S = float(0.0)
+    C = wp.vec3(0.0)
+    M = wp.mat33(0.0)
+    for k in range(link_start[l], link_start[l + 1]):
+        i = point_order[k]
+        a = adj_points[g, i]
+        x = point_local[i]
+        sum_a += a
+        S += wp.dot(a, x)
+        C += wp.cross(x, a)
+        M += wp.outer(a, x)
+        if with_normals:
+            b = adj_normals[g, i]
+            n = point_normal[i]
+            S += wp.dot(b, n)
+            C += wp.cross(n, b)
+            M += wp.outer(b, n)
+    X = link_q[g, l]
+    r = wp.transform_get_rotation(X)
+    v = wp.vec3(r[0], r[1], r[2])
+    w = r[3]
+    dv = 2.0 * w * C + 2.0 * ((M + wp.transpose(M)) * v)
+    dw = 4.0 * w * S + 2.0 * wp.dot(v, C)
+    old = adj_link_q[g, l]
+    p_old = wp.transform_get_translation(old)
+    r_old = wp.transform_get_rotation(old)
+    adj_link_q[g, l] = wp.transform(p_old + sum_a, wp.quat(r_old[0] + dv[0], r_old[1] + dv[1], r_old[2] + dv[2],
+                                                          r_old[3] + dw))

@@ -104,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         seconds = time.perf_counter() - t0
         sims = -(-n // w)
         print(json.dumps({"device": device, "device_name": name, "hand": spec.name, "case": args.data or "box",
-                          "grasps": n, "worlds_per_simulation": w, "cuda_graph": cfg.cuda_graph,
+                          "grasps": n, "worlds_per_simulation": min(w, n), "cuda_graph": cfg.cuda_graph,
                           "seconds": round(seconds, 3), "grasps_per_s": round(n / seconds, 4),
                           "seconds_per_grasp": round(seconds / n, 5), "steps": steps,
                           "ms_per_step": round(1000 * (times.seconds["settle"] + times.seconds["push"]) / (steps * sims), 3),

@@ -3,14 +3,16 @@
 #   PARTS="synth validate mixed bench"  which parts to run (default: all, in this order)
 # synth:    the README's main command scaled to 105k grasps, twice (cold and warm kernel cache; per-stage timings_s in
 #           the JSON), then dataset stats
-# validate: tools/bench_validate.py: the box grasp at several worlds per simulation with short phases (the first call
-#           also compiles Newton + mujoco_warp), the contact probe on Shadow grasps of the 105k dataset, then
-#           `adfg-warp validate` on its first grasps (mixed objects, full test)
+# validate: vbox then vdata. vbox: tools/bench_validate.py on the box grasp at several worlds per simulation with
+#           short phases (the first call also compiles Newton + mujoco_warp). vdata: Shadow grasps of /tmp/big.h5
+#           (synthesized here if missing): contact probe, then the full test with and without deterministic contacts
+#           and with a decimated collider
 # mixed:    tools/bench_synth.py stages and step profile on a 16,384-grasp batch over 82 objects (as a unit holds)
 # bench:    tools/bench_synth.py with the PyTorch reference (BENCH_ARGS overrides its reference options)
 # Sizes are variables so that a CPU dry run checks the script in a minute:
 #   DEVICE=cpu SYNTH_SIZE="--category drill --objects 1 --scales 2 --grasps 2" VBOX=4 VWORLDS=2,4 VDATA=4 \
-#   MIXED_GRASPS=32 MIXED=3 PARTS="synth validate mixed" SHORT_TIMES="0.02 0.01" bash tools/gpu_bench.sh
+#   MIXED_GRASPS=32 MIXED=3 PARTS="synth validate mixed" SHORT_TIMES="0.02 0.01" VDW=4 \
+#   VDATA_SET="--set six_axis.settle_time=0.02 --set six_axis.phase_time=0.01" bash tools/gpu_bench.sh
 set -u
 OUT=${OUT:-/tmp/gpu_out}
 DEVICE=${DEVICE:-cuda:0}
@@ -36,20 +38,37 @@ synth)
   ln -sf /tmp/big_warm.h5 /tmp/big.h5
   timeout 60 python -m adfg_warp.cli dataset stats /tmp/big.h5 --json > "$OUT/stats.json" 2>&1
   tail -c 600 "$OUT/stats.json"; echo ;;
-validate)
+validate|vbox|vdata)
+  if [ "$part" != vdata ]; then
   # The box grasp stages ~90 triangle pairs per world at first contact and more while squeezing (128 overflowed):
-  # a budget of 256 allows 4,095 worlds with deterministic contacts.
+  # a budget of 256 allows 4,095 worlds with deterministic contacts. The first simulation compiles Newton + mujoco_warp.
   SHORT="--set six_axis.settle_time=$SETTLE --set six_axis.phase_time=$PHASE --set six_axis.triangle_pairs_per_world=256"
+  SECONDS=0
   timeout ${VTIMEOUT:-400} python tools/bench_validate.py --device "$DEVICE" --grasps ${VBOX:-4000} \
       --worlds ${VWORLDS:-64,512,2048,4000} $SHORT > "$OUT/validate_box.log" 2>&1
+  echo "box sweep wall incl. start-up and compilation: ${SECONDS} s" | tee -a "$OUT/validate_box.log"
   grep '^{' "$OUT/validate_box.log"; grep -v '^{' "$OUT/validate_box.log" | tail -5
-  if [ -f /tmp/big.h5 ]; then
-    timeout ${VTIMEOUT:-400} python tools/bench_validate.py --device "$DEVICE" --data /tmp/big.h5 --grasps 63 \
-        --worlds 8,63 --probe 5 > "$OUT/validate_probe.log" 2>&1
-    grep '^{' "$OUT/validate_probe.log"; grep -v '^{' "$OUT/validate_probe.log" | tail -3
-    timeout ${VFULL_TIMEOUT:-300} python -m adfg_warp.cli validate /tmp/big.h5 --device "$DEVICE" --limit ${VDATA:-2048} \
-        --json > "$OUT/validate_data.json" 2> "$OUT/validate_data.err"
-    tail -1 "$OUT/validate_data.json"; grep -v "^\s*$" "$OUT/validate_data.err" | tail -3
+  fi
+  if [ "$part" != vbox ]; then
+  if [ ! -f /tmp/big.h5 ]; then  # a fresh machine: a small Shadow dataset to validate
+    timeout 300 python -m adfg_warp.cli synth --device "$DEVICE" --category drill --objects 1 --scales 1 \
+        --grasps ${VDATA:-2048} --out /tmp/big.h5 --overwrite --json --no-progress > "$OUT/synth_vdata.json" 2>&1
+    tail -2 "$OUT/synth_vdata.json"
+  fi
+  # Real Shadow grasps (the dataset's most common object, full-length test): contact load, then throughput with
+  # deterministic contacts (63 worlds per simulation at the default budget) and without (any number of worlds), and
+  # with the decimated collider.
+  NODET="--set six_axis.deterministic=false"
+  for args in "--worlds 8,63 --probe 5" "--worlds 512,${VDW:-2048} --probe 5 $NODET" \
+      "--worlds 63" "--worlds 512,${VDW:-2048} $NODET" \
+      "--worlds ${VDW:-2048} $NODET --set six_axis.collider_max_faces=5000"; do
+    SECONDS=0
+    echo "== bench_validate --data /tmp/big.h5 --grasps ${VDW:-2048} $args" >> "$OUT/validate_data.log"
+    timeout ${VTIMEOUT:-400} python tools/bench_validate.py --device "$DEVICE" --data /tmp/big.h5 \
+        --grasps ${VDW:-2048} $args ${VDATA_SET:-} >> "$OUT/validate_data.log" 2>&1
+    echo "   wall ${SECONDS} s" >> "$OUT/validate_data.log"
+  done
+  grep -v "^\s*$" "$OUT/validate_data.log" | grep -v Warning | tail -30
   fi ;;
 mixed)
   timeout 150 python tools/bench_synth.py --device "$DEVICE" --grasps ${MIXED_GRASPS:-16384} --mixed ${MIXED:-82} \

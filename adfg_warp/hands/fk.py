@@ -51,26 +51,53 @@ def link_transforms(model: HandModel, q: wp.array, link_q_out: wp.array | None =
 
 
 def transform_points(link_q: wp.array, point_link: wp.array, point_local: wp.array, point_normal: wp.array | None = None,
-                     *, points_out: wp.array | None = None, normals_out: wp.array | None = None):
+                     *, points_out: wp.array | None = None, normals_out: wp.array | None = None,
+                     by_link: tuple[wp.array, wp.array] | None = None):
     """World positions ``[B, P]`` (and rotated normals) of link-attached points given link transforms ``[B, L]``.
+
+    ``by_link = (order [P], start [L + 1])`` (the point set's points grouped by link, ``HandModel.point_groups``)
+    selects the gather adjoint :func:`~adfg_warp.kernels.fk.fk_points_adjoint` for the tape: no atomics, the same
+    bits on every run. Without it the tape uses Warp's generated adjoint.
 
     Returns ``points_out`` or ``(points_out, normals_out)`` when ``point_normal`` is given.
     """
     grasp_count, count = link_q.shape[0], point_link.shape[0]
     device = link_q.device
+    grad = link_q.requires_grad
     if points_out is None:
-        points_out = wp.empty((grasp_count, count), dtype=wp.vec3, device=device, requires_grad=link_q.requires_grad)
-    if point_normal is None:
-        if count:
-            wp.launch(fk_kernels.fk_points, dim=(grasp_count, count), inputs=[point_link, point_local, link_q],
-                      outputs=[points_out], device=device)
-        return points_out
-    if normals_out is None:
-        normals_out = wp.empty((grasp_count, count), dtype=wp.vec3, device=device, requires_grad=link_q.requires_grad)
+        points_out = wp.empty((grasp_count, count), dtype=wp.vec3, device=device, requires_grad=grad)
+    if point_normal is not None and normals_out is None:
+        normals_out = wp.empty((grasp_count, count), dtype=wp.vec3, device=device, requires_grad=grad)
     if count:
-        wp.launch(fk_kernels.fk_points_normals, dim=(grasp_count, count),
-                  inputs=[point_link, point_local, point_normal, link_q], outputs=[points_out, normals_out], device=device)
-    return points_out, normals_out
+        tape = _active_tape()
+        custom = by_link is not None and tape is not None and grad and points_out.requires_grad
+        if point_normal is None:
+            wp.launch(fk_kernels.fk_points, dim=(grasp_count, count), inputs=[point_link, point_local, link_q],
+                      outputs=[points_out], device=device, record_tape=not custom)
+        else:
+            wp.launch(fk_kernels.fk_points_normals, dim=(grasp_count, count),
+                      inputs=[point_link, point_local, point_normal, link_q], outputs=[points_out, normals_out],
+                      device=device, record_tape=not custom)
+        if custom:
+            order, start = by_link
+            with_normals = point_normal is not None and normals_out.requires_grad
+            normal = point_normal if with_normals else point_local
+            adj_normals = normals_out.grad if with_normals else points_out.grad
+
+            def backward():
+                wp.launch(fk_kernels.fk_points_adjoint, dim=(grasp_count, link_q.shape[1]),
+                          inputs=[order, start, point_local, normal, link_q, points_out.grad, adj_normals,
+                                  int(with_normals)],
+                          outputs=[link_q.grad], device=device)
+
+            tape.record_func(backward, [a for a in (points_out, normals_out if with_normals else None, link_q) if a is not None])
+    return points_out if point_normal is None else (points_out, normals_out)
+
+
+def _active_tape():
+    """The ``wp.Tape`` being recorded, or ``None`` (Warp keeps it on its runtime; ``wp.copy`` reads it the same way)."""
+    runtime = getattr(getattr(getattr(wp, "_src", None), "context", None), "runtime", None)
+    return getattr(runtime, "tape", None)
 
 
 class HandFK:
@@ -110,7 +137,8 @@ class HandFK:
                                     requires_grad=self.requires_grad)
             self._sets[name] = (make(), make() if normal is not None else None)
         points_out, normals_out = self._sets[name]
-        transform_points(self.link_q, link, local, normal, points_out=points_out, normals_out=normals_out)
+        transform_points(self.link_q, link, local, normal, points_out=points_out, normals_out=normals_out,
+                         by_link=self.model.point_groups(name))
         return points_out, normals_out
 
 

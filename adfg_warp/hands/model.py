@@ -305,6 +305,11 @@ def build_host_arrays(spec: HandSpec, *, point_density: float | None = None, poi
                 continue
             pairs.append((i, j))
     h["prim_pair"] = np.array(pairs, dtype=np.int32).reshape(-1, 2)
+    # Every point set grouped by link (CSR) for the FK gather adjoint.
+    for name in POINT_SETS:
+        link = h[f"{name}_link"]
+        h[f"{name}_by_link"] = np.argsort(link, kind="stable").astype(np.int32)
+        h[f"{name}_link_start"] = np.searchsorted(np.sort(link), np.arange(len(spec.links) + 1)).astype(np.int32)
     return h
 
 
@@ -318,7 +323,8 @@ class HandModel:
     Attributes (Warp arrays, names and shapes per docs/conventions.md): ``link_parent [L]``, ``link_X_parent [L]``,
     ``link_joint_axis [L]``, ``link_joint_type [L]``, ``link_dof [L]``, ``link_mimic_scale/offset [L]``,
     ``joint_lower/upper [dof]``, ``dof_flex_sign [dof]`` (+1/−1 for inward-flexion joints, 0 otherwise), point sets
-    ``<name>_link [P]``, ``<name>_local [P]`` (+ ``<name>_normal``) for ``surface``, ``contact``, ``anchor_grasp``,
+    ``<name>_link [P]``, ``<name>_local [P]`` (+ ``<name>_normal``, and ``<name>_by_link [P]`` /
+    ``<name>_link_start [L + 1]``, see :meth:`point_groups`) for ``surface``, ``contact``, ``anchor_grasp``,
     ``anchor_func`` (+ ``anchor_func_offsets [F+1]``), the initialization axes ``gf_start``/``gf_end`` (one row per
     GF option, finger in ``gf_finger``) and ``fa`` (one per functional finger; ``fa_normal`` is the push direction),
     primitives ``prim_link/type/X_link/size [C]``, ``prim_pair [K]``, and ``fk_chain_*`` ``[L, D]``
@@ -364,6 +370,11 @@ class HandModel:
         if name not in POINT_SETS:
             raise HandSpecError(f"hand {self.spec.name!r}: unknown point set {name!r}; known: {', '.join(POINT_SETS)}")
         return getattr(self, f"{name}_link"), getattr(self, f"{name}_local"), getattr(self, f"{name}_normal", None)
+
+    def point_groups(self, name: str) -> tuple[wp.array, wp.array]:
+        """``(order [P], start [L + 1])``: point indices of a point set sorted by link (stable) and where each link's
+        run starts, for gathering per link (``kernels/fk.py: fk_points_adjoint``)."""
+        return getattr(self, f"{name}_by_link"), getattr(self, f"{name}_link_start")
 
     def dof_index(self, joint: str) -> int:
         """Index of an independent joint in the dof vector (column ``9 + index`` of ``q``)."""

@@ -138,3 +138,34 @@ def test_bad_q_is_rejected(shadow_spec):
         link_transforms(model, wp.zeros((2, 10), dtype=float, device="cpu"))
     with pytest.raises(KernelInputError, match="float32"):
         link_transforms(model, wp.zeros((2, 31), dtype=wp.float64, device="cpu"))
+
+
+def test_gather_adjoint_matches_generated_adjoint(device, shadow_spec):
+    """HandFK's hand-written point adjoint (kernels/fk.py: fk_points_adjoint) equals Warp's generated one."""
+    from adfg_warp.hands.fk import link_transforms, transform_points
+
+    model = HandModel.from_spec(shadow_spec, device, point_count=300)
+    q_np = random_q(shadow_spec, 4, seed=41)
+    rng = np.random.default_rng(42)
+    grads = {}
+    for name in ("surface", "contact", "anchor_grasp"):
+        link, local, normal = model.point_set(name)
+        w_p = rng.normal(size=(4, model.point_count(name), 3)).astype(np.float32)
+        w_n = rng.normal(size=w_p.shape).astype(np.float32)
+        for mode in ("gather", "generated"):
+            q = wp.array(q_np, device=device, requires_grad=True)
+            tape = wp.Tape()
+            with tape:
+                link_q = link_transforms(model, q)
+                link_q.retain_grad = True  # an intermediate: the tape frees its gradient otherwise
+                out = transform_points(link_q, link, local, normal,
+                                       by_link=model.point_groups(name) if mode == "gather" else None)
+            points, normals = out if normal is not None else (out, None)
+            seed = {points: wp.array(w_p, dtype=wp.vec3, device=device)}
+            if normals is not None:
+                seed[normals] = wp.array(w_n, dtype=wp.vec3, device=device)
+            tape.backward(grads=seed)
+            grads[mode] = (link_q.grad.numpy().copy(), q.grad.numpy().copy())
+        for a, b in zip(grads["gather"], grads["generated"]):
+            assert np.abs(b).max() > 1e-3
+            np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-4 * np.abs(b).max())
