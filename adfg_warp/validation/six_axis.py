@@ -18,6 +18,7 @@ different objects. Worlds never interact, so a grasp's result does not depend on
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import asdict, dataclass, fields
 from typing import Any, Sequence
 
@@ -618,8 +619,15 @@ class _Simulation:
             return
         if self.graph is None:
             self._step(False)  # loads every module the step launches before capturing
-            with wp.ScopedCapture(device=self.device, force_module_load=False) as capture:
-                self._step(False)
+            try:
+                with wp.ScopedCapture(device=self.device, force_module_load=False) as capture:
+                    self._step(False)  # recorded, not run: this call has advanced one step
+            except Exception as exc:  # a host sync or allocation inside the step: keep going eagerly
+                self.use_graph = False
+                warnings.warn(f"six-axis test: CUDA graph capture of the Newton step failed ({exc}); stepping "
+                              "eagerly (same kernels, slower; set six_axis.cuda_graph=false to skip the attempt)",
+                              RuntimeWarning, stacklevel=2)
+                return
             self.graph = capture.graph
             return
         wp.capture_launch(self.graph)

@@ -198,3 +198,34 @@ def test_non_deterministic_contacts_run_and_agree_on_clear_cases(spec):
     out = validate_grasps(spec, [_box("far")], np.stack([ENCLOSE, OPEN]), np.zeros(2, int),
                           replace(CFG, deterministic=False), "cpu")
     assert out.success.tolist() == [True, False]
+
+
+def test_failed_graph_capture_falls_back_to_eager_steps(spec, batch, monkeypatch):
+    """If CUDA graph capture of the Newton step fails, the test warns once and steps eagerly with the same results
+    (forced here on the CPU: the simulation is told to use a graph and the capture raises)."""
+    import adfg_warp.validation.six_axis as six_axis
+
+    class FailingCapture:
+        def __init__(self, *args, **kwargs):
+            pass
+
+        def __enter__(self):
+            raise RuntimeError("operation not permitted when stream is capturing")
+
+        def __exit__(self, *exc):
+            return False
+
+    init = six_axis._Simulation.__init__
+
+    def init_with_graph(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        self.use_graph = True
+
+    monkeypatch.setattr(six_axis.wp, "ScopedCapture", FailingCapture)
+    monkeypatch.setattr(six_axis._Simulation, "__init__", init_with_graph)
+    q = np.stack([ENCLOSE, OPEN, PINCH, ENCLOSE])
+    with pytest.warns(RuntimeWarning, match="graph capture of the Newton step failed") as caught:
+        out = validate_grasps(spec, [_box("far"), _box("near")], q, np.array([0, 0, 0, 1]), CFG, "cpu")
+    assert len([w for w in caught if "graph capture" in str(w.message)]) == 1  # one simulation, one warning
+    np.testing.assert_array_equal(out.displacement, batch.displacement)
+    np.testing.assert_array_equal(out.success, batch.success)
