@@ -4,10 +4,13 @@ Layout of ``q`` (docs/conventions.md): ``[grasp_count, 9 + dof]`` = translation 
 angles. Each launch reads its inputs and writes its outputs only (no read-after-write inside one launch), so the tape
 adjoint is exact.
 
-The point kernels have a hand-written adjoint, :func:`fk_points_adjoint`: the generated one adds every point's
-gradient into its link's transform with an atomic, so on a GPU hundreds of threads collide on each link's seven floats
-and the sum's order (hence its last bits) changes from run to run. The hand-written one gathers a link's points in a
-fixed order, one thread per (grasp, link).
+The generated adjoints of these kernels accumulate with float atomics: every point's gradient into its link's
+transform (hundreds of threads on each link's seven floats) and every link's into the grasp's wrist pose and joint
+angles (one thread per link). On a GPU the colliding atomics serialise and the sum's order, hence its last bits,
+changes from run to run. So the FK backward is hand-scheduled instead, with no atomics and a fixed summation order:
+:func:`fk_points_adjoint` gathers a link's points per (grasp, link); :func:`fk_link_transforms` reads ``q`` through a
+per-link row (a stride-0 view of ``q``), so its generated adjoint writes each (grasp, link)'s gradient to its own row,
+which :func:`fk_q_adjoint_sum` adds up in link order.
 """
 
 from __future__ import annotations
@@ -24,11 +27,11 @@ Q_JOINT_START = 9
 
 
 @wp.func
-def root_transform(q: wp.array2d(dtype=float), g: int) -> wp.transform:
-    """Wrist (root link) transform of grasp ``g`` from ``q[g, 0:9]``."""
-    p = wp.vec3(q[g, 0], q[g, 1], q[g, 2])
-    a = wp.vec3(q[g, 3], q[g, 4], q[g, 5])
-    b = wp.vec3(q[g, 6], q[g, 7], q[g, 8])
+def root_transform(q_rows: wp.array3d(dtype=float), g: int, l: int) -> wp.transform:
+    """Wrist (root link) transform of grasp ``g`` from its parameters ``q_rows[g, l, 0:9]``."""
+    p = wp.vec3(q_rows[g, l, 0], q_rows[g, l, 1], q_rows[g, l, 2])
+    a = wp.vec3(q_rows[g, l, 3], q_rows[g, l, 4], q_rows[g, l, 5])
+    b = wp.vec3(q_rows[g, l, 6], q_rows[g, l, 7], q_rows[g, l, 8])
     return wp.transform(p, rot6d_to_quat(a, b))
 
 
@@ -42,11 +45,16 @@ def fk_link_transforms(
     chain_scale: wp.array2d(dtype=float),
     chain_offset: wp.array2d(dtype=float),
     # Data in:
-    q: wp.array2d(dtype=float),
+    q_rows: wp.array3d(dtype=float),
     # Data out:
     link_q_out: wp.array2d(dtype=wp.transform),
 ):
     """One thread per (grasp, link): compose the joints on the root→link chain.
+
+    ``q_rows [B, L, 9 + dof]`` is ``q`` seen once per link: a stride-0 view of ``q [B, 9 + dof]``
+    (``adfg_warp.hands.fk.per_link_rows``) for the forward, so thread (g, l) reads row ``q[g]``. Launched as an adjoint
+    with a real ``[B, L, 9 + dof]`` buffer as the adjoint of ``q_rows``, each thread writes its gradient to its own row
+    (no contention) and :func:`fk_q_adjoint_sum` reduces the rows in link order.
 
     ``chain_*`` have shape ``[link_count, D]`` with ``D <= FK_CHAIN_MAX`` (the hand's deepest chain); step ``k`` of
     link ``l`` is the k-th joint below the root on the path to ``l`` (``chain_X`` = joint origin in its parent link
@@ -55,16 +63,26 @@ def fk_link_transforms(
     no dynamic-loop state; masked steps cost one comparison).
     """
     g, l = wp.tid()
-    X = root_transform(q, g)
+    X = root_transform(q_rows, g, l)
     steps = chain_dof.shape[1]
     for k in range(wp.static(FK_CHAIN_MAX)):
         if k < steps:
             dof = chain_dof[l, k]
             column = Q_JOINT_START + wp.max(dof, 0)
-            angle = chain_scale[l, k] * q[g, column] + chain_offset[l, k]
+            angle = chain_scale[l, k] * q_rows[g, l, column] + chain_offset[l, k]
             motion = joint_motion(chain_type[l, k], chain_axis[l, k], angle)
             X = wp.transform_multiply(X, wp.transform_multiply(chain_X[l, k], motion))
     link_q_out[g, l] = X
+
+
+@wp.kernel(enable_backward=False)
+def fk_q_adjoint_sum(adj_q_rows: wp.array3d(dtype=float), adj_q: wp.array2d(dtype=float)):
+    """``adj_q[g, c] += Σ_l adj_q_rows[g, l, c]``, links in order; one thread per (grasp, column)."""
+    g, c = wp.tid()
+    total = float(0.0)
+    for l in range(adj_q_rows.shape[1]):
+        total += adj_q_rows[g, l, c]
+    adj_q[g, c] = adj_q[g, c] + total
 
 
 @wp.kernel

@@ -36,17 +36,48 @@ def _check_q(model: HandModel, q: wp.array) -> None:
         raise KernelInputError(f"q: on device {q.device}, the hand model is on {model.device}; copy q with wp.clone(q, device=...)")
 
 
-def link_transforms(model: HandModel, q: wp.array, link_q_out: wp.array | None = None) -> wp.array:
-    """Launch FK: ``q [B, 9 + dof]`` → world transforms of every link ``[B, L]`` (``link_q_out`` if given)."""
+def per_link_rows(q: wp.array, link_count: int) -> wp.array:
+    """``q [B, W]`` seen as ``[B, link_count, W]`` (row ``g`` repeated per link; a stride-0 view, no copy): the
+    input of ``kernels/fk.py: fk_link_transforms``."""
+    return wp.array(ptr=q.ptr, shape=(q.shape[0], link_count, q.shape[1]), dtype=float, device=q.device,
+                    strides=(q.strides[0], 0, q.strides[1]))
+
+
+def link_transforms(model: HandModel, q: wp.array, link_q_out: wp.array | None = None, *,
+                    adj_rows: wp.array | None = None) -> wp.array:
+    """Launch FK: ``q [B, 9 + dof]`` → world transforms of every link ``[B, L]`` (``link_q_out`` if given).
+
+    On a tape, the backward writes each (grasp, link)'s gradient to its own row of ``adj_rows`` (float
+    ``[B, L, 9 + dof]``; ``HandFK`` owns one, else one is allocated here) and sums the rows into ``q.grad`` in link
+    order: no atomics, the same bits every run.
+    """
     _check_q(model, q)
-    grasp_count = q.shape[0]
+    grasp_count, links = q.shape[0], model.link_count
     if link_q_out is None:
-        link_q_out = wp.empty((grasp_count, model.link_count), dtype=wp.transform, device=model.device,
+        link_q_out = wp.empty((grasp_count, links), dtype=wp.transform, device=model.device,
                               requires_grad=q.requires_grad)
-    wp.launch(fk_kernels.fk_link_transforms, dim=(grasp_count, model.link_count),
-              inputs=[model.fk_chain_X, model.fk_chain_type, model.fk_chain_axis, model.fk_chain_dof,
-                      model.fk_chain_scale, model.fk_chain_offset, q],
-              outputs=[link_q_out], device=model.device)
+    chain = [model.fk_chain_X, model.fk_chain_type, model.fk_chain_axis, model.fk_chain_dof, model.fk_chain_scale,
+             model.fk_chain_offset]
+    rows = per_link_rows(q, links)
+    wp.launch(fk_kernels.fk_link_transforms, dim=(grasp_count, links), inputs=[*chain, rows], outputs=[link_q_out],
+              device=model.device, record_tape=False)
+    tape = _active_tape()
+    if tape is not None and q.requires_grad and link_q_out.requires_grad:
+        shape = (grasp_count, links, q.shape[1])
+        if adj_rows is None:
+            adj_rows = wp.zeros(shape, dtype=float, device=model.device)
+        elif tuple(adj_rows.shape) != shape:
+            raise KernelInputError(f"adj_rows: expected shape {shape}, got {tuple(adj_rows.shape)}")
+
+        def backward():
+            adj_rows.zero_()
+            wp.launch(fk_kernels.fk_link_transforms, dim=(grasp_count, links), inputs=[*chain, rows],
+                      outputs=[link_q_out], adj_inputs=[None] * len(chain) + [adj_rows],
+                      adj_outputs=[link_q_out.grad], adjoint=True, device=model.device)
+            wp.launch(fk_kernels.fk_q_adjoint_sum, dim=(grasp_count, q.shape[1]), inputs=[adj_rows],
+                      outputs=[q.grad], device=model.device)
+
+        tape.record_func(backward, [q, link_q_out])
     return link_q_out
 
 
@@ -120,12 +151,15 @@ class HandFK:
         self.link_q = wp.zeros((self.grasp_count, self.model.link_count), dtype=wp.transform, device=self.model.device,
                                requires_grad=self.requires_grad)
         """World transform of every link, shape [grasp_count, link_count]."""
+        self.adj_rows = wp.zeros((self.grasp_count, self.model.link_count, self.model.q_width), dtype=float,
+                                 device=self.model.device) if self.requires_grad else None
+        """Per-(grasp, link) gradient rows of the FK backward (:func:`link_transforms`), [B, L, 9 + dof]."""
         self._sets.clear()
 
     def forward(self, q: wp.array) -> wp.array:
         """Link transforms ``[B, L]`` of ``q [B, 9 + dof]`` into the owned buffer (resized if B changed)."""
         self.resize(q.shape[0])
-        return link_transforms(self.model, q, self.link_q)
+        return link_transforms(self.model, q, self.link_q, adj_rows=self.adj_rows)
 
     def points(self, name: str) -> tuple[wp.array, wp.array | None]:
         """World points ``[B, P]`` and normals ``[B, P]`` (``None`` for sets without normals) of a model point set,

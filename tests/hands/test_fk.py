@@ -107,8 +107,8 @@ def test_fk_is_deterministic(device, shadow_spec):
     model = HandModel.from_spec(shadow_spec, device)
     q = wp.array(random_q(shadow_spec, 8, seed=31), device=device, requires_grad=True)
     results = []
+    fk = HandFK(model, 8)  # reused, as the optimizer does: its backward buffers must not carry over between tapes
     for _ in range(2):
-        fk = HandFK(model, 8)
         tape = wp.Tape()
         with tape:
             fk.forward(q)

@@ -14,7 +14,7 @@ from pxr import Usd, UsdPhysics
 
 from adfg_warp.hands.model import HandModel
 from adfg_warp.hands.spec import load_hand_spec, spec_from_dict, spec_to_dict
-from adfg_warp.kernels import fk
+from adfg_warp.hands.fk import link_transforms
 from adfg_warp.objects.asset import ObjectAsset
 from adfg_warp.usd.convert import (HandUsdOptions, hand_arrays_from_spec, hand_link_poses, hand_to_usd,
                                    object_mass_properties, write_object_usd)
@@ -32,11 +32,7 @@ def _project_fk(spec, dof_q: np.ndarray) -> np.ndarray:
     q[:, 3] = 1.0  # a = x axis
     q[:, 7] = 1.0  # b = y axis
     q[:, 9:] = dof_q
-    q_wp = wp.array(q, dtype=float, device="cpu")
-    out = wp.zeros((G, model.link_count), dtype=wp.transform, device="cpu")
-    wp.launch(fk.fk_link_transforms, dim=(G, model.link_count), device="cpu",
-              inputs=[model.fk_chain_X, model.fk_chain_type, model.fk_chain_axis, model.fk_chain_dof,
-                      model.fk_chain_scale, model.fk_chain_offset, q_wp], outputs=[out])
+    out = link_transforms(model, wp.array(q, dtype=float, device="cpu"))
     return out.numpy().reshape(G, model.link_count, 7)
 
 
