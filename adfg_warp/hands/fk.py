@@ -24,6 +24,11 @@ from adfg_warp.hands.model import POINT_SETS, HandModel
 from adfg_warp.kernels import fk as fk_kernels
 from adfg_warp.rotations import quat_to_matrix
 
+try:
+    from warp._src import context as _warp_context
+except ImportError as exc:  # pragma: no cover - guarded by the warp-lang pin in pyproject.toml
+    raise ImportError("adfg_warp.hands.fk needs warp-lang 1.19 (the active wp.Tape lives in warp._src.context)") from exc
+
 
 def _check_q(model: HandModel, q: wp.array) -> None:
     if not isinstance(q, wp.array) or q.ndim != 2 or q.dtype != wp.float32:
@@ -126,9 +131,10 @@ def transform_points(link_q: wp.array, point_link: wp.array, point_local: wp.arr
 
 
 def _active_tape():
-    """The ``wp.Tape`` being recorded, or ``None`` (Warp keeps it on its runtime; ``wp.copy`` reads it the same way)."""
-    runtime = getattr(getattr(getattr(wp, "_src", None), "context", None), "runtime", None)
-    return getattr(runtime, "tape", None)
+    """The ``wp.Tape`` being recorded, or ``None``. Warp keeps it on its runtime (``wp.copy`` reads it there too); the
+    FK backward depends on finding it, so a Warp without that attribute fails loudly instead of dropping gradients."""
+    runtime = _warp_context.runtime
+    return None if runtime is None else runtime.tape
 
 
 class HandFK:
