@@ -66,6 +66,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="instead: contact_probe (triangle pairs, contacts, collide/solve ms) at each --worlds")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--quiet", action="store_true",
+                        help="hide Warp's module load/compile lines (shown by default: a run cut off by a time limit "
+                             "then still tells how far compilation got)")
     args = parser.parse_args(argv)
 
     import dataclasses
@@ -77,7 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     from adfg_warp.timing import StageTimes
     from adfg_warp.validation.six_axis import SixAxisConfig, contact_probe, validate_grasps
 
-    wp.config.log_level = wp.LOG_WARNING
+    if args.quiet:
+        wp.config.log_level = wp.LOG_WARNING
     device = resolve_device(args.device)
     cfg = SixAxisConfig.from_dict(load_stage_config("validation", None, args.overrides)["six_axis"])
     spec, assets, q, finger = data_case(args.data, args.grasps) if args.data else box_case(args.grasps, args.seed)
@@ -93,6 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     validate_grasps(spec, assets, q[:1], obj[:1], cfg, device, grasp_finger=finger[:1])
     warmup = time.perf_counter() - t0
+    print(f"warm-up (1 grasp; loads or compiles every module): {warmup:.1f} s", file=sys.stderr, flush=True)
     steps = cfg.settle_steps + 6 * cfg.phase_steps
     for w in worlds:
         run_cfg = dataclasses.replace(cfg, worlds_per_batch=w, worlds_per_batch_cuda=w)
