@@ -9,6 +9,8 @@
 #           and with a decimated collider
 # mixed:    tools/bench_synth.py stages and step profile on a 16,384-grasp batch over 82 objects (as a unit holds)
 # bench:    tools/bench_synth.py with the PyTorch reference (BENCH_ARGS overrides its reference options)
+# Kernel cache: export WARP_CACHE_PATH=$PWD/.warpcache (carried in, if an earlier call brought one back) and set
+# RETURN_CACHE=1 on the last call to get the compiled modules back in pieces.
 # Sizes are variables so that a CPU dry run checks the script in a minute:
 #   DEVICE=cpu SYNTH_SIZE="--category drill --objects 1 --scales 2 --grasps 2" VBOX=4 VWORLDS=2,4 VDATA=4 \
 #   MIXED_GRASPS=32 MIXED=3 PARTS="synth validate mixed" SHORT_TIMES="0.02 0.01" VDW=4 \
@@ -80,6 +82,10 @@ bench)
   tail -40 "$OUT/bench.txt" ;;
 esac
 done
-if [ -n "${WARP_CACHE_PATH:-}" ] && [ -d "$WARP_CACHE_PATH" ]; then
-  tar czf "$OUT/warpcache.tgz" -C "$(dirname "$WARP_CACHE_PATH")" "$(basename "$WARP_CACHE_PATH")"; ls -la "$OUT/warpcache.tgz"
+if [ -n "${WARP_CACHE_PATH:-}" ] && [ -d "$WARP_CACHE_PATH" ] && [ -n "${RETURN_CACHE:-}" ]; then
+  # The compiled kernels, back in ≤ 15 MiB pieces (the device returns at most 8 files of 16 MiB): on this machine
+  # `cat warpcache.tgz.part-* | tar xz` restores .warpcache, which a later call or session carries instead of
+  # compiling again (validation alone compiles for more than 215 s on a fresh H100).
+  tar czf - -C "$(dirname "$WARP_CACHE_PATH")" "$(basename "$WARP_CACHE_PATH")" | split -b 15m - "$OUT/warpcache.tgz.part-"
+  ls -la "$OUT"/warpcache.tgz.part-*
 fi
