@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 
@@ -23,7 +24,11 @@ def _synth(args: argparse.Namespace) -> dict:
         keep_rejected=args.keep_rejected, overwrite=args.overwrite, progress=not args.no_progress,
     )
     summary = run_synth(req)
-    if args.preview:
+    if args.preview and summary["dataset_grasps"] == 0:
+        summary["preview"] = None  # an empty dataset is a result, not an error: say so and keep the exit code
+        print(f"adfg-warp synth: no grasps in {summary['out']} (none accepted; --keep-rejected stores the rest), "
+              "so no preview", file=sys.stderr)
+    elif args.preview:
         from adfg_warp.synthesis.preview import render_preview
 
         summary["preview"] = render_preview(req.out, args.preview, device=req.device)

@@ -72,12 +72,12 @@ def render_preview(path: str | Path, out: str | Path, *, count: int = 6, device:
     order = np.flatnonzero(g["accepted"]) if not include_rejected else np.argsort(~g["accepted"], kind="stable")
     if len(order) == 0:
         order = np.arange(len(g["accepted"]))  # nothing accepted: show what there is, titles say so
+    if len(order) == 0:
+        raise DatasetError(f"{path}: no grasps to render (the dataset is empty)")
     # Round-robin over objects, so a picture of a multi-category dataset shows every category before repeating one.
     groups = [order[g["object_index"][order] == o] for o in np.unique(g["object_index"][order])]
     order = np.array([grp[k] for k in range(max(len(x) for x in groups)) for grp in groups if k < len(grp)])
     order = order[:count]
-    if len(order) == 0:
-        raise DatasetError(f"{path}: no grasps to render")
     spec = spec_from_dict(json.loads(attrs["hand_spec"]), source=f"{path}:/hand_spec")
     hand = HandModel.from_spec(spec, device)
     fk = HandFK(hand, len(order), requires_grad=False)

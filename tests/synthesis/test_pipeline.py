@@ -151,3 +151,16 @@ def test_allegro_runs_with_its_config_section():
     assert rec["q"].shape == (3, 9 + 16) and np.isfinite(rec["q"]).all()
     assert (rec["functional_finger"] == hand.functional_fingers.index("thumb")).all()
     assert rec["joint_angles"].shape == (3, 16)
+
+
+def test_cli_preview_of_an_empty_dataset_is_skipped_not_an_error(tmp_path, capsys):
+    """No grasp accepted (a d_G threshold nothing meets) and none kept: synth still succeeds, says why there is no
+    picture, and writes no PNG."""
+    out, png = tmp_path / "e.h5", tmp_path / "e.png"
+    args = ["synth", "--out", str(out), "--category", "spray_bottle", "--scale-subset", "14", "--grasps", "2",
+            "--steps", "2", "--set", "filter.d_g=0.0", "--no-progress", "--json", "--preview", str(png)]
+    assert main(args) == 0
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out.strip().splitlines()[-1])
+    assert summary["accepted"] == 0 and summary["dataset_grasps"] == 0 and summary["preview"] is None
+    assert "no preview" in captured.err and not png.exists()
