@@ -9,8 +9,9 @@
 #           and with a decimated collider
 # mixed:    tools/bench_synth.py stages and step profile on a 16,384-grasp batch over 82 objects (as a unit holds)
 # bench:    tools/bench_synth.py with the PyTorch reference (BENCH_ARGS overrides its reference options)
-# Kernel cache: export WARP_CACHE_PATH=$PWD/.warpcache (carried in, if an earlier call brought one back) and set
-# RETURN_CACHE=1 on the last call to get the compiled modules back in pieces.
+# Kernel cache: export WARP_CACHE_PATH=$PWD/.warpcache (carried in: built ahead of time on a CPU machine by
+# tools/aot_cache.py, or brought back by an earlier call) and set RETURN_CACHE=1 on the last call to get the compiled
+# modules back in pieces.
 # Sizes are variables so that a CPU dry run checks the script in a minute:
 #   DEVICE=cpu SYNTH_SIZE="--category drill --objects 1 --scales 2 --grasps 2" VBOX=4 VWORLDS=2,4 VDATA=4 \
 #   MIXED_GRASPS=32 MIXED=3 PARTS="synth validate mixed" SHORT_TIMES="0.02 0.01" VDW=4 \
