@@ -160,9 +160,10 @@ def synthesize(hand: HandModel, spec: HandSpec, assets: list[ObjectAsset], objec
     """Pure entry point: grasps for the given (already scaled) assets → per-grasp records (dict of arrays).
 
     ``object_index [B]`` selects each grasp's asset in ``assets``; ``grasp_index [B]`` is its index within its
-    (object, scale) entry (it picks the initialization variant). Same inputs and seed, same records. ``bases``
-    optionally reuses the samples and SDF grids of the same meshes at other scales (a speed-up only); ``times``
-    (optional) accumulates the seconds of each stage (``context``, ``init``, ``optimize``, ``metrics``).
+    (object, scale) entry (it picks the initialization variant). Same inputs and seed, same records: bit for bit on
+    the CPU; on a GPU, atomic gradient sums can flip borderline grasps (docs/kernels.md). ``bases`` optionally reuses
+    the samples and SDF grids of the same meshes at other scales (a speed-up only); ``times`` (optional) accumulates
+    the seconds of each stage (``context``, ``init``, ``optimize``, ``metrics``).
     """
     with stage_of(times)("context"):
         ctx = SynthContext.build(hand, spec, assets, config, device,
