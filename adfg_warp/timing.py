@@ -34,6 +34,11 @@ class StageTimes:
             self._sync()
             self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - t0
 
+    def add(self, seconds: dict[str, float]) -> None:
+        """Add another run's ``seconds`` (e.g. a worker process's) stage by stage."""
+        for name, value in seconds.items():
+            self.seconds[name] = self.seconds.get(name, 0.0) + value
+
     def rounded(self, digits: int = 3) -> dict[str, float]:
         return {k: round(v, digits) for k, v in self.seconds.items()}
 

@@ -103,7 +103,6 @@ def _validate(args: argparse.Namespace) -> dict:
     # interrupted run keeps its finished batches and the same command continues with the rest. With --workers N
     # (CPU) N processes simulate batches side by side; a grasp's result does not depend on its batch, so the
     # results are the same as with one process.
-    batches = simulation_batches(obj, cfg, device)
     counts = {"success": 0, "func_success": 0, "overflow": 0}
 
     def write(idx, result) -> None:
@@ -117,24 +116,22 @@ def _validate(args: argparse.Namespace) -> dict:
         bar.update(len(idx))
 
     with tqdm(total=len(rows), desc="validate", unit="grasp", disable=args.json) as bar:
-        if workers == 1:
-            for k, idx in enumerate(batches):
-                write(idx, validate_grasps(spec, assets, q[idx], obj[idx], cfg, device, grasp_finger=finger[idx],
-                                           recorder=recorder if k == 0 else None, times=times))
+        if workers == 1:  # one call: the hand and each object are prepared once, not per batch
+            validate_grasps(spec, assets, q, obj, cfg, device, grasp_finger=finger, recorder=recorder, times=times,
+                            on_batch=lambda idx, result: write(idx, result.take(idx)))
         else:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor, as_completed
 
             with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
                 jobs = {}
-                for idx in batches:
+                for idx in simulation_batches(obj, cfg, device):
                     used = np.unique(obj[idx])
                     jobs[pool.submit(_validate_batch, spec, [assets[o] for o in used], q[idx],
                                      np.searchsorted(used, obj[idx]), finger[idx], cfg, device)] = idx
                 for job in as_completed(jobs):
                     result, seconds = job.result()
-                    for name, value in seconds.items():
-                        times.seconds[name] = times.seconds.get(name, 0.0) + value
+                    times.add(seconds)
                     write(jobs[job], result)
     success, func_success, overflow = counts["success"], counts["func_success"], counts["overflow"]
     if recorder is not None:

@@ -193,6 +193,10 @@ class SixAxisResult:
         return {k: getattr(self, k) for k in ("success", "func_success", "displacement", "rotation", "func_force",
                                               "failed_phase", "settle_displacement", "contact_overflow")}
 
+    def take(self, indices: np.ndarray) -> "SixAxisResult":
+        """The rows ``indices`` of every array, as a result of ``len(indices)`` grasps."""
+        return SixAxisResult(**{k: v[indices] for k, v in self.as_dict().items()})
+
 
 # ----------------------------------------------------------------------------------------------------------------
 
@@ -298,7 +302,7 @@ def _functional_links(spec, hand: HandArrays) -> list[list[int]]:
 
 def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarray, grasp_object: np.ndarray,
                     config: SixAxisConfig | dict | None = None, device: str = "cpu", *,
-                    grasp_finger: np.ndarray | None = None, recorder=None, progress=None,
+                    grasp_finger: np.ndarray | None = None, recorder=None, on_batch=None,
                     times=None) -> SixAxisResult:
     """Run the six-axis test on a batch of grasps; a pure function of its inputs.
 
@@ -313,7 +317,9 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
             the strongest functional finger counts.
         recorder: Optional callable ``recorder(model, state, time)`` called every ``recorder.every`` steps of the
             first simulation batch (e.g. :class:`adfg_warp.validation.record.UsdRecorder`).
-        progress: Optional callable ``progress(done_grasps)``.
+        on_batch: Optional callable ``on_batch(indices, result)`` after each simulation: ``indices`` are the grasps
+            it simulated, whose rows of ``result`` are final (``result.take(indices)``); e.g. to store or report
+            results batch by batch.
         times: Optional :class:`~adfg_warp.timing.StageTimes`; accumulates ``build`` (Newton model, solver and
             collision pipeline), ``settle`` and ``push`` (the six force phases) seconds.
 
@@ -348,7 +354,6 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
     hand_stage = _hand_stage(hand, cfg)
     func_links = _functional_links(hand_spec, hand)
     inputs: dict[int, tuple] = {}
-    done = 0
     for k, chunk in enumerate(simulation_batches(obj, cfg, device)):
         used = np.unique(obj[chunk])
         for o in list(inputs):
@@ -361,10 +366,9 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
                         q[chunk], finger[chunk], cfg, device, recorder if k == 0 else None, times)
         for key, value in out.items():
             getattr(result, key)[chunk] = value
-        done += len(chunk)
-        if progress is not None:
-            progress(done)
-    result.func_success = result.success & (result.func_force > cfg.func_force_threshold)
+        result.func_success[chunk] = result.success[chunk] & (result.func_force[chunk] > cfg.func_force_threshold)
+        if on_batch is not None:
+            on_batch(chunk, result)
     return result
 
 

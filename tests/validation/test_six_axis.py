@@ -229,3 +229,21 @@ def test_failed_graph_capture_falls_back_to_eager_steps(spec, batch, monkeypatch
     assert len([w for w in caught if "graph capture" in str(w.message)]) == 1  # one simulation, one warning
     np.testing.assert_array_equal(out.displacement, batch.displacement)
     np.testing.assert_array_equal(out.success, batch.success)
+
+
+def test_on_batch_reports_each_simulation_with_final_rows(spec, batch):
+    """``on_batch(indices, result)`` runs once per simulation, and the rows it reports are already final (the CLI
+    stores them batch by batch)."""
+    from dataclasses import replace
+
+    q = np.stack([ENCLOSE, OPEN, PINCH, ENCLOSE])
+    seen = []
+    out = validate_grasps(spec, [_box("far"), _box("near")], q, np.array([0, 0, 0, 1]), replace(CFG, worlds_per_batch=2),
+                          "cpu", on_batch=lambda idx, result: seen.append((idx.copy(), result.take(idx))))
+    assert len(seen) == 2
+    assert sorted(np.concatenate([idx for idx, _ in seen]).tolist()) == [0, 1, 2, 3]
+    for idx, part in seen:
+        np.testing.assert_array_equal(part.displacement, out.displacement[idx])
+        np.testing.assert_array_equal(part.func_success, out.func_success[idx])
+    np.testing.assert_array_equal(out.displacement, batch.displacement)
+    np.testing.assert_array_equal(out.func_success, batch.func_success)
