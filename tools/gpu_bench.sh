@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One GPU session's measurements (docs/performance.md). Writes logs and JSON under ${OUT:-/tmp/gpu_out}.
-#   PARTS="synth validate mixed bench"  which parts to run (default: all, in this order)
+#   PARTS="synth validate mixed bench"  which parts to run (default: all, in this order; also vcompare)
 # synth:    the README's main command scaled to 105k grasps, twice (cold and warm kernel cache; per-stage timings_s in
 #           the JSON), then dataset stats
 # validate: vbox then vdata. vbox: tools/bench_validate.py on the box grasp at several worlds per simulation with
@@ -9,6 +9,7 @@
 #           and with a decimated collider
 # mixed:    tools/bench_synth.py stages and step profile on a 16,384-grasp batch over 82 objects (as a unit holds)
 # bench:    tools/bench_synth.py with the PyTorch reference (BENCH_ARGS overrides its reference options)
+# vcompare: `adfg-warp validate --redo` of a copy of VREF (a dataset validated on the CPU), verdicts compared
 # Kernel cache: export WARP_CACHE_PATH=$PWD/.warpcache (carried in: built ahead of time on a CPU machine by
 # tools/aot_cache.py, or brought back by an earlier call) and set RETURN_CACHE=1 on the last call to get the compiled
 # modules back in pieces.
@@ -53,26 +54,41 @@ validate|vbox|vdata)
   grep '^{' "$OUT/validate_box.log"; grep -v '^{' "$OUT/validate_box.log" | tail -5
   fi
   if [ "$part" != vbox ]; then
-  if [ ! -f /tmp/big.h5 ]; then  # a fresh machine: a small Shadow dataset to validate
+  VFILE=${VFILE:-/tmp/big.h5}  # or a carried dataset (e.g. .gpudata/ref58.h5), which saves the synthesis here
+  if [ ! -f "$VFILE" ]; then  # a fresh machine: a small Shadow dataset to validate
     timeout 300 python -m adfg_warp.cli synth --device "$DEVICE" --category drill --objects 1 --scales 1 \
-        --grasps ${VDATA:-2048} --out /tmp/big.h5 --overwrite --json --no-progress > "$OUT/synth_vdata.json" 2>&1
+        --grasps ${VDATA:-2048} --out "$VFILE" --overwrite --json --no-progress > "$OUT/synth_vdata.json" 2>&1
     tail -2 "$OUT/synth_vdata.json"
   fi
   # Real Shadow grasps (the dataset's most common object, full-length test): contact load, then throughput with
   # deterministic contacts (63 worlds per simulation at the default budget) and without (any number of worlds), and
-  # with the decimated collider.
+  # with the decimated collider. VCONFIGS replaces the list (';'-separated bench_validate argument sets).
   NODET="--set six_axis.deterministic=false"
-  for args in "--worlds 8,63 --probe 5" "--worlds 512,${VDW:-2048} --probe 5 $NODET" \
-      "--worlds 63" "--worlds 512,${VDW:-2048} $NODET" \
-      "--worlds ${VDW:-2048} $NODET --set six_axis.collider_max_faces=5000"; do
+  VCONFIGS=${VCONFIGS:-"--worlds 8,63 --probe 5;--worlds 512,${VDW:-2048} --probe 5 $NODET;--worlds 63;\
+--worlds 512,${VDW:-2048} $NODET;--worlds ${VDW:-2048} $NODET --set six_axis.collider_max_faces=5000"}
+  IFS=';' read -r -a configs <<< "$VCONFIGS"
+  for args in "${configs[@]}"; do
     SECONDS=0
-    echo "== bench_validate --data /tmp/big.h5 --grasps ${VDW:-2048} $args" >> "$OUT/validate_data.log"
-    timeout ${VTIMEOUT:-400} python tools/bench_validate.py --device "$DEVICE" --data /tmp/big.h5 \
+    echo "== bench_validate --data $VFILE --grasps ${VDW:-2048} $args" >> "$OUT/validate_data.log"
+    timeout ${VTIMEOUT:-400} python tools/bench_validate.py --device "$DEVICE" --data "$VFILE" \
         --grasps ${VDW:-2048} $args ${VDATA_SET:-} >> "$OUT/validate_data.log" 2>&1
     echo "   wall ${SECONDS} s" >> "$OUT/validate_data.log"
   done
   grep -v "^\s*$" "$OUT/validate_data.log" | grep -v Warning | tail -30
   fi ;;
+vcompare)
+  # GPU verdicts against the CPU's on the same grasps: VREF is a dataset validated on the CPU (carried in, e.g. the
+  # 58 Shadow grasps of docs/validation.md's collider A/B); a copy is validated again here with `adfg-warp validate
+  # --redo`, the real command (mixed objects per simulation, default config), and tools/compare_validation.py
+  # counts the verdicts that agree.
+  VREF=${VREF:-.gpudata/ref58.h5}
+  cp "$VREF" /tmp/vcmp.h5
+  SECONDS=0
+  timeout ${VTIMEOUT:-400} python -m adfg_warp.cli validate /tmp/vcmp.h5 --device "$DEVICE" --redo --json \
+      ${VCMP_SET:-} > "$OUT/vcompare.json" 2> "$OUT/vcompare.err"
+  echo "validate wall incl. start-up: ${SECONDS} s" | tee -a "$OUT/vcompare.json"
+  tail -2 "$OUT/vcompare.json"; grep -v Warning "$OUT/vcompare.err" | tail -4
+  python tools/compare_validation.py "$VREF" /tmp/vcmp.h5 | tee "$OUT/vcompare_agree.json" ;;
 mixed)
   timeout 150 python tools/bench_synth.py --device "$DEVICE" --grasps ${MIXED_GRASPS:-16384} --mixed ${MIXED:-82} \
       --no-torch --no-e2e --repeat 3 --json-out "$OUT/bench_mixed.json" > "$OUT/bench_mixed.txt" 2>&1
