@@ -94,3 +94,32 @@ def test_validate_workers_give_the_same_results(tmp_path, capsys):
     capsys.readouterr()
     assert main(["validate", str(two), "--device", "cpu", "--workers", "0"]) == 2
     assert "--workers" in capsys.readouterr().err
+
+
+def test_compare_validation_tool(tmp_path, capsys):
+    """tools/compare_validation.py counts agreeing verdicts of two validations of the same grasps."""
+    import shutil
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
+    import compare_validation
+
+    a, b = tmp_path / "a.h5", tmp_path / "b.h5"
+    _store(a)
+    assert compare_validation.main([str(a), str(a)]) == 2  # nothing validated yet
+    assert "no grasp is validated" in capsys.readouterr().err
+    assert main(["validate", str(a), "--device", "cpu", "--set", "six_axis.settle_time=0.1",
+                 "--set", "six_axis.phase_time=0.1"]) == 0
+    shutil.copy(a, b)
+    flipped = ~GraspStore.open(a).read_grasps(["valid_success"])["valid_success"][1:]
+    GraspStore.open(b).update_grasps(np.array([1]), {"valid_success": flipped})
+    capsys.readouterr()
+    assert compare_validation.main([str(a), str(b)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["validated_both"] == 2 and out["success_agree"] == 1 and out["func_success_agree"] == 2
+    assert out["max_abs_displacement_diff_m"] == 0.0
+    other = tmp_path / "other.h5"
+    _store(other)
+    moved = GraspStore.open(other).read_grasps(["q"])["q"][:1] + 0.01
+    GraspStore.open(other).update_grasps(np.array([0]), {"q": moved})
+    assert compare_validation.main([str(a), str(other)]) == 2
+    assert "/grasps/q" in capsys.readouterr().err
