@@ -2,7 +2,7 @@
 six_axis:
   dt: 0.002                 # physics step [s]
   settle_time: 0.3          # fingers close by flex_extra and squeeze, no external force [s]
-  phase_time: 0.3           # each of the six 10 N phases (+x, -x, +y, -y, +z, -z) [s]
+  phase_time: 0.15          # each of the six 10 N phases (+x, -x, +y, -y, +z, -z) [s]
   force: 10.0               # push on the object's centre of mass [N]
   force_frame: object       # object: axes of the object's canonical frame at the settled pose; world: wrist frame
   max_displacement: 0.02    # success: COM displacement from the settled pose below this at every phase end [m]
@@ -15,7 +15,7 @@ six_axis:
   link_density: 1000.0      # hand link density for link masses [kg/m^3]
   object_mass: 1.0          # [kg]
   friction: 1.0             # Coulomb friction coefficient
-  contact_gap: 0.005        # contact detection gap [m]
+  contact_gap: 0.002        # contact detection gap [m]
   solver_iterations: 20
   ls_iterations: 30
   cone: elliptic

@@ -15,6 +15,11 @@ with the working tree:
 Then carry the folder and point Warp at it:
 ``run(carry=[".warpcache"], command="export WARP_CACHE_PATH=$PWD/.warpcache && ...")``.
 Warp prints ``(cached)`` after a module it found and ``(compiled)`` after one it had to build.
+Checked on an H100 (session 4, docs/performance.md): modules were found here (``(cached)``), but 24 had to be
+compiled on the device (126 s in all, 97 s of it Newton's ``mesh_triangle_contacts_to_reducer_kernel``): variants
+that Newton and mujoco_warp specialise for a CUDA device or the Shadow model's sizes, which a CPU run does not create
+with the same hashes. ``RETURN_CACHE=1 bash tools/gpu_bench.sh`` brings them back; keep the returned folder as
+``.warpcache``. With it, the 1-grasp validation warm-up took 15 s there.
 CUBIN is what Warp 1.19 picks when the driver's CUDA version is older than its NVRTC's (driver 580 = CUDA 13.0 <
 13.4 on the device machines). With a newer driver Warp picks PTX and ignores these files.
 

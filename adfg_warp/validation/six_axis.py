@@ -47,8 +47,8 @@ class SixAxisConfig:
     """Physics time step [s]."""
     settle_time: float = 0.3
     """Settle phase: the fingers close by ``flex_extra`` and squeeze, no external force [s]."""
-    phase_time: float = 0.3
-    """Duration of each of the six force phases [s]."""
+    phase_time: float = 0.15
+    """Duration of each of the six force phases [s] (0.3 gave the same verdicts on 111 grasps, docs/validation.md)."""
     force: float = 10.0
     """External force on the object's centre of mass in each phase [N]."""
     force_frame: str = "object"
@@ -73,8 +73,9 @@ class SixAxisConfig:
     """Object mass [kg]."""
     friction: float = 1.0
     """Coulomb friction coefficient of every contact."""
-    contact_gap: float = 0.005
-    """Contact detection gap [m] (Newton's default 0.1 m creates many idle contacts)."""
+    contact_gap: float = 0.002
+    """Contact detection gap [m] (Newton's default 0.1 m creates many idle contacts; 5 mm gave bit-identical results
+    on 111 grasps with 1.9× the triangle pairs, docs/validation.md)."""
     solver_iterations: int = 20
     ls_iterations: int = 30
     cone: str = "elliptic"
