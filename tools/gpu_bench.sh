@@ -24,6 +24,10 @@ PARTS=${PARTS:-synth validate mixed bench}
 SYNTH_SIZE=${SYNTH_SIZE:---category all --objects 7 --scales 15 --grasps 200}
 read -r SETTLE PHASE <<< "${SHORT_TIMES:-0.1 0.05}"
 mkdir -p "$OUT"
+# Extra wheels the device bundle lacks (e.g. fast-simplification for six_axis.collider_max_faces), carried in .gpudata
+if ls .gpudata/*.whl > /dev/null 2>&1 && [ -d /tmp/site ]; then
+  python3 -m pip install -q --no-index --no-deps --no-compile --upgrade --target /tmp/site .gpudata/*.whl
+fi
 if command -v nvidia-smi > /dev/null; then
   nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv > "$OUT/gpu.csv" 2>&1; cat "$OUT/gpu.csv"
 fi
