@@ -25,7 +25,7 @@ def compare(path_a: str, path_b: str) -> dict:
     fields = ["q", "validated", "valid_success", "valid_func_success", "valid_displacement", "valid_rotation"]
     a = GraspStore.open(path_a).read_grasps(fields)
     b = GraspStore.open(path_b).read_grasps(fields)
-    if a["q"].shape != b["q"].shape or not np.array_equal(a["q"], b["q"]):
+    if not np.array_equal(a["q"], b["q"]):
         raise DatasetError(f"{path_a} and {path_b} do not hold the same grasps (field /grasps/q differs): compare two "
                            "validations of copies of one dataset")
     both = a["validated"] & b["validated"]

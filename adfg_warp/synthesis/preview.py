@@ -69,11 +69,11 @@ def render_preview(path: str | Path, out: str | Path, *, count: int = 6, device:
     store = GraspStore.open(path)
     attrs = store.attrs()
     g = store.read_grasps(["q", "object_index", "scale_factor", "accepted", "d_g", "d_f", "d_ip", "d_sp"])
+    if len(g["accepted"]) == 0:
+        raise DatasetError(f"{path}: no grasps to render (the dataset is empty)")
     order = np.flatnonzero(g["accepted"]) if not include_rejected else np.argsort(~g["accepted"], kind="stable")
     if len(order) == 0:
         order = np.arange(len(g["accepted"]))  # nothing accepted: show what there is, titles say so
-    if len(order) == 0:
-        raise DatasetError(f"{path}: no grasps to render (the dataset is empty)")
     # Round-robin over objects, so a picture of a multi-category dataset shows every category before repeating one.
     groups = [order[g["object_index"][order] == o] for o in np.unique(g["object_index"][order])]
     order = np.array([grp[k] for k in range(max(len(x) for x in groups)) for grp in groups if k < len(grp)])

@@ -626,7 +626,7 @@ class _Simulation:
             self._step(False)  # loads every module the step launches before capturing
             try:
                 with wp.ScopedCapture(device=self.device, force_module_load=False) as capture:
-                    self._step(False)  # recorded, not run: this call has advanced one step
+                    self._step(False)  # recorded, not run: the warm-up step above is this call's one step
             except Exception as exc:  # a host sync or allocation inside the step: keep going eagerly
                 self.use_graph = False
                 warnings.warn(f"six-axis test: CUDA graph capture of the Newton step failed ({exc}); stepping "

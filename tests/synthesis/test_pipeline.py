@@ -164,3 +164,8 @@ def test_cli_preview_of_an_empty_dataset_is_skipped_not_an_error(tmp_path, capsy
     summary = json.loads(captured.out.strip().splitlines()[-1])
     assert summary["accepted"] == 0 and summary["dataset_grasps"] == 0 and summary["preview"] is None
     assert "no preview" in captured.err and not png.exists()
+    from adfg_warp.errors import DatasetError
+    from adfg_warp.synthesis.preview import render_preview
+
+    with pytest.raises(DatasetError, match="dataset is empty"):
+        render_preview(out, png)
