@@ -10,6 +10,7 @@ import yaml
 
 from adfg_warp.errors import ConfigError
 
+
 def _config_root() -> Path:
     # Installed wheel: adfg_warp/configs; source checkout or editable install: <repo>/configs.
     packaged = Path(__file__).resolve().parent / "configs"

@@ -156,7 +156,7 @@ class HandGeometry:
         anchor_grasp_count: int,
         contact_count: int,
         device: str,
-    ) -> "HandGeometry":
+    ) -> HandGeometry:
         """Build from host arrays (shapes as in docs/conventions.md; ``prim_X_link`` as [C, 7] p + quat xyzw)."""
         prim_link = np.asarray(prim_link, dtype=np.int32).reshape(-1)
         count = len(prim_link)
@@ -214,7 +214,7 @@ class HandGeometry:
         )
 
     @classmethod
-    def from_hand_model(cls, model: Any, device: str | None = None) -> "HandGeometry":
+    def from_hand_model(cls, model: Any, device: str | None = None) -> HandGeometry:
         """Build from a ``HandModel`` (any object with the docs/conventions.md array names)."""
 
         def host(name):

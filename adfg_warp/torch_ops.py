@@ -12,9 +12,9 @@ import torch
 import warp as wp
 
 from adfg_warp.errors import KernelInputError
+from adfg_warp.kernels import sdf as sdf_kernels
 from adfg_warp.losses import TERM_NAMES, GraspEnergy, HandBatch
 from adfg_warp.objects.model import ObjectModel
-from adfg_warp.kernels import sdf as sdf_kernels
 
 _FLOAT_FIELDS = (
     ("surface_points", wp.vec3, 3),

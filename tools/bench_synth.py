@@ -195,6 +195,7 @@ def stages(args, config) -> tuple[dict, object, np.ndarray, np.ndarray, np.ndarr
 def step_profile(args, ctx, q0, obj, finger) -> dict:
     """Milliseconds per step of FK, each term (forward + backward on its own tape), Adam, the whole step."""
     from adfg_warp.kernels import optim as optim_kernels
+
     from adfg_warp.synthesis.solver import AdamProgram, hand_batch
 
     d, R = args.device, args.repeat
@@ -262,8 +263,8 @@ def step_profile(args, ctx, q0, obj, finger) -> dict:
 def torch_reference(args, ctx, q0, obj, finger, warp_losses_ms: float) -> dict:
     """The PyTorch reference of the seven terms, forward + backward, on the same batch and device."""
     import torch
-
     import torch_reference as tr
+
     from adfg_warp.hands.fk import HandFK
     from adfg_warp.synthesis.solver import hand_batch, loss_weights
 

@@ -197,7 +197,7 @@ class TorchObjects:
     sdf_cell: torch.Tensor
 
     @classmethod
-    def from_model(cls, model, dtype=torch.float32) -> "TorchObjects":
+    def from_model(cls, model, dtype=torch.float32) -> TorchObjects:
         t = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype)  # noqa: E731
         off = model.host["point_offsets"]
         pts = model.points.numpy()

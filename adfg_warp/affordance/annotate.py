@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from adfg_warp.affordance.sampling import check_mesh
 from adfg_warp.errors import AssetError
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
-from adfg_warp.affordance.sampling import check_mesh
 
 _LABEL_NAMES = {"other": PartLabel.OTHER, "grasp": PartLabel.GRASP, "grasping": PartLabel.GRASP,
                 "functional": PartLabel.FUNCTIONAL, "func": PartLabel.FUNCTIONAL}

@@ -4,20 +4,20 @@ randomly rotated and shifted instances, the paper's accuracy |P̂ ∩ P_gt| / |P
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 import torch
 from scipy.spatial.transform import Rotation
 
-from adfg_warp.errors import ConfigError
-from adfg_warp.objects.asset import ObjectAsset
 from adfg_warp.affordance.annotate import labels_from_asset
 from adfg_warp.affordance.features import GeometricConfig, GeometricFeatures
 from adfg_warp.affordance.metrics import MOSTLY_MISSED_RECALL, object_scores, summarize
 from adfg_warp.affordance.sampling import sample_surface
 from adfg_warp.affordance.transfer import AffordanceTransfer, TransferConfig
+from adfg_warp.errors import ConfigError
+from adfg_warp.objects.asset import ObjectAsset
 
 PAPER_FUNC_ACCURACY = 0.911
 """ScaleADFG's category-average functional-part accuracy (Table "Evaluation for Dataset Quality")."""

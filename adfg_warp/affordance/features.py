@@ -14,8 +14,8 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 import torch
 
-from adfg_warp.errors import AssetError, ConfigError
 from adfg_warp.affordance import geometry as geo
+from adfg_warp.errors import AssetError, ConfigError
 
 ALIGNMENTS = ("none", "moments", "flips", "icp")
 """How an instance is brought into the template's frame:
@@ -102,7 +102,7 @@ class GeometricConfig:
                 raise ConfigError(f"affordance.features.{name}: must be >= 4, got {getattr(self, name)}")
 
     @classmethod
-    def from_dict(cls, data: dict) -> "GeometricConfig":
+    def from_dict(cls, data: dict) -> GeometricConfig:
         known = set(cls.__dataclass_fields__)
         unknown = set(data) - known
         if unknown:
@@ -225,7 +225,7 @@ class GeometricFeatures:
         """Diagnostics of the last ``align`` call (chosen hypothesis per instance, Chamfer / extent²); read-only."""
 
     # -- template ---------------------------------------------------------------------------------------------
-    def fit(self, points: np.ndarray, normals: np.ndarray, weights: np.ndarray | None = None) -> "GeometricFeatures":
+    def fit(self, points: np.ndarray, normals: np.ndarray, weights: np.ndarray | None = None) -> GeometricFeatures:
         """Set the template (points [M, 3] [m], normals [M, 3]); returns self.
 
         ``weights`` [M] in [0, 1] marks points to emphasise in the alignment (sampled ``emphasis`` times more often

@@ -11,11 +11,11 @@ import numpy as np
 import torch
 from scipy.spatial import cKDTree
 
-from adfg_warp.errors import AssetError, ConfigError
-from adfg_warp.objects.asset import ObjectAsset, PartLabel
 from adfg_warp.affordance import geometry as geo
 from adfg_warp.affordance.features import FeatureExtractor, GeometricFeatures, check_cloud
 from adfg_warp.affordance.sampling import check_mesh
+from adfg_warp.errors import AssetError, ConfigError
+from adfg_warp.objects.asset import ObjectAsset, PartLabel
 
 LABEL_COUNT = len(PartLabel)
 
@@ -58,7 +58,7 @@ class TransferConfig:
                 raise ConfigError(f"affordance.transfer.{name}: must be >= 1, got {getattr(self, name)}")
 
     @classmethod
-    def from_dict(cls, data: dict) -> "TransferConfig":
+    def from_dict(cls, data: dict) -> TransferConfig:
         known = set(cls.__dataclass_fields__)
         unknown = set(data) - known
         if unknown:

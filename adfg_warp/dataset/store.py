@@ -24,9 +24,10 @@ import os
 import re
 import shutil
 import subprocess
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import h5py
 import numpy as np
@@ -146,7 +147,7 @@ class GraspStore:
     @classmethod
     def create(cls, path: str | Path, *, hand: str, hand_spec: str, joint_names: list[str], dof_names: list[str],
                functional_fingers: list[str], loss_terms: list[str], scale_count: int, config: dict,
-               plan_hash: str, overwrite: bool = False) -> "GraspStore":
+               plan_hash: str, overwrite: bool = False) -> GraspStore:
         """A new, empty dataset; refuses to replace an existing file unless ``overwrite``."""
         store = cls(Path(path))
         if store.path.exists() and not overwrite:
@@ -160,7 +161,7 @@ class GraspStore:
             "functional_fingers": json.dumps(list(functional_fingers)), "loss_terms": json.dumps(list(loss_terms)),
             "reject_reasons": json.dumps(list(REJECT_REASONS)), "scale_count": int(scale_count),
             "config": json.dumps(config, sort_keys=True, default=str), "plan_hash": plan_hash,
-            "git_rev": _git_rev(), "created": _dt.datetime.now(_dt.timezone.utc).isoformat(), "complete": False,
+            "git_rev": _git_rev(), "created": _dt.datetime.now(_dt.UTC).isoformat(), "complete": False,
         }
         store.journal.mkdir(parents=True)
         np.savez(store.journal / "header.npz", attrs=json.dumps(attrs))
@@ -189,7 +190,7 @@ class GraspStore:
         os.replace(tmp, self.path)
 
     @classmethod
-    def open(cls, path: str | Path) -> "GraspStore":
+    def open(cls, path: str | Path) -> GraspStore:
         """An existing dataset, repaired from its journal if a previous run was killed mid-write."""
         store = cls(Path(path))
         if not store.path.exists() and not store.journal.exists():

@@ -15,8 +15,8 @@ import warp as wp
 
 from adfg_warp.errors import HandSpecError
 from adfg_warp.hands.spec import HandSpec, Primitive
-from adfg_warp.rotations import quat_to_matrix
 from adfg_warp.kernels.fk import FK_CHAIN_MAX
+from adfg_warp.rotations import quat_to_matrix
 
 
 class JointType(enum.IntEnum):
@@ -348,7 +348,7 @@ class HandModel:
 
     @classmethod
     def from_spec(cls, spec: HandSpec, device: str = "cpu", *, point_density: float | None = None,
-                  point_count: int | None = None, seed: int = 0) -> "HandModel":
+                  point_count: int | None = None, seed: int = 0) -> HandModel:
         """Flatten ``spec`` onto ``device``; surface points by ``point_density`` [1/m²] or ``point_count`` (defaults:
         the spec's ``surface`` settings), deterministic by ``seed``."""
         return cls(spec, build_host_arrays(spec, point_density=point_density, point_count=point_count, seed=seed), device)

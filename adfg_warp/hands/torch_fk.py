@@ -68,7 +68,7 @@ class TorchHandFK(torch.nn.Module):
 
     @classmethod
     def from_spec(cls, spec: HandSpec, *, point_density: float | None = None, point_count: int | None = None,
-                  seed: int = 0, dtype: torch.dtype = torch.float32, device: str = "cpu") -> "TorchHandFK":
+                  seed: int = 0, dtype: torch.dtype = torch.float32, device: str = "cpu") -> TorchHandFK:
         """Build from a spec; surface sampling identical to ``HandModel.from_spec`` with the same arguments."""
         return cls(build_host_arrays(spec, point_density=point_density, point_count=point_count, seed=seed),
                    dtype=dtype, device=device)

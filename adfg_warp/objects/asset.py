@@ -49,7 +49,7 @@ class ObjectAsset:
         """Largest side [m] of the axis-aligned box of the canonical frame (= the OBB's largest extent)."""
         return float(np.max(self.vertices.max(axis=0) - self.vertices.min(axis=0)))
 
-    def scaled(self, size: float) -> "ObjectAsset":
+    def scaled(self, size: float) -> ObjectAsset:
         """A copy scaled uniformly about the origin so that :attr:`extent` equals ``size`` [m]."""
         factor = size / self.extent
         return ObjectAsset(

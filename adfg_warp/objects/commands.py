@@ -11,7 +11,7 @@ from tqdm import tqdm
 from adfg_warp.errors import AssetError
 from adfg_warp.objects.categories import CATEGORIES
 from adfg_warp.objects.generators import generate
-from adfg_warp.objects.ingest import IngestFilters, UNIT_FACTORS, ingest_paths
+from adfg_warp.objects.ingest import UNIT_FACTORS, IngestFilters, ingest_paths
 from adfg_warp.objects.store import load_asset_dir, save_assets
 
 

@@ -58,7 +58,7 @@ class IngestFilters:
     """Reject meshes with boundary or non-manifold edges (off by default: later stages use winding numbers)."""
 
     @classmethod
-    def for_category(cls, category: str, **overrides) -> "IngestFilters":
+    def for_category(cls, category: str, **overrides) -> IngestFilters:
         """The category config's defaults (``ingest`` section), with keyword overrides."""
         spec = load_category(category)
         base = cls(file_size_mb=spec.ingest_file_size_mb, face_count=spec.ingest_face_count)

@@ -90,8 +90,8 @@ class ObjectModel:
         cell_res: int = 16,
         pad_fraction: float = 0.1,
         affordance_point_count: int = 0,
-        bases: list["ObjectBase | None"] | None = None,
-    ) -> "ObjectModel":
+        bases: list[ObjectBase | None] | None = None,
+    ) -> ObjectModel:
         """Build the device model of ``assets`` on ``device``.
 
         Args:
@@ -255,7 +255,7 @@ class ObjectModel:
 
     @classmethod
     def base_of(cls, asset: ObjectAsset, device: str, *, point_count: int = 2048, sdf_res: int = 64,
-                affordance_point_count: int = 0, seed: int = 0) -> "ObjectBase":
+                affordance_point_count: int = 0, seed: int = 0) -> ObjectBase:
         """The :class:`ObjectBase` of an unscaled asset (its samples, centre of mass and SDF grid on the host)."""
         model = cls.build([asset], device, point_count=point_count, sdf_res=sdf_res, seed=seed,
                           affordance_point_count=affordance_point_count)

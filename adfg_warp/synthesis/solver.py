@@ -61,7 +61,7 @@ class AdamProgram:
     rest by graph replay when ``graph``). ``q [B, 9+dof]`` holds the current parameters.
     """
 
-    def __init__(self, ctx: "SynthContext", q0: np.ndarray, object_index: np.ndarray, finger: np.ndarray):
+    def __init__(self, ctx: SynthContext, q0: np.ndarray, object_index: np.ndarray, finger: np.ndarray):
         oc = ctx.config["optimize"]
         self.device = d = ctx.device
         hand = ctx.hand
@@ -136,7 +136,7 @@ class AdamProgram:
         return hand_batch(self.fk, self.grasp_object, self.grasp_finger)
 
 
-def optimize(ctx: "SynthContext", q0: np.ndarray, object_index: np.ndarray, finger: np.ndarray, *,
+def optimize(ctx: SynthContext, q0: np.ndarray, object_index: np.ndarray, finger: np.ndarray, *,
              graph: bool | None = None) -> tuple:
     """Adam on the weighted energy for ``optimize.steps`` steps; joints projected to their limits every step.
 

@@ -19,8 +19,9 @@ different objects. Worlds never interact, so a grasp's result does not depend on
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import warp as wp
@@ -28,8 +29,16 @@ import warp as wp
 from adfg_warp.errors import ConfigError, SimulationError
 from adfg_warp.kernels.contacts import note_contact_overflow_kernel
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
-from adfg_warp.usd.convert import (HandArrays, HandUsdOptions, hand_arrays_from_spec, quat_to_matrix,
-                                   matrix_to_quat, object_mass_properties, write_hand_usd, write_object_usd)
+from adfg_warp.usd.convert import (
+    HandArrays,
+    HandUsdOptions,
+    hand_arrays_from_spec,
+    matrix_to_quat,
+    object_mass_properties,
+    quat_to_matrix,
+    write_hand_usd,
+    write_object_usd,
+)
 from adfg_warp.usd.newton_io import add_hand_usd, add_object_usd
 
 AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
@@ -108,7 +117,7 @@ class SixAxisConfig:
     """On CUDA, replay each simulation step (collide + solve) as a captured CUDA graph."""
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any] | None) -> "SixAxisConfig":
+    def from_dict(cls, data: dict[str, Any] | None) -> SixAxisConfig:
         """Build from the ``six_axis`` mapping of ``configs/validation.yaml``; unknown keys raise ConfigError."""
         data = dict(data or {})
         known = {f.name: f for f in fields(cls)}
@@ -194,7 +203,7 @@ class SixAxisResult:
         return {k: getattr(self, k) for k in ("success", "func_success", "displacement", "rotation", "func_force",
                                               "failed_phase", "settle_displacement", "contact_overflow")}
 
-    def take(self, indices: np.ndarray) -> "SixAxisResult":
+    def take(self, indices: np.ndarray) -> SixAxisResult:
         """The rows ``indices`` of every array, as a result of ``len(indices)`` grasps."""
         return SixAxisResult(**{k: v[indices] for k, v in self.as_dict().items()})
 

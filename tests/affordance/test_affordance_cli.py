@@ -7,10 +7,10 @@ import json
 import numpy as np
 import trimesh
 import yaml
+from affordance_shapes import toy_drill
 
 from adfg_warp.cli import main
 from adfg_warp.objects.asset import PartLabel
-from affordance_shapes import toy_drill
 
 
 def test_annotate_writes_face_labels(tmp_path, capsys):

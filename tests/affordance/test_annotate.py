@@ -6,12 +6,19 @@ import numpy as np
 import pytest
 import trimesh
 import yaml
+from affordance_shapes import toy_drill
 
+from adfg_warp.affordance.annotate import (
+    annotate_from_regions,
+    label_points,
+    labels_from_asset,
+    load_face_labels,
+    load_regions,
+    parse_regions,
+    save_face_labels,
+)
 from adfg_warp.errors import AssetError
 from adfg_warp.objects.asset import PartLabel
-from adfg_warp.affordance.annotate import (annotate_from_regions, label_points, labels_from_asset, load_face_labels,
-                                           load_regions, parse_regions, save_face_labels)
-from affordance_shapes import toy_drill
 
 
 def _regions_for_toy_drill():

@@ -6,14 +6,20 @@ import h5py
 import numpy as np
 import pytest
 import torch
+from affordance_shapes import toy_drill
 from scipy.spatial.transform import Rotation
 
-from adfg_warp.errors import AssetError
 from adfg_warp.affordance import geometry as geo
-from adfg_warp.affordance.features import (FileFeatures, GeometricConfig, GeometricFeatures, load_feature_file,
-                                           local_descriptors, save_feature_file)
+from adfg_warp.affordance.features import (
+    FileFeatures,
+    GeometricConfig,
+    GeometricFeatures,
+    load_feature_file,
+    local_descriptors,
+    save_feature_file,
+)
 from adfg_warp.affordance.sampling import sample_surface
-from affordance_shapes import toy_drill
+from adfg_warp.errors import AssetError
 
 FAST = dict(align_points=256, icp_iterations=12, icp_coarse_iterations=4, icp_coarse_points=64, hypotheses="all")
 

@@ -5,16 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from affordance_shapes import toy_drill
 from scipy.spatial.transform import Rotation
 
-from adfg_warp.errors import AssetError
-from adfg_warp.objects.asset import PartLabel
 from adfg_warp.affordance.evaluate import labelled_samples, random_pose
 from adfg_warp.affordance.features import GeometricConfig, GeometricFeatures
 from adfg_warp.affordance.metrics import object_scores, part_scores, summarize
 from adfg_warp.affordance.sampling import sample_surface
 from adfg_warp.affordance.transfer import AffordanceTransfer, TransferConfig, face_labels_from_points
-from affordance_shapes import toy_drill
+from adfg_warp.errors import AssetError
+from adfg_warp.objects.asset import PartLabel
 
 
 def _engine(points, normals, labels, features: GeometricConfig | None = None, **transfer):

@@ -6,7 +6,6 @@ import json
 
 import mujoco
 import pytest
-
 from hands_helpers import gym_hand_dir
 
 from adfg_warp.cli import main

@@ -5,13 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-
 from hands_helpers import mujoco_frames, random_q, reference_fk
+from test_fk import _toy_spec
 
 from adfg_warp.errors import HandSpecError
 from adfg_warp.hands.export import export_hand, to_mjcf, to_urdf
-
-from test_fk import _toy_spec
 
 
 def _all_joint_values(spec, q):

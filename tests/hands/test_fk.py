@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import warp as wp
-
 from hands_helpers import random_q, reference_fk
 
 from adfg_warp.errors import KernelInputError

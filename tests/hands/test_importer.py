@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 import trimesh
 import yaml
-
 from hands_helpers import SHARED_VENDOR, gym_hand_dir, random_q, reference_fk, shadow_gym_joint
 
 from adfg_warp.config import config_path

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 import torch
 import warp as wp
-
 from hands_helpers import random_q
 
 from adfg_warp.hands.fk import HandFK, link_q_to_numpy

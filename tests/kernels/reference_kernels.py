@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import warp as wp
-
 from adfg_warp.kernels.primitives import cell_coord, prim_bound_radius, prim_sdf
 
 

@@ -2,19 +2,18 @@
 
 from __future__ import annotations
 
+import kernel_cases as kc
 import numpy as np
 import pytest
 import torch
+import torch_reference as tr
 import warp as wp
 from scipy.spatial import cKDTree
 
-import kernel_cases as kc
-import torch_reference as tr
 from adfg_warp.errors import KernelInputError
 from adfg_warp.losses import GraspEnergy, HandBatch, HandGeometry, LossOptions, LossWeights
 from adfg_warp.objects.asset import ObjectAsset
 from adfg_warp.objects.model import ObjectModel
-
 
 MESH = LossOptions(contact_query="mesh")
 """The exact contact query (the torch reference is exact brute force); the grid query is compared to it below."""

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import warp as wp
-
 from adfg_warp.kernels.contacts import note_contact_overflow_kernel
 
 

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import kernel_cases as kc
 import numpy as np
 import pytest
 import torch
+import torch_reference as tr
 import warp as wp
 
-import kernel_cases as kc
-import torch_reference as tr
 from adfg_warp.errors import ConfigError, KernelInputError
 from adfg_warp.losses import TERM_NAMES, GraspEnergy, LossOptions, LossWeights, load_loss_config, term_column
 

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+import kernel_cases as kc
 import numpy as np
 import pytest
 import trimesh
 import warp as wp
 
-import kernel_cases as kc
 from adfg_warp.errors import AssetError
 from adfg_warp.losses import exact_object_sdf, grid_object_sdf
 from adfg_warp.objects.asset import ObjectAsset, PartLabel

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
+import kernel_cases as kc
 import numpy as np
 import pytest
+import reference_kernels
 import torch
+import torch_reference as tr
 import warp as wp
 
-import kernel_cases as kc
-import reference_kernels
-import torch_reference as tr
 from adfg_warp.losses import GraspEnergy, HandBatch, HandGeometry, LossWeights, primitive_sdf
 
 
@@ -162,9 +162,8 @@ def test_culled_kernels_equal_unculled(device):
 def test_primitive_world_box_is_the_tight_bound(device):
     """The culling box of L_IP: equals the exact world AABB of the primitive (NumPy, from dense surface samples
     and box corners) at random poses, so no point inside a primitive can fall outside it."""
-    from scipy.spatial.transform import Rotation
-
     from adfg_warp.kernels.primitives import prim_world_half_extent
+    from scipy.spatial.transform import Rotation
 
     rng = np.random.default_rng(11)
     types = np.array([0, 1, 1, 2, 2, 2], np.int32)

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+import kernel_cases as kc
 import numpy as np
 import torch
+import torch_reference as tr
 import warp as wp
 
-import kernel_cases as kc
-import torch_reference as tr
 from adfg_warp.losses import GraspEnergy, LossWeights, exact_object_sdf, exact_penetration_depth, grid_object_sdf
 from adfg_warp.objects.model import ObjectModel
 

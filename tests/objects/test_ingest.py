@@ -7,7 +7,7 @@ import pytest
 import trimesh
 
 from adfg_warp.errors import AssetError
-from adfg_warp.objects.frame import canonical_transform, apply_transform
+from adfg_warp.objects.frame import apply_transform, canonical_transform
 from adfg_warp.objects.generators import generate
 from adfg_warp.objects.ingest import IngestFilters, ingest_mesh, ingest_paths
 

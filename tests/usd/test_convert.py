@@ -5,19 +5,24 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import newton
 import numpy as np
 import pytest
 import warp as wp
-
-import newton
 from pxr import Usd, UsdPhysics
 
+from adfg_warp.hands.fk import link_transforms
 from adfg_warp.hands.model import HandModel
 from adfg_warp.hands.spec import load_hand_spec, spec_from_dict, spec_to_dict
-from adfg_warp.hands.fk import link_transforms
 from adfg_warp.objects.asset import ObjectAsset
-from adfg_warp.usd.convert import (HandUsdOptions, hand_arrays_from_spec, hand_link_poses, hand_to_usd,
-                                   object_mass_properties, write_object_usd)
+from adfg_warp.usd.convert import (
+    HandUsdOptions,
+    hand_arrays_from_spec,
+    hand_link_poses,
+    hand_to_usd,
+    object_mass_properties,
+    write_object_usd,
+)
 from adfg_warp.usd.newton_io import add_hand_usd, add_object_usd
 
 REPO = Path(__file__).resolve().parents[2]
