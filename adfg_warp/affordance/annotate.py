@@ -22,6 +22,7 @@ import yaml
 from adfg_warp.affordance.sampling import check_mesh
 from adfg_warp.errors import AssetError
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
+from adfg_warp.rotations import quat_to_matrix
 
 _LABEL_NAMES = {"other": PartLabel.OTHER, "grasp": PartLabel.GRASP, "grasping": PartLabel.GRASP,
                 "functional": PartLabel.FUNCTIONAL, "func": PartLabel.FUNCTIONAL}
@@ -96,12 +97,7 @@ def _quat_matrix(q: np.ndarray, where: str) -> np.ndarray:
     norm = float(np.linalg.norm(q))
     if norm < 1e-9:
         raise AssetError(f"{where}.rotation: quaternion [x, y, z, w] must be non-zero")
-    x, y, z, w = q / norm
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return quat_to_matrix(q / norm, normalize=False)
 
 
 def parse_regions(data: dict, *, source: str = "regions") -> tuple[list[Region], PartLabel]:

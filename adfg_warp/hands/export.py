@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from adfg_warp.errors import HandSpecError
-from adfg_warp.hands.spec import HandSpec, LinkSpec, Primitive, matrix_to_rpy
-from adfg_warp.rotations import quat_to_matrix
+from adfg_warp.hands.spec import HandSpec, LinkSpec, Primitive
+from adfg_warp.rotations import matrix_to_rpy, quat_to_matrix
 
 DENSITY = 1000.0
 """Default density [kg/m³] for the approximate link masses."""

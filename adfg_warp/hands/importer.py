@@ -28,31 +28,11 @@ import numpy as np
 import yaml
 
 from adfg_warp.errors import HandSpecError
-from adfg_warp.hands.spec import HandSpec, quat_from_rpy, spec_from_dict
-from adfg_warp.rotations import quat_to_matrix
+from adfg_warp.hands.spec import HandSpec, spec_from_dict
+from adfg_warp.rotations import matrix_to_quat, quat_from_rpy, quat_to_matrix
 
 _SET_KEYS = ("anchors", "functional", "contacts", "flexion", "collision_ignore", "surface")
 _IMPORTER_KEYS = {"strip_prefix", "geom_groups", "surface", "mesh_points_per_link", "meshes"}
-
-
-def _matrix_to_quat(m: np.ndarray) -> list[float]:
-    """3×3 rotation → ``(x, y, z, w)`` (Shepperd's method)."""
-    m = np.asarray(m, dtype=np.float64)
-    t = np.trace(m)
-    if t > 0:
-        s = math.sqrt(t + 1.0) * 2
-        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-        q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-        q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
-    else:
-        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
-    q = np.asarray(q) / np.linalg.norm(q)
-    return [float(v) for v in q]
 
 
 def fit_capsule(vertices: np.ndarray) -> tuple[list[float], list[float], list[float]]:
@@ -76,7 +56,8 @@ def fit_capsule(vertices: np.ndarray) -> tuple[list[float], list[float], list[fl
     x = x - axis * (x @ axis)
     x /= np.linalg.norm(x)
     rot = np.stack([x, np.cross(axis, x), axis], axis=1)
-    return [radius, half, 0.0], [float(c) for c in centre + mid * axis], _matrix_to_quat(rot)
+    quat = matrix_to_quat(rot, arithmetic="scalar")
+    return [radius, half, 0.0], [float(c) for c in centre + mid * axis], [float(v) for v in quat]
 
 
 def fit_box(vertices: np.ndarray) -> tuple[list[float], list[float], list[float]]:

@@ -1,7 +1,8 @@
-"""Grasp-parameter layout helpers: slices of ``q`` and the 6-D rotation ↔ matrix conversion (NumPy and torch).
+"""Grasp-parameter layout helpers: slices of ``q``, building ``q`` and random wrist rotations (NumPy and torch).
 
 ``q`` has shape ``[grasp_count, 3 + 6 + dof]`` (docs/conventions.md): wrist translation [m], the first two columns of
 the wrist rotation matrix, then the independent joint angles [rad]. Use these helpers instead of magic slices.
+The 6-D rotation conversions live in :mod:`adfg_warp.rotations` (re-exported here).
 """
 
 from __future__ import annotations
@@ -10,7 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from adfg_warp.rotations import quat_to_matrix
+from adfg_warp.rotations import is_torch, matrix_to_rot6d, quat_to_matrix
+from adfg_warp.rotations import rot6d_to_matrix as rot6d_to_matrix  # re-exported: q's 6-D block → matrix
 
 TRANSLATION = slice(0, 3)
 """Columns of the wrist translation [m]."""
@@ -45,44 +47,10 @@ def joints(q: Any) -> Any:
     return q[..., JOINT_START:]
 
 
-def _is_torch(x: Any) -> bool:
-    return type(x).__module__.startswith("torch")
-
-
-def rot6d_to_matrix(r6: Any) -> Any:
-    """6-D representation ``[..., 6]`` → rotation matrices ``[..., 3, 3]`` by Gram–Schmidt (NumPy or torch, autograd ok)."""
-    if _is_torch(r6):
-        import torch
-
-        a, b = r6[..., 0:3], r6[..., 3:6]
-        e1 = a / torch.linalg.norm(a, dim=-1, keepdim=True)
-        b = b - (e1 * b).sum(-1, keepdim=True) * e1
-        e2 = b / torch.linalg.norm(b, dim=-1, keepdim=True)
-        e3 = torch.cross(e1, e2, dim=-1)
-        return torch.stack([e1, e2, e3], dim=-1)
-    r6 = np.asarray(r6)
-    a, b = r6[..., 0:3], r6[..., 3:6]
-    e1 = a / np.linalg.norm(a, axis=-1, keepdims=True)
-    b = b - (e1 * b).sum(-1, keepdims=True) * e1
-    e2 = b / np.linalg.norm(b, axis=-1, keepdims=True)
-    e3 = np.cross(e1, e2)
-    return np.stack([e1, e2, e3], axis=-1)
-
-
-def matrix_to_rot6d(matrix: Any) -> Any:
-    """Rotation matrices ``[..., 3, 3]`` → 6-D representation ``[..., 6]`` (the first two columns)."""
-    if _is_torch(matrix):
-        import torch
-
-        return torch.cat([matrix[..., :, 0], matrix[..., :, 1]], dim=-1)
-    matrix = np.asarray(matrix)
-    return np.concatenate([matrix[..., :, 0], matrix[..., :, 1]], axis=-1)
-
-
 def make_q(translation: Any, rotation: Any, joint_angles: Any) -> Any:
     """Build ``q [B, 9 + dof]`` from translations ``[B, 3]`` [m], rotation matrices ``[B, 3, 3]`` and joint angles
     ``[B, dof]`` [rad]. Returns a torch tensor when the inputs are tensors, else a float32 NumPy array."""
-    if _is_torch(translation):
+    if is_torch(translation):
         import torch
 
         return torch.cat([translation, matrix_to_rot6d(rotation), joint_angles], dim=-1)

@@ -20,6 +20,7 @@ import yaml
 from adfg_warp.config import config_path
 from adfg_warp.errors import HandSpecError
 from adfg_warp.kernels.fk import FK_CHAIN_MAX
+from adfg_warp.rotations import quat_from_rpy
 
 JOINT_TYPES = ("fixed", "revolute", "prismatic")
 PRIM_TYPES = ("sphere", "capsule", "box")
@@ -195,32 +196,6 @@ class HandSpec:
             if joint.child == link:
                 return joint
         return None
-
-
-# --------------------------------------------------------------------------------------------------------------------
-# Rotations (NumPy; quaternions (x, y, z, w))
-
-def quat_from_rpy(rpy) -> Quat:
-    """URDF roll-pitch-yaw (fixed axes X, then Y, then Z: ``R = Rz(y) Ry(p) Rx(r)``) → ``(x, y, z, w)``."""
-    r, p, y = (float(v) for v in rpy)
-    cr, sr = math.cos(r / 2), math.sin(r / 2)
-    cp, sp = math.cos(p / 2), math.sin(p / 2)
-    cy, sy = math.cos(y / 2), math.sin(y / 2)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy,
-            cr * cp * cy + sr * sp * sy)
-
-
-def matrix_to_rpy(matrix) -> Vec3:
-    """3×3 rotation matrix → URDF roll-pitch-yaw."""
-    m = np.asarray(matrix, dtype=np.float64)
-    pitch = math.asin(max(-1.0, min(1.0, -m[2, 0])))
-    if abs(m[2, 0]) < 1.0 - 1e-9:
-        roll = math.atan2(m[2, 1], m[2, 2])
-        yaw = math.atan2(m[1, 0], m[0, 0])
-    else:  # gimbal lock: put everything in yaw
-        roll = 0.0
-        yaw = math.atan2(-m[0, 1], m[1, 1])
-    return (roll, pitch, yaw)
 
 
 # --------------------------------------------------------------------------------------------------------------------

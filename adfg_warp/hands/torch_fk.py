@@ -17,15 +17,7 @@ from adfg_warp.errors import KernelInputError
 from adfg_warp.hands import layout
 from adfg_warp.hands.model import POINT_SETS, HandModel, JointType, build_host_arrays
 from adfg_warp.hands.spec import HandSpec
-
-
-def _quat_to_matrix(quat: np.ndarray) -> np.ndarray:
-    x, y, z, w = (quat[..., i] for i in range(4))
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], axis=-2)
+from adfg_warp.rotations import quat_to_matrix
 
 
 def axis_angle_matrix(axis: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
@@ -52,7 +44,7 @@ class TorchHandFK(torch.nn.Module):
         X = host["link_X_parent"].astype(np.float64)
         as_t = lambda a: torch.as_tensor(np.asarray(a, dtype=np.float64), dtype=dtype, device=device)
         self.register_buffer("joint_pos", as_t(X[:, :3]))
-        self.register_buffer("joint_rot", as_t(_quat_to_matrix(X[:, 3:])))
+        self.register_buffer("joint_rot", as_t(quat_to_matrix(X[:, 3:], normalize=False)))
         self.register_buffer("joint_axis", as_t(host["link_joint_axis"]))
         self.register_buffer("mimic_scale", as_t(host["link_mimic_scale"]))
         self.register_buffer("mimic_offset", as_t(host["link_mimic_offset"]))

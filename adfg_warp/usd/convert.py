@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from adfg_warp.errors import AssetError, HandSpecError
-from adfg_warp.rotations import quat_to_matrix
+from adfg_warp import rotations
+from adfg_warp.rotations import quat_between, quat_from_axis_angle, quat_mul, quat_to_matrix, tf_mul
 
 try:  # pxr is a hard dependency (usd-core); import lazily-failing so the message is clear
     from pxr import Gf, Sdf, Usd, UsdGeom, UsdPhysics, Vt
@@ -145,73 +146,12 @@ class HandArrays:
 
 
 # ----------------------------------------------------------------------------------------------------------------
-# Small rigid-transform helpers on NumPy arrays ([p, q_xyzw]).
+# Host forward kinematics.
 
-def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of quaternions in (x, y, z, w) order."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array([
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ])
-
-
-def matrix_to_quat(R: np.ndarray) -> np.ndarray:
-    """Unit quaternion (x, y, z, w) with w ≥ 0 of a rotation matrix."""
-    t = np.trace(R)
-    if t > 0:
-        s = np.sqrt(t + 1.0) * 2
-        q = np.array([(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s])
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2]) * 2
-        q = np.array([0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s])
-    elif R[1, 1] > R[2, 2]:
-        s = np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2]) * 2
-        q = np.array([(R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s])
-    else:
-        s = np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1]) * 2
-        q = np.array([(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s])
-    q = q / np.linalg.norm(q)
-    return -q if q[3] < 0 else q
-
-
-def quat_from_axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
-    axis = np.asarray(axis, dtype=np.float64)
-    axis = axis / np.linalg.norm(axis)
-    s = np.sin(0.5 * angle)
-    return np.array([axis[0] * s, axis[1] * s, axis[2] * s, np.cos(0.5 * angle)])
-
-
-def quat_between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Shortest-arc quaternion rotating unit vector ``u`` onto unit vector ``v``."""
-    u = np.asarray(u, dtype=np.float64) / np.linalg.norm(u)
-    v = np.asarray(v, dtype=np.float64) / np.linalg.norm(v)
-    d = float(np.dot(u, v))
-    if d > 1.0 - 1e-12:
-        return np.array([0.0, 0.0, 0.0, 1.0])
-    if d < -1.0 + 1e-12:
-        ortho = np.cross(u, [1.0, 0.0, 0.0])
-        if np.linalg.norm(ortho) < 1e-6:
-            ortho = np.cross(u, [0.0, 1.0, 0.0])
-        return quat_from_axis_angle(ortho, np.pi)
-    c = np.cross(u, v)
-    q = np.array([c[0], c[1], c[2], 1.0 + d])
-    return q / np.linalg.norm(q)
-
-
-def tf_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Compose transforms ``a * b`` ([p, q] each)."""
-    p = a[:3] + quat_to_matrix(a[3:]) @ b[:3]
-    q = quat_mul(a[3:], b[3:])
-    return np.concatenate([p, q / np.linalg.norm(q)])
-
-
-def tf_inv(a: np.ndarray) -> np.ndarray:
-    qi = np.array([-a[3], -a[4], -a[5], a[6]])
-    return np.concatenate([-(quat_to_matrix(qi) @ a[:3]), qi])
+def matrix_to_quat(matrix) -> np.ndarray:
+    """:func:`adfg_warp.rotations.matrix_to_quat` with the arithmetic the converter's stored results were made with
+    (``"scalar"``); adfg_warp/validation imports it from here."""
+    return rotations.matrix_to_quat(matrix, arithmetic="scalar")
 
 
 def hand_link_poses(hand: HandArrays, dof_q: np.ndarray | None = None) -> np.ndarray:

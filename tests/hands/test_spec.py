@@ -13,13 +13,11 @@ from adfg_warp.errors import HandSpecError
 from adfg_warp.hands.spec import (
     list_builtin_hands,
     load_hand_spec,
-    matrix_to_rpy,
-    quat_from_rpy,
     save_hand_spec,
     spec_from_dict,
     spec_to_dict,
 )
-from adfg_warp.rotations import quat_to_matrix
+from adfg_warp.rotations import matrix_to_rpy, quat_from_rpy, quat_to_matrix
 
 
 def test_builtin_hands(shadow_spec, allegro_spec):
