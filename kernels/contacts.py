@@ -1,4 +1,4 @@
-"""Bookkeeping kernels of the six-axis simulation (adfg_warp/validation/six_axis.py)."""
+"""Bookkeeping kernels of the six-axis simulation's colliders (adfg_warp/validation/colliders.py)."""
 
 from __future__ import annotations
 
@@ -7,12 +7,16 @@ import warp as wp
 
 @wp.kernel(enable_backward=False)
 def note_contact_overflow_kernel(
-    triangle_pairs: wp.array(dtype=wp.int32),
+    # Data in:
+    triangle_pairs_in: wp.array(dtype=wp.int32),
+    dropped_candidates_in: wp.array(dtype=wp.int32),
+    # In:
     max_triangle_pairs: int,
-    dropped_candidates: wp.array(dtype=wp.int32),
-    flag: wp.array(dtype=wp.int32),
+    # Data out:
+    overflow_out: wp.array(dtype=wp.int32),
 ):
-    """Sets ``flag[0] = 1`` (sticky) when the collide step just run staged more triangle pairs than its buffer holds
-    or dropped mesh contact candidates; dim 1. Launched after every collide, so it can sit in a captured graph."""
-    if triangle_pairs[0] > max_triangle_pairs or dropped_candidates[0] > 0:
-        flag[0] = 1
+    """Sets ``overflow_out[0] = 1`` (sticky: never cleared) when the collide step just run staged more triangle
+    pairs than its buffer holds (``triangle_pairs_in[0] > max_triangle_pairs``) or dropped mesh contact candidates
+    (``dropped_candidates_in[0] > 0``); dim 1. Launched after every collide, so it can sit in a captured graph."""
+    if triangle_pairs_in[0] > max_triangle_pairs or dropped_candidates_in[0] > 0:
+        overflow_out[0] = 1

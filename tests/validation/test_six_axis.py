@@ -103,6 +103,12 @@ def test_bad_input_raises(spec):
         SixAxisConfig.from_dict({"force_frame": "hand"})
     with pytest.raises(ConfigError, match="true or false"):
         SixAxisConfig.from_dict({"cuda_graph": "yes"})
+    from adfg_warp.validation.colliders import COLLIDERS
+
+    with pytest.raises(ConfigError, match=r"six_axis\.collider = 'voxels': allowed values are .*mesh") as err:
+        SixAxisConfig.from_dict({"collider": "voxels"})
+    assert all(name in str(err.value) for name in COLLIDERS)
+    assert SixAxisConfig.from_dict({"collider": "mesh"}).collider == SixAxisConfig().collider == "mesh"
 
 
 def _sphere_asset() -> ObjectAsset:
@@ -139,7 +145,7 @@ def test_contact_probe_reports_the_collision_load(spec):
     from adfg_warp.validation.six_axis import contact_probe
 
     full = contact_probe(spec, _box("far"), np.stack([ENCLOSE, ENCLOSE]), CFG, "cpu", steps=1)
-    assert full["worlds"] == 2 and full["collider_faces"] == len(_box("far").faces)
+    assert full["worlds"] == 2 and full["collider_faces"] == len(_box("far").faces) and full["collider"] == "mesh"
     assert full["triangle_pairs"] > 0 and full["contacts"] > 0 and full["collide_ms"] > 0 and full["solve_ms"] > 0
     assert full["triangle_pairs"] <= full["max_triangle_pairs"]
 
@@ -203,7 +209,7 @@ def test_non_deterministic_contacts_run_and_agree_on_clear_cases(spec):
 def test_failed_graph_capture_falls_back_to_eager_steps(spec, batch, monkeypatch):
     """If CUDA graph capture of the Newton step fails, the test warns once and steps eagerly with the same results
     (forced here on the CPU: the simulation is told to use a graph and the capture raises)."""
-    import adfg_warp.validation.six_axis as six_axis
+    import adfg_warp.validation.simulation as simulation
 
     class FailingCapture:
         def __init__(self, *args, **kwargs):
@@ -215,14 +221,14 @@ def test_failed_graph_capture_falls_back_to_eager_steps(spec, batch, monkeypatch
         def __exit__(self, *exc):
             return False
 
-    init = six_axis._Simulation.__init__
+    init = simulation.Simulation.__init__
 
     def init_with_graph(self, *args, **kwargs):
         init(self, *args, **kwargs)
         self.use_graph = True
 
-    monkeypatch.setattr(six_axis.wp, "ScopedCapture", FailingCapture)
-    monkeypatch.setattr(six_axis._Simulation, "__init__", init_with_graph)
+    monkeypatch.setattr(simulation.wp, "ScopedCapture", FailingCapture)
+    monkeypatch.setattr(simulation.Simulation, "__init__", init_with_graph)
     q = np.stack([ENCLOSE, OPEN, PINCH, ENCLOSE])
     with pytest.warns(RuntimeWarning, match="graph capture of the Newton step failed") as caught:
         out = validate_grasps(spec, [_box("far"), _box("near")], q, np.array([0, 0, 0, 1]), CFG, "cpu")
@@ -238,8 +244,9 @@ def test_on_batch_reports_each_simulation_with_final_rows(spec, batch):
 
     q = np.stack([ENCLOSE, OPEN, PINCH, ENCLOSE])
     seen = []
-    out = validate_grasps(spec, [_box("far"), _box("near")], q, np.array([0, 0, 0, 1]), replace(CFG, worlds_per_batch=2),
-                          "cpu", on_batch=lambda idx, result: seen.append((idx.copy(), result.take(idx))))
+    out = validate_grasps(spec, [_box("far"), _box("near")], q, np.array([0, 0, 0, 1]),
+                          replace(CFG, worlds_per_batch=2), "cpu",
+                          on_batch=lambda idx, result: seen.append((idx.copy(), result.take(idx))))
     assert len(seen) == 2
     assert sorted(np.concatenate([idx for idx, _ in seen]).tolist()) == [0, 1, 2, 3]
     for idx, part in seen:

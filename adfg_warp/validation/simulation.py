@@ -1,0 +1,198 @@
+"""Stepping one six-axis simulation: a Newton model of ``W`` worlds, its solver and collider, the step program
+(eager or a captured CUDA graph), and :func:`simulate`, the settle phase and the six force phases of one batch.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable
+
+import numpy as np
+import warp as wp
+
+from adfg_warp.errors import SimulationError
+from adfg_warp.rotations import quat_to_matrix
+from adfg_warp.usd.convert import HandArrays
+from adfg_warp.validation.colliders import make_collider
+from adfg_warp.validation.config import AXES, SixAxisConfig
+from adfg_warp.validation.readout import functional_force, grasp_func_force, phase_verdicts, quat_angle
+from adfg_warp.validation.world import ObjectInputs, WorldLayout, set_grasp_state, world_template
+
+
+class Simulation:
+    """One Newton model of ``W`` worlds (hand + one object each) with its solver, collider and step programs.
+
+    Worlds are built per object (``ModelBuilder.replicate`` of a hand + object template, one call per object, in
+    ``world_object`` order), so every world has the same bodies, joints and shape count and only the object's mesh
+    and mass properties differ between worlds.
+
+    A step is: clear forces, apply the phase's object force, collide, solve, copy the new state into ``state_0``
+    (``State.assign`` rather than swapping references, so one captured step can be replayed any number of times).
+    On CUDA with ``cuda_graph`` the plain step is captured once and replayed; steps that sample contact forces and
+    steps seen by a recorder run eagerly. Eager and replayed steps launch the same kernels on the same buffers.
+    ``on_step`` (when set) is called after every step, on the host, without a device sync.
+    """
+
+    def __init__(self, hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_object: np.ndarray,
+                 func_links: list[list[int]], q: np.ndarray, cfg: SixAxisConfig, device: str, recorder):
+        import newton
+
+        W = len(q)
+        world_object = np.asarray(world_object, dtype=np.int64)
+        if W and np.any(np.diff(world_object) < 0):
+            raise SimulationError("Simulation: world_object must be sorted (worlds are built per object)")
+        self.W, self.cfg, self.device, self.recorder = W, cfg, device, recorder
+        self.on_step: Callable[[], None] | None = None
+        self.func_links = func_links
+        self.world_object = world_object
+        self.labelers = [o.labeler for o in objects]
+        self.com_local = np.stack([o.com_local for o in objects])[world_object]
+        builder = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
+        world: WorldLayout | None = None
+        for o, inputs in enumerate(objects):
+            count = int(np.count_nonzero(world_object == o))
+            if count == 0:
+                continue
+            template, this = world_template(hand, hand_usd, inputs.stage, cfg)
+            if world is not None and not this.same_shape(world):
+                raise SimulationError("Simulation: objects give different world layouts; one rigid body each expected")
+            world = world or this
+            builder.replicate(template, count)
+        self.world = world
+        self.shapes = world.shapes
+        self.model = model = builder.finalize(device)
+        self.control = model.control()
+        set_grasp_state(model, self.control, world, hand, q, cfg)
+
+        self.state_0, self.state_1 = model.state(), model.state()
+        newton.eval_fk(model, model.joint_q, model.joint_qd, self.state_0)
+        self.solver = solver = newton.solvers.SolverMuJoCo(
+            model, use_mujoco_contacts=False, solver="newton", integrator="implicitfast", cone=cfg.cone,
+            impratio=cfg.impratio, iterations=cfg.solver_iterations, ls_iterations=cfg.ls_iterations,
+            njmax=cfg.njmax, nconmax=cfg.nconmax)
+        self.collider = make_collider(cfg, model, W)
+        self.contacts = self.collider.contacts
+        self.observables = solver.observables(contacts=self.contacts, kinds={solver.ObservableKind.CONTACT_F})
+
+        self.obj_rows = world.object_body + world.bodies * np.arange(W)  # every world has the same body count
+        self.body_f = wp.zeros(model.body_count, dtype=wp.spatial_vector, device=device)
+        # Functional finger shapes per world (local shape indices of the template).
+        self.finger_shapes = []
+        for fl in func_links:
+            local = sorted(s for l in fl for s in world.hand.body_shapes.get(int(world.hand.link_body[l]), []))
+            self.finger_shapes.append(np.array(local, dtype=np.int64))
+        self.obj_shape_set = set(world.object_shapes)
+        self.sim_time = 0.0
+        self.step_count = 0
+        self.use_graph = wp.get_device(device).is_cuda and cfg.cuda_graph and recorder is None
+        self.graph = None
+
+    def _step(self, sample: bool) -> None:
+        """One step; no allocation and no host sync (so it can be captured)."""
+        s0, s1 = self.state_0, self.state_1
+        s0.clear_forces()
+        wp.copy(s0.body_f, self.body_f)
+        self.collider.collide(s0)
+        self.solver.step(s0, s1, self.control, self.contacts, self.cfg.dt,
+                         observables=self.observables if sample else None)
+        s0.assign(s1)
+
+    def _plain_step(self) -> None:
+        if not self.use_graph:
+            self._step(False)
+            return
+        if self.graph is None:
+            self._step(False)  # loads every module the step launches before capturing
+            try:
+                with wp.ScopedCapture(device=self.device, force_module_load=False) as capture:
+                    self._step(False)  # recorded, not run: the warm-up step above is this call's one step
+            except Exception as exc:  # a host sync or allocation inside the step: keep going eagerly
+                self.use_graph = False
+                warnings.warn(f"six-axis test: CUDA graph capture of the Newton step failed ({exc}); stepping "
+                              "eagerly (same kernels, slower; set six_axis.cuda_graph=false to skip the attempt)",
+                              RuntimeWarning, stacklevel=2)
+                return
+            self.graph = capture.graph
+            return
+        wp.capture_launch(self.graph)
+
+    def contacts_dropped(self) -> bool:
+        """Whether any step so far dropped contacts (the collider's sticky device flag)."""
+        return self.collider.dropped()
+
+    def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Objects' centres of mass [W, 3] [m] and orientations [W, 4] (xyzw), wrist frame (host sync)."""
+        bq = self.state_0.body_q.numpy()[self.obj_rows].astype(np.float64)
+        R = np.stack([quat_to_matrix(r[3:]) for r in bq])
+        com = bq[:, :3] + np.einsum("wij,wj->wi", R, self.com_local)
+        return com, bq[:, 3:]
+
+    def advance(self, n: int, force: np.ndarray | None, sample_func: bool = False) -> np.ndarray:
+        """``n`` steps with ``force [W, 3]`` [N] on the objects' centres of mass (``None``: no force); returns the
+        mean functional-finger force [W, F] over the sampled steps (zeros unless ``sample_func``)."""
+        cfg, W = self.cfg, self.W
+        func_sum = np.zeros((W, max(1, len(self.func_links))), dtype=np.float64)
+        samples = 0
+        body_f = np.zeros((self.model.body_count, 6), dtype=np.float32)
+        if force is not None:
+            body_f[self.obj_rows, :3] = force
+        self.body_f.assign(body_f)
+        for i in range(n):
+            sample = sample_func and (i >= n // 2) and (i % cfg.func_sample_every == 0)
+            if sample:
+                self._step(True)
+            else:
+                self._plain_step()
+            self.sim_time += cfg.dt
+            self.step_count += 1
+            if sample:
+                func_sum += functional_force(self.contacts, self.observables, self.shapes, self.obj_shape_set,
+                                             self.finger_shapes, self.labelers, self.world_object, W)
+                samples += 1
+            if self.recorder is not None and self.step_count % self.recorder.every == 0:
+                self.recorder(self.model, self.state_0, self.sim_time)
+            if self.on_step is not None:
+                self.on_step()
+        return func_sum / max(samples, 1)
+
+
+def simulate(hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_object: np.ndarray,
+             func_links: list[list[int]], q: np.ndarray, finger: np.ndarray, cfg: SixAxisConfig, device: str,
+             recorder, times=None, progress: Callable[[float], None] | None = None) -> dict[str, np.ndarray]:
+    """Simulate ``W = len(q)`` worlds, world ``w`` holding ``objects[world_object[w]]`` (``world_object`` sorted);
+    return the per-grasp result arrays (the fields of :class:`~adfg_warp.validation.config.SixAxisResult` but
+    ``func_success``). ``progress(grasps)``, when given, is called after every step with the fraction of the ``W``
+    grasps' test that the step completed (``W / cfg.test_steps``)."""
+    from adfg_warp.timing import stage_of
+
+    stage = stage_of(times)
+    with stage("build"):
+        sim = Simulation(hand, hand_usd, objects, world_object, func_links, q, cfg, device, recorder)
+    if progress is not None:
+        share = len(q) / cfg.test_steps
+        sim.on_step = lambda: progress(share)
+    with stage("settle"):
+        com_start, _ = sim.object_pose()
+        func = sim.advance(cfg.settle_steps, None, sample_func=True)
+        com0, quat0 = sim.object_pose()
+    W = len(q)
+    settle_disp = np.linalg.norm(com0 - com_start, axis=1)
+    R0 = np.stack([quat_to_matrix(r) for r in quat0])
+    disp = np.zeros((W, 6))
+    rot = np.zeros((W, 6))
+    with stage("push"):
+        for k, axis in enumerate(AXES):
+            if cfg.force_frame == "object":
+                force = cfg.force * np.einsum("wij,j->wi", R0, axis)
+            else:
+                force = np.tile(cfg.force * axis, (W, 1))
+            sim.advance(cfg.phase_steps, force.astype(np.float32))
+            com, quat = sim.object_pose()
+            disp[:, k] = np.linalg.norm(com - com0, axis=1)
+            rot[:, k] = quat_angle(quat0, quat)
+    success, failed, disp, rot = phase_verdicts(disp, rot, cfg)
+    func_force = grasp_func_force(func, finger, len(func_links))
+    return {"success": success, "displacement": disp.astype(np.float32), "rotation": rot.astype(np.float32),
+            "func_force": func_force.astype(np.float32), "failed_phase": failed,
+            "settle_displacement": settle_disp.astype(np.float32),
+            "contact_overflow": np.full(W, sim.contacts_dropped(), dtype=bool)}

@@ -1,0 +1,182 @@
+"""Building the worlds of the six-axis test: the hand's USD stage, each object's inputs (USD body, collision mesh,
+centre of mass, functional-part labeller), the one-world template and each world's initial state and targets.
+
+A world is the hand (our USD articulation, wrist fixed at the world origin, finger drives from the config) and one
+free object body placed at the inverse of the grasp's wrist pose (docs/conventions.md: the wrist pose is given in
+the object frame).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from adfg_warp.errors import ConfigError
+from adfg_warp.hands import layout
+from adfg_warp.objects.asset import ObjectAsset
+from adfg_warp.usd.convert import (
+    HandArrays,
+    HandUsdOptions,
+    matrix_to_quat,
+    object_mass_properties,
+    write_hand_usd,
+    write_object_usd,
+)
+from adfg_warp.usd.newton_io import add_hand_usd, add_object_usd
+from adfg_warp.validation.config import SixAxisConfig
+from adfg_warp.validation.readout import FaceLabeler
+
+
+def _rot6d_to_matrix(r6: np.ndarray) -> np.ndarray:
+    # Kept apart from hands.layout.rot6d_to_matrix: np.dot and np.linalg.norm of a vector sum in another order than
+    # its ``.sum(-1)``, so the poses (and every stored result) would change in the last bits.
+    a, b = r6[:3].astype(np.float64), r6[3:6].astype(np.float64)
+    e1 = a / np.linalg.norm(a)
+    b = b - np.dot(e1, b) * e1
+    e2 = b / np.linalg.norm(b)
+    return np.stack([e1, e2, np.cross(e1, e2)], axis=1)
+
+
+def object_pose_in_wrist(q_row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Object canonical frame in the wrist frame for one grasp row: ``(p [3], quat xyzw [4])`` (inverse of the
+    wrist pose, which is given in the object frame)."""
+    R = _rot6d_to_matrix(layout.rotation6d(q_row))
+    p = layout.translation(q_row).astype(np.float64)
+    Rt = R.T
+    return -(Rt @ p), matrix_to_quat(Rt)
+
+
+def hand_stage(hand: HandArrays, cfg: SixAxisConfig):
+    """The hand's USD stage with the drives and link masses of ``cfg``."""
+    return write_hand_usd(hand, options=HandUsdOptions(
+        density=cfg.link_density, drive_stiffness=cfg.joint_ke, drive_damping=cfg.joint_kd,
+        drive_max_force=cfg.joint_effort_limit, armature=cfg.armature))
+
+
+def functional_links(spec, hand: HandArrays) -> list[list[int]]:
+    """Per functional finger, the link indices its functional anchors sit on."""
+    out = []
+    for finger in getattr(spec, "functional", ()):
+        names = sorted({p.link for p in finger.anchors})
+        out.append([hand.link_names.index(n) for n in names])
+    return out
+
+
+def collision_asset(asset: ObjectAsset, max_faces: int) -> ObjectAsset | None:
+    """A copy of ``asset`` decimated to at most ``max_faces`` faces (quadric error metric), face labels carried over
+    from the nearest original face; ``None`` when the mesh is already small enough or ``max_faces`` is 0."""
+    if max_faces <= 0 or len(asset.faces) <= max_faces:
+        return None
+    import trimesh
+    from scipy.spatial import cKDTree
+
+    mesh = trimesh.Trimesh(np.asarray(asset.vertices, np.float64), np.asarray(asset.faces, np.int64), process=False)
+    try:
+        small = mesh.simplify_quadric_decimation(face_count=int(max_faces))
+    except (ImportError, ModuleNotFoundError) as exc:
+        raise ConfigError(f"validation config six_axis.collider_max_faces = {max_faces}: decimation needs the "
+                          f"fast-simplification package ({exc}); pip install fast-simplification, or set it "
+                          "to 0") from None
+    labels = None
+    if asset.face_labels is not None:
+        centres = np.asarray(asset.vertices, np.float64)[np.asarray(asset.faces)].mean(axis=1)
+        _, nearest = cKDTree(centres).query(np.asarray(small.triangles_center))
+        labels = np.asarray(asset.face_labels)[nearest].astype(np.int8)
+    return ObjectAsset(name=asset.name, category=asset.category, vertices=np.asarray(small.vertices),
+                       faces=np.asarray(small.faces, np.int64), face_labels=labels, source=asset.source,
+                       seed=asset.seed, meta=dict(asset.meta))
+
+
+class ObjectInputs(NamedTuple):
+    """What a simulation needs of one object."""
+
+    stage: object
+    """Its USD body (``pxr.Usd.Stage``): full-mesh mass properties, collider per ``collider_max_faces``."""
+    com_local: np.ndarray
+    """Centre of mass in the canonical frame [m], [3] (from the full mesh)."""
+    labeler: FaceLabeler
+    """Is a contact point on the functional part (from the full mesh)."""
+
+
+def object_inputs(asset: ObjectAsset, cfg: SixAxisConfig, collider: ObjectAsset | None = None) -> ObjectInputs:
+    """One object's :class:`ObjectInputs`; its collision mesh is ``collider`` when given, else ``asset`` decimated
+    per ``cfg.collider_max_faces``."""
+    if collider is None:
+        collider = collision_asset(asset, cfg.collider_max_faces)
+    stage = write_object_usd(asset, mass=cfg.object_mass, collider=collider)
+    com_local = object_mass_properties(asset.vertices, asset.faces, cfg.object_mass).com
+    return ObjectInputs(stage, com_local, FaceLabeler(asset, cfg.func_contact_radius))
+
+
+@dataclass(frozen=True)
+class WorldLayout:
+    """Where things sit in one world of the model (every world of a simulation has the same layout)."""
+
+    hand: object
+    """The hand's body, shape and coordinate indices in the world (``add_hand_usd``'s index)."""
+    object_body: int
+    """The object's body index in the world."""
+    object_shapes: tuple[int, ...]
+    """The object's shape indices in the world."""
+    object_coord: int
+    """First joint coordinate of the object's free joint (position [3], then quaternion xyzw [4])."""
+    coords: int
+    """Joint coordinates per world."""
+    bodies: int
+    """Bodies per world."""
+    shapes: int
+    """Shapes per world."""
+
+    def same_shape(self, other: WorldLayout) -> bool:
+        """Same object body, shapes and counts (what replicated worlds of different objects must share)."""
+        return (self.object_body, self.object_shapes, self.object_coord, self.coords, self.bodies, self.shapes) == (
+            other.object_body, other.object_shapes, other.object_coord, other.coords, other.bodies, other.shapes)
+
+
+def world_template(hand: HandArrays, hand_usd, object_usd, cfg: SixAxisConfig):
+    """One world: the hand (drives set from ``cfg``) and the free object; returns ``(builder, WorldLayout)``."""
+    import newton
+
+    template = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
+    newton.solvers.SolverMuJoCo.register_custom_attributes(template)
+    template.default_shape_cfg.mu = cfg.friction
+    template.default_shape_cfg.gap = cfg.contact_gap
+    index = add_hand_usd(template, hand_usd, hand)
+    obj_body, obj_shapes = add_object_usd(template, object_usd)
+    mode = int(newton.JointTargetMode.POSITION)
+    for d in range(hand.dof_count):
+        k = int(index.dof_qd[d])
+        template.joint_target_ke[k] = cfg.joint_ke
+        template.joint_target_kd[k] = cfg.joint_kd
+        template.joint_target_mode[k] = mode
+        template.joint_effort_limit[k] = cfg.joint_effort_limit
+        template.joint_armature[k] = cfg.armature
+    obj_joint = next(j for j in range(template.joint_count) if template.joint_child[j] == obj_body)
+    world = WorldLayout(index, obj_body, tuple(obj_shapes), template.joint_q_start[obj_joint],
+                        template.joint_coord_count, template.body_count, template.shape_count)
+    return template, world
+
+
+def set_grasp_state(model, control, world: WorldLayout, hand: HandArrays, q: np.ndarray, cfg: SixAxisConfig) -> None:
+    """Start every world ``w`` at grasp ``q[w]`` (object at the inverse wrist pose, joints at the grasp's angles) and
+    drive the fingers to the grasp's angles + ``flex_extra`` on every inward-flexion joint, clamped to the limits."""
+    W, coords, index, obj_coord = len(q), world.coords, world.hand, world.object_coord
+    joint_q = model.joint_q.numpy().reshape(W, coords)
+    target = model.joint_target_q.numpy().reshape(W, coords) if hasattr(model, "joint_target_q") else None
+    dof_q = layout.joints(q).astype(np.float64)
+    closed = np.clip(dof_q + cfg.flex_extra * hand.flexion_dof[None, :], hand.joint_lower, hand.joint_upper)
+    for w in range(W):
+        joint_q[w, index.dof_coord] = dof_q[w]
+        p, quat = object_pose_in_wrist(q[w])
+        joint_q[w, obj_coord:obj_coord + 3] = p
+        joint_q[w, obj_coord + 3:obj_coord + 7] = quat
+    model.joint_q.assign(joint_q.reshape(-1).astype(np.float32))
+    ctrl_target = control.joint_target_q.numpy().reshape(W, coords)
+    ctrl_target[:, :] = joint_q
+    for w in range(W):
+        ctrl_target[w, index.dof_coord] = closed[w]
+    control.joint_target_q.assign(ctrl_target.reshape(-1).astype(np.float32))
+    if target is not None:
+        model.joint_target_q.assign(ctrl_target.reshape(-1).astype(np.float32))
