@@ -1,0 +1,205 @@
+"""``six_axis.collider: sdf``: hand-primitive sample points against each object's signed distance (our own kernels).
+
+The mesh collider stages every (hand shape, object triangle) pair in reach, ~7,000 per world, and hands the solver
+hundreds of triangle contacts. This collider tests a fixed set of sample points per hand primitive instead
+(:func:`primitive_samples`): far samples are culled with a coarse SDF grid of the object, the rest get the exact
+closest point and winding-number sign from the object's mesh BVH (``kernels/sdf_contacts.py``), so a contact's
+depth, normal and points are those of the triangle mesh itself and concave parts stay concave. Each world owns
+``nconmax`` contact rows, filled in slot order: deterministic by construction, whatever the batch or the thread
+order, and a world with more active samples than rows raises its overflow flag instead of dropping contacts
+silently. docs/validation.md ("The sdf collider") has the design and the measured A/B against ``mesh``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import warp as wp
+
+from adfg_warp.errors import SimulationError
+from adfg_warp.kernels import sdf as sdf_kernels
+from adfg_warp.kernels import sdf_contacts as kern
+
+if TYPE_CHECKING:
+    from adfg_warp.validation.config import SixAxisConfig
+
+SAMPLE_SPACING = 0.005
+"""Largest distance between neighbouring sample points along a capsule's segment and on a box's faces [m]."""
+GRID_RES = 32
+"""Samples per axis of the coarse culling grid of each object (only culls: distances come from exact queries)."""
+
+
+def primitive_samples(geo_type: int, scale, spacing: float = SAMPLE_SPACING) -> tuple[np.ndarray, np.ndarray]:
+    """Sample points of one hand collision primitive in its shape frame and their radii: ``(points [n, 3],
+    radius [n])`` [m], float64.
+
+    Newton's shape scale conventions: sphere ``(r, ·, ·)`` → its centre with radius ``r``; capsule ``(r, half_height,
+    ·)`` along z → points on the segment ``z ∈ [−h, h]``, spaced at most ``spacing``, radius ``r``; box (half
+    extents) → a grid on each face, spaced at most ``spacing`` and including edges and corners, radius 0."""
+    import newton
+
+    s = np.asarray(scale, dtype=np.float64)
+    if geo_type == int(newton.GeoType.SPHERE):
+        return np.zeros((1, 3)), np.array([s[0]])
+    if geo_type == int(newton.GeoType.CAPSULE):
+        n = max(2, int(np.ceil(2.0 * s[1] / spacing)) + 1)
+        z = np.linspace(-s[1], s[1], n)
+        return np.stack([np.zeros(n), np.zeros(n), z], axis=1), np.full(n, s[0])
+    if geo_type == int(newton.GeoType.BOX):
+        ticks = [np.linspace(-h, h, max(2, int(np.ceil(2.0 * h / spacing)) + 1)) for h in s]
+        faces = []
+        for axis in range(3):
+            u, v = [ticks[i] for i in range(3) if i != axis]
+            uu, vv = np.meshgrid(u, v, indexing="ij")
+            for side in (-1.0, 1.0):
+                pts = np.zeros((uu.size, 3))
+                pts[:, [i for i in range(3) if i != axis]] = np.stack([uu.ravel(), vv.ravel()], axis=1)
+                pts[:, axis] = side * s[axis]
+                faces.append(pts)
+        pts = np.unique(np.concatenate(faces), axis=0)  # edges and corners are shared by two or three faces
+        return pts, np.zeros(len(pts))
+    raise SimulationError(f"sdf collider: hand collision shape type {geo_type} is not supported (sphere, capsule "
+                          "and box are); use six_axis.collider=mesh for this hand")
+
+
+class SdfCollider:
+    """The ``sdf`` collider of one simulation (same surface as :class:`~adfg_warp.validation.colliders.MeshCollider`).
+
+    The hand shapes it tests are those Newton pairs with the object shape (``model.shape_contact_pairs``, so
+    collision filtering is Newton's); the mesh collider's models have no hand–hand pairs, and a model that does is
+    refused rather than simulated without them. Each world holds one mesh-type object shape at the same index."""
+
+    name = "sdf"
+
+    def __init__(self, cfg: SixAxisConfig, model, worlds: int, *, spacing: float = SAMPLE_SPACING,
+                 grid_res: int = GRID_RES):
+        import newton
+
+        self.device = model.device
+        W = int(worlds)
+        if W < 1 or model.shape_count % W:
+            raise SimulationError(f"sdf collider: {model.shape_count} shapes do not split into {W} equal worlds")
+        spw = model.shape_count // W
+        shape_type = model.shape_type.numpy()
+        shape_world = model.shape_world.numpy()
+        if np.any(shape_world != np.repeat(np.arange(W), spw)):
+            raise SimulationError("sdf collider: every shape must belong to one world, worlds in order")
+        mesh_local = np.flatnonzero(shape_type[:spw] == int(newton.GeoType.MESH))
+        if len(mesh_local) != 1:
+            raise SimulationError(f"sdf collider: a world needs exactly one mesh shape (the object), has "
+                                  f"{len(mesh_local)}")
+        obj = int(mesh_local[0])
+        pairs = model.shape_contact_pairs.numpy() if model.shape_contact_pairs is not None else np.zeros((0, 2))
+        pairs = pairs[(pairs[:, 0] < spw) & (pairs[:, 1] < spw)]
+        with_obj = (pairs[:, 0] == obj) | (pairs[:, 1] == obj)
+        if np.any(~with_obj):
+            raise SimulationError(f"sdf collider: the model pairs hand shapes with each other "
+                                  f"({int(np.sum(~with_obj))} pairs per world), which this collider does not "
+                                  "collide; use six_axis.collider=mesh")
+        hand_shapes = np.unique(np.where(pairs[:, 0] == obj, pairs[:, 1], pairs[:, 0]))
+        scale = model.shape_scale.numpy()
+        if np.any(np.abs(scale[obj::spw] - 1.0) > 1e-6):
+            raise SimulationError("sdf collider: object meshes must have unit shape scale (the object USD authors "
+                                  "metres and scale 1)")
+        points, radius, owner = [], [], []
+        for s in hand_shapes:
+            p, r = primitive_samples(int(shape_type[s]), scale[s], spacing)
+            points.append(p)
+            radius.append(r)
+            owner.append(np.full(len(p), s))
+        self.slot_shape_np = np.concatenate(owner).astype(np.int32) if owner else np.zeros(0, np.int32)
+        """Hand shape (index within a world) of each contact slot, [S]."""
+        S = len(self.slot_shape_np)
+        self.rows_per_world = int(cfg.nconmax)
+        self.worlds, self.slots, self.shapes_per_world, self.object_shape = W, S, spw, obj
+        dev = self.device
+        self.slot_shape = wp.array(self.slot_shape_np, dtype=int, device=dev)
+        self.slot_point = wp.array(np.concatenate(points).astype(np.float32), dtype=wp.vec3, device=dev)
+        self.slot_radius = wp.array(np.concatenate(radius).astype(np.float32), dtype=float, device=dev)
+        self._build_grids(model, grid_res)
+        self.contacts = newton.Contacts(W * self.rows_per_world, 0, device=dev)
+        """The contact buffer the solver reads: ``nconmax`` rows per world, world ``w`` first at ``w · nconmax``."""
+        shape2d = (max(S, 1), W)
+        self.active = wp.zeros(shape2d, dtype=int, device=dev)
+        self.point0 = wp.zeros(shape2d, dtype=wp.vec3, device=dev)
+        self.point1 = wp.zeros(shape2d, dtype=wp.vec3, device=dev)
+        self.normal = wp.zeros(shape2d, dtype=wp.vec3, device=dev)
+        self.margin0 = wp.zeros(shape2d, dtype=float, device=dev)
+        self.margin1 = wp.zeros(shape2d, dtype=float, device=dev)
+        self.world_active = wp.zeros(W, dtype=int, device=dev)
+        """Active samples of each world in the last step (rows used, or wanted when over ``nconmax``), [W]."""
+        self.world_overflow = wp.zeros(W, dtype=int, device=dev)
+        """Sticky per-world flag: 1 once a step found more active samples than the world's rows."""
+        self.model = model
+
+    def _build_grids(self, model, res: int) -> None:
+        """One coarse SDF grid (exact distances at the nodes, winding-number sign) per distinct object mesh."""
+        ptr = model.shape_source_ptr.numpy()
+        spw, obj = self.shapes_per_world, self.object_shape
+        world_ptr = ptr[obj::spw][: self.worlds]
+        unique_ptr, world_grid = np.unique(world_ptr, return_inverse=True)
+        sources = model.shape_source
+        origins, cells = [], []
+        values = wp.zeros(len(unique_ptr) * res**3, dtype=float, device=self.device)
+        for g, mesh_id in enumerate(unique_ptr):
+            shape = obj + spw * int(np.flatnonzero(world_ptr == mesh_id)[0])
+            v = np.asarray(sources[shape].vertices, dtype=np.float64)
+            lo, hi = v.min(axis=0), v.max(axis=0)
+            side = float(np.max(hi - lo))
+            pad = 0.05 * side + 0.005  # the mesh stays inside the box, so outside it the box distance is a bound
+            total = side + 2.0 * pad
+            origin = 0.5 * (lo + hi) - 0.5 * total
+            cell = total / (res - 1)
+            wp.launch(sdf_kernels.build_grid_kernel, dim=(res, res, res),
+                      inputs=[wp.uint64(int(mesh_id)), wp.vec3(*origin.astype(np.float32)), float(cell), res,
+                              g * res**3, 2.0 * total],
+                      outputs=[values], device=self.device)
+            origins.append(origin)
+            cells.append(cell)
+        self.grid_res = res
+        self.grid_values = values
+        self.grid_origin = wp.array(np.asarray(origins, np.float32), dtype=wp.vec3, device=self.device)
+        self.grid_cell = wp.array(np.asarray(cells, np.float32), dtype=float, device=self.device)
+        self.world_grid = wp.array(world_grid.astype(np.int32), dtype=int, device=self.device)
+
+    def collide(self, state) -> None:
+        """Contacts of ``state`` into :attr:`contacts` and the overflow flags; kernel launches only."""
+        m, c, W = self.model, self.contacts, self.worlds
+        c.clear()
+        if self.slots:
+            wp.launch(kern.sdf_slot_contacts_kernel, dim=(self.slots, W),
+                      inputs=[m.shape_body, m.shape_transform, m.shape_margin, m.shape_gap, m.shape_source_ptr,
+                              self.shapes_per_world, self.object_shape, self.slot_shape, self.slot_point,
+                              self.slot_radius, self.world_grid, self.grid_values, self.grid_origin, self.grid_cell,
+                              self.grid_res, state.body_q],
+                      outputs=[self.active, self.point0, self.point1, self.normal, self.margin0, self.margin1],
+                      device=self.device)
+        else:
+            self.active.zero_()
+        wp.launch(kern.sdf_compact_contacts_kernel, dim=W,
+                  inputs=[m.shape_body, self.shapes_per_world, self.object_shape, self.slot_shape,
+                          self.rows_per_world, state.body_q, self.active, self.point0, self.point1, self.normal,
+                          self.margin0, self.margin1],
+                  outputs=[c.rigid_contact_shape0, c.rigid_contact_shape1, c.rigid_contact_point0,
+                           c.rigid_contact_point1, c.rigid_contact_offset0, c.rigid_contact_offset1,
+                           c.rigid_contact_normal, c.rigid_contact_margin0, c.rigid_contact_margin1,
+                           c.rigid_contact_tids, self.world_active, self.world_overflow],
+                  device=self.device)
+        wp.launch(kern.set_contact_count_kernel, dim=1, inputs=[W * self.rows_per_world],
+                  outputs=[c.rigid_contact_count], device=self.device)
+
+    def dropped(self) -> bool:
+        """Whether any world of any step so far had more active samples than rows (host sync)."""
+        return bool(self.world_overflow.numpy().any())
+
+    def dropped_per_world(self) -> np.ndarray:
+        """The same per world, [W] bool (host sync)."""
+        return self.world_overflow.numpy().astype(bool)
+
+    def load(self) -> dict[str, int]:
+        """Collision load of the last step (host sync): ``slots`` (samples tested per world), ``contacts`` (active
+        samples in all worlds) and ``max_world_contacts`` (the most in one world; ``nconmax`` rows are available)."""
+        per_world = self.world_active.numpy()
+        return {"slots": self.slots, "contacts": int(per_world.sum()), "max_world_contacts": int(per_world.max()),
+                "rows_per_world": self.rows_per_world}

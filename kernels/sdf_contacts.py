@@ -1,0 +1,242 @@
+"""Contacts of hand collision primitives against an object's signed distance, for the six-axis test's ``sdf`` collider.
+
+Every hand primitive carries a fixed set of sample points in its shape frame (sphere: its centre, capsule: points on
+its segment, both with the primitive's radius; box: points on its faces with radius 0). A sample is a contact slot:
+slot ``(k, w)`` of world ``w`` tests sample ``k`` against the object of that world. Far samples are culled with a
+coarse SDF grid of the object (conservative: a trilinear sample of exact distances is within ``cell·√3`` of the true
+distance); the others get the exact closest point, distance and winding-number sign from the object's mesh BVH.
+
+Output follows Newton's :class:`newton.Contacts` convention exactly (``newton/_src/sim/collide.py``,
+``_write_contact_at_index``): shape 0 is the hand primitive, shape 1 the object; ``normal`` points from shape 0 to
+shape 1 in world space; ``point0`` is the primitive's core point (sphere centre, capsule segment point, box surface
+point) in its body frame, ``point1`` the closest object surface point in the object's body frame;
+``margin0 = radius + shape_margin``, ``margin1 = shape_margin``; ``offset0 = margin0 · normal`` and ``offset1 =
+−margin1 · normal``, each in its body frame. A slot is a contact when the surface separation ``signed distance −
+margin0 − margin1`` is at most ``shape_gap[a] + shape_gap[b]`` (Newton's gap test).
+
+Rows are fixed per world (world ``w`` owns rows ``w·C … w·C + C − 1``, its active slots in slot order, unused rows
+marked with shape −1), so the result does not depend on thread order or on the other worlds, and a world with more
+than ``C`` active slots sets its overflow flag instead of dropping contacts silently.
+"""
+
+from __future__ import annotations
+
+import warp as wp
+
+SQRT3 = wp.constant(1.7320508)
+
+
+@wp.func
+def grid_cull_distance(
+    values: wp.array(dtype=float),
+    base: int,
+    res: int,
+    origin: wp.vec3,
+    cell: float,
+    p: wp.vec3,
+) -> float:
+    """A lower bound [m] of the signed distance at ``p`` from one object's coarse grid (exact samples, clamped above):
+    the trilinear sample minus ``cell·√3`` inside the grid box, the distance to the box outside it (the mesh lies
+    inside the box)."""
+    side = cell * float(res - 1)
+    lo = origin
+    hi = origin + wp.vec3(side, side, side)
+    pc = wp.vec3(
+        wp.min(wp.max(p[0], lo[0]), hi[0]),
+        wp.min(wp.max(p[1], lo[1]), hi[1]),
+        wp.min(wp.max(p[2], lo[2]), hi[2]),
+    )
+    e = p - pc
+    e2 = wp.dot(e, e)
+    if e2 > 0.0:
+        return wp.sqrt(e2)
+    g = (p - origin) / cell
+    i = wp.min(wp.max(int(wp.floor(g[0])), 0), res - 2)
+    j = wp.min(wp.max(int(wp.floor(g[1])), 0), res - 2)
+    k = wp.min(wp.max(int(wp.floor(g[2])), 0), res - 2)
+    fx = g[0] - float(i)
+    fy = g[1] - float(j)
+    fz = g[2] - float(k)
+    r2 = res * res
+    c = base + (i * res + j) * res + k
+    v00 = values[c] + (values[c + 1] - values[c]) * fz
+    v01 = values[c + res] + (values[c + res + 1] - values[c + res]) * fz
+    v10 = values[c + r2] + (values[c + r2 + 1] - values[c + r2]) * fz
+    v11 = values[c + r2 + res] + (values[c + r2 + res + 1] - values[c + r2 + res]) * fz
+    v0 = v00 + (v01 - v00) * fy
+    v1 = v10 + (v11 - v10) * fy
+    return v0 + (v1 - v0) * fx - SQRT3 * cell
+
+
+@wp.func
+def mesh_closest_signed(mesh: wp.uint64, p: wp.vec3, max_dist: float):
+    """Closest surface point of a mesh to ``p`` within ``max_dist`` [m], the signed distance (winding-number sign,
+    negative inside) and the outward unit normal at the closest point; ``found`` is False when no face is that close.
+    Returns ``(found, closest, signed_distance, normal)``."""
+    q = wp.mesh_query_point_sign_winding_number(mesh, p, max_dist)
+    closest = wp.vec3(0.0)
+    normal = wp.vec3(0.0, 0.0, 1.0)
+    sd = float(0.0)
+    if q.result:
+        closest = wp.mesh_eval_position(mesh, q.face, q.u, q.v)
+        diff = p - closest
+        dist = wp.length(diff)
+        sign = float(1.0)
+        if q.sign < 0.0:
+            sign = -1.0
+        sd = sign * dist
+        if dist > 1.0e-7:
+            normal = diff * (sign / dist)
+        else:
+            normal = wp.mesh_eval_face_normal(mesh, q.face)
+    return q.result, closest, sd, normal
+
+
+@wp.kernel(enable_backward=False)
+def sdf_slot_contacts_kernel(
+    # Model:
+    shape_body: wp.array(dtype=int),
+    shape_transform: wp.array(dtype=wp.transform),
+    shape_margin: wp.array(dtype=float),
+    shape_gap: wp.array(dtype=float),
+    shape_source_ptr: wp.array(dtype=wp.uint64),
+    shapes_per_world: int,
+    object_shape: int,
+    slot_shape: wp.array(dtype=int),
+    slot_point: wp.array(dtype=wp.vec3),
+    slot_radius: wp.array(dtype=float),
+    world_grid: wp.array(dtype=int),
+    grid_values: wp.array(dtype=float),
+    grid_origin: wp.array(dtype=wp.vec3),
+    grid_cell: wp.array(dtype=float),
+    grid_res: int,
+    # Data in:
+    body_q_in: wp.array(dtype=wp.transform),
+    # Data out:
+    active_out: wp.array2d(dtype=int),
+    point0_out: wp.array2d(dtype=wp.vec3),
+    point1_out: wp.array2d(dtype=wp.vec3),
+    normal_out: wp.array2d(dtype=wp.vec3),
+    margin0_out: wp.array2d(dtype=float),
+    margin1_out: wp.array2d(dtype=float),
+):
+    """Test every contact slot: dim ``[S, W]`` (slot-major, so neighbouring threads are neighbouring worlds).
+
+    ``slot_shape [S]`` is the hand shape of each slot (index within a world), ``slot_point [S]`` its sample point in
+    that shape's frame and ``slot_radius [S]`` its radius [m]; ``object_shape`` is the object's shape index within a
+    world, whose mesh is ``shape_source_ptr``; ``world_grid [W]`` picks the coarse grid of each world's object.
+    Writes ``active_out [S, W]`` (1 = contact) and the contact fields of active slots (module docstring)."""
+    k, w = wp.tid()
+    a = w * shapes_per_world + slot_shape[k]
+    b = w * shapes_per_world + object_shape
+    body_a = shape_body[a]
+    body_b = shape_body[b]
+    X_a = body_q_in[body_a]
+    X_b = body_q_in[body_b]
+    p_body = wp.transform_point(shape_transform[a], slot_point[k])
+    p_world = wp.transform_point(X_a, p_body)
+    X_bs = shape_transform[b]
+    X_ws = wp.transform_multiply(X_b, X_bs)
+    p_obj = wp.transform_point(wp.transform_inverse(X_ws), p_world)
+
+    m0 = slot_radius[k] + shape_margin[a]
+    m1 = shape_margin[b]
+    reach = m0 + m1 + shape_gap[a] + shape_gap[b]
+    o = world_grid[w]
+    lower = grid_cull_distance(grid_values, o * grid_res * grid_res * grid_res, grid_res, grid_origin[o],
+                               grid_cell[o], p_obj)
+    active_out[k, w] = 0
+    if lower > reach:
+        return
+    max_dist = wp.max(reach, -lower) + grid_cell[o]
+    found, closest, sd, n_obj = mesh_closest_signed(shape_source_ptr[b], p_obj, max_dist)
+    if not found:
+        return
+    if sd - m0 - m1 > shape_gap[a] + shape_gap[b]:
+        return
+    normal = -wp.transform_vector(X_ws, n_obj)  # from the hand primitive (shape 0) to the object (shape 1)
+    active_out[k, w] = 1
+    point0_out[k, w] = p_body
+    point1_out[k, w] = wp.transform_point(X_bs, closest)
+    normal_out[k, w] = normal
+    margin0_out[k, w] = m0
+    margin1_out[k, w] = m1
+
+
+@wp.kernel(enable_backward=False)
+def sdf_compact_contacts_kernel(
+    # Model:
+    shape_body: wp.array(dtype=int),
+    shapes_per_world: int,
+    object_shape: int,
+    slot_shape: wp.array(dtype=int),
+    rows_per_world: int,
+    # Data in:
+    body_q_in: wp.array(dtype=wp.transform),
+    active_in: wp.array2d(dtype=int),
+    point0_in: wp.array2d(dtype=wp.vec3),
+    point1_in: wp.array2d(dtype=wp.vec3),
+    normal_in: wp.array2d(dtype=wp.vec3),
+    margin0_in: wp.array2d(dtype=float),
+    margin1_in: wp.array2d(dtype=float),
+    # Data out:
+    shape0_out: wp.array(dtype=wp.int32),
+    shape1_out: wp.array(dtype=wp.int32),
+    point0_out: wp.array(dtype=wp.vec3),
+    point1_out: wp.array(dtype=wp.vec3),
+    offset0_out: wp.array(dtype=wp.vec3),
+    offset1_out: wp.array(dtype=wp.vec3),
+    normal_out: wp.array(dtype=wp.vec3),
+    margin0_out: wp.array(dtype=wp.float32),
+    margin1_out: wp.array(dtype=wp.float32),
+    tids_out: wp.array(dtype=wp.int32),
+    world_active_out: wp.array(dtype=int),
+    world_overflow_out: wp.array(dtype=int),
+):
+    """Write each world's active slots, in slot order, into its ``rows_per_world`` rows of Newton's contact arrays
+    (unused rows: shape −1); dim ``W``. ``world_active_out [W]`` gets the world's active slot count and
+    ``world_overflow_out [W]`` is set to 1 (sticky) when that count exceeds ``rows_per_world``."""
+    w = wp.tid()
+    row = w * rows_per_world
+    end = row + rows_per_world
+    b = w * shapes_per_world + object_shape
+    R_b_inv = wp.quat_inverse(wp.transform_get_rotation(body_q_in[shape_body[b]]))
+    count = int(0)
+    for k in range(active_in.shape[0]):
+        if active_in[k, w] != 0:
+            count += 1
+            if row < end:
+                a = w * shapes_per_world + slot_shape[k]
+                R_a_inv = wp.quat_inverse(wp.transform_get_rotation(body_q_in[shape_body[a]]))
+                n = normal_in[k, w]
+                m0 = margin0_in[k, w]
+                m1 = margin1_in[k, w]
+                shape0_out[row] = a
+                shape1_out[row] = b
+                point0_out[row] = point0_in[k, w]
+                point1_out[row] = point1_in[k, w]
+                offset0_out[row] = wp.quat_rotate(R_a_inv, m0 * n)
+                offset1_out[row] = wp.quat_rotate(R_b_inv, -m1 * n)
+                normal_out[row] = n
+                margin0_out[row] = m0
+                margin1_out[row] = m1
+                tids_out[row] = 0
+                row += 1
+    while row < end:
+        shape0_out[row] = -1
+        shape1_out[row] = -1
+        row += 1
+    world_active_out[w] = count
+    if count > rows_per_world:
+        world_overflow_out[w] = 1
+
+
+@wp.kernel(enable_backward=False)
+def set_contact_count_kernel(
+    # In:
+    count: int,
+    # Data out:
+    contact_count_out: wp.array(dtype=wp.int32),
+):
+    """``contact_count_out[0] = count`` (all fixed rows; inactive ones carry shape −1); dim 1."""
+    contact_count_out[0] = count
