@@ -1,6 +1,6 @@
 """Hand collision primitives: analytic SDFs (sphere, capsule, box) and the penetration kernels that use them.
 
-Primitive conventions (docs/conventions.md): ``prim_type`` SPHERE = 0, CAPSULE = 1, BOX = 2; ``prim_size`` SPHERE
+Primitive conventions (docs/conventions.md): ``prim_type`` codes of :class:`~.enums.PrimType`; ``prim_size`` SPHERE
 ``(radius, 0, 0)``, CAPSULE ``(radius, half_height, 0)`` along the primitive's local z, BOX half extents. The world
 pose of primitive ``c`` in grasp ``b`` is ``link_X_world[b, prim_link[c]] * prim_X_link[c]``.
 """
@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import warp as wp
 
-PRIM_SPHERE = wp.constant(0)
-PRIM_CAPSULE = wp.constant(1)
-PRIM_BOX = wp.constant(2)
+from .enums import PrimType
+
+PRIM_SPHERE = wp.constant(int(PrimType.SPHERE))
+PRIM_CAPSULE = wp.constant(int(PrimType.CAPSULE))
+PRIM_BOX = wp.constant(int(PrimType.BOX))
 
 
 @wp.func

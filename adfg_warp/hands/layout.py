@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from adfg_warp.kernels.fk import Q_JOINT_START
 from adfg_warp.rotations import is_torch, matrix_to_rot6d, quat_to_matrix
 from adfg_warp.rotations import rot6d_to_matrix as rot6d_to_matrix  # re-exported: q's 6-D block → matrix
 
@@ -18,8 +19,8 @@ TRANSLATION = slice(0, 3)
 """Columns of the wrist translation [m]."""
 ROTATION = slice(3, 9)
 """Columns of the 6-D wrist rotation ``[a_x, a_y, a_z, b_x, b_y, b_z]`` (``a = R[:, 0]``, ``b = R[:, 1]``)."""
-JOINT_START = 9
-"""First column of the joint angles."""
+JOINT_START = Q_JOINT_START
+"""First column of the joint angles (defined once, in ``kernels/fk.py``, which the FK kernel reads)."""
 
 
 def q_width(dof_count: int) -> int:

@@ -1,173 +1,29 @@
 """``HandModel``: the static, flat ``wp.array`` form of a ``HandSpec`` (docs/conventions.md, "Hand model arrays").
 
-Built once per hand and device; nothing here changes during optimization. Surface points are sampled on the collision
-primitives (area-weighted, deterministic by seed), or taken from a link's explicit surface samples when the spec has
-them. Every array also exists as a NumPy copy in ``HandModel.host`` (same names) for references and tests.
+Built once per hand and device; nothing here changes during optimization. :func:`build_host_arrays` is the hand's one
+host form (NumPy, same names as the fields); ``HandModel.from_spec`` puts it on a device and keeps it as
+``HandModel.host``; the USD converter's ``HandArrays`` and the torch FK are derived from it. Surface points are
+sampled on the collision primitives (``hands/sampling.py``), or taken from a link's explicit surface samples.
 """
 
 from __future__ import annotations
 
-import enum
-import math
+from dataclasses import dataclass, fields
 
 import numpy as np
 import warp as wp
 
 from adfg_warp.errors import HandSpecError
-from adfg_warp.hands.spec import HandSpec, Primitive
+from adfg_warp.hands import layout
+from adfg_warp.hands.sampling import sample_surface
+from adfg_warp.hands.spec import HandSpec
+from adfg_warp.kernels.enums import JointType, PrimType
 from adfg_warp.kernels.fk import FK_CHAIN_MAX
-from adfg_warp.rotations import quat_to_matrix
 
-
-class JointType(enum.IntEnum):
-    """Joint type codes of ``link_joint_type``."""
-
-    FIXED = 0
-    REVOLUTE = 1
-    PRISMATIC = 2
-
-
-class PrimType(enum.IntEnum):
-    """Primitive type codes of ``prim_type``."""
-
-    SPHERE = 0
-    CAPSULE = 1
-    BOX = 2
-
+__all__ = ["POINT_SETS", "HandModel", "JointType", "PrimType", "build_host_arrays", "link_joint_names"]
 
 POINT_SETS = ("surface", "contact", "anchor_grasp", "anchor_func", "gf_start", "gf_end", "fa")
 """Names of the link-attached point sets every model has (each as ``<name>_link``, ``<name>_local`` [+ ``_normal``])."""
-
-
-# --------------------------------------------------------------------------------------------------------------------
-# Primitive geometry (NumPy, primitive frame)
-
-def primitive_area(kind: str, size) -> float:
-    """Surface area [m²] of a primitive given its conventions size vector."""
-    r, h = float(size[0]), float(size[1])
-    if kind == "sphere":
-        return 4.0 * math.pi * r * r
-    if kind == "capsule":
-        return 4.0 * math.pi * r * r + 2.0 * math.pi * r * (2.0 * h)
-    hx, hy, hz = (float(v) for v in size)
-    return 8.0 * (hx * hy + hy * hz + hx * hz)
-
-
-def primitive_sdf(kind: str, size, points: np.ndarray) -> np.ndarray:
-    """Signed distance [m] of ``points [N, 3]`` (primitive frame) to a primitive; negative inside."""
-    p = np.asarray(points, dtype=np.float64)
-    if kind == "sphere":
-        return np.linalg.norm(p, axis=1) - size[0]
-    if kind == "capsule":
-        z = np.clip(p[:, 2], -size[1], size[1])
-        return np.linalg.norm(p - np.stack([0 * z, 0 * z, z], 1), axis=1) - size[0]
-    d = np.abs(p) - np.asarray(size[:3], dtype=np.float64)
-    outside = np.linalg.norm(np.maximum(d, 0.0), axis=1)
-    inside = np.minimum(np.max(d, axis=1), 0.0)
-    return outside + inside
-
-
-def _unit_vectors(rng: np.random.Generator, n: int) -> np.ndarray:
-    v = rng.normal(size=(n, 3))
-    return v / np.linalg.norm(v, axis=1, keepdims=True)
-
-
-def sample_primitive(kind: str, size, count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """``count`` area-uniform points and outward normals on a primitive's surface (primitive frame)."""
-    r, h = float(size[0]), float(size[1])
-    if kind == "sphere":
-        n = _unit_vectors(rng, count)
-        return n * r, n
-    if kind == "capsule":
-        cyl_area, cap_area = 4.0 * math.pi * r * h, 4.0 * math.pi * r * r
-        on_cyl = rng.random(count) < cyl_area / (cyl_area + cap_area)
-        n = _unit_vectors(rng, count)
-        theta = rng.random(count) * 2.0 * math.pi
-        z = (rng.random(count) * 2.0 - 1.0) * h
-        cyl_n = np.stack([np.cos(theta), np.sin(theta), np.zeros(count)], 1)
-        cap_c = np.stack([np.zeros(count), np.zeros(count), np.where(n[:, 2] >= 0, h, -h)], 1)
-        normals = np.where(on_cyl[:, None], cyl_n, n)
-        points = np.where(on_cyl[:, None], cyl_n * r + np.stack([0 * z, 0 * z, z], 1), cap_c + n * r)
-        return points, normals
-    half = np.asarray(size[:3], dtype=np.float64)
-    areas = np.array([half[1] * half[2], half[0] * half[2], half[0] * half[1]] * 2)
-    face = rng.choice(6, size=count, p=areas / areas.sum())
-    uv = rng.random((count, 3)) * 2.0 - 1.0
-    points = uv * half
-    normals = np.zeros((count, 3))
-    axis = face % 3
-    sign = np.where(face < 3, 1.0, -1.0)
-    points[np.arange(count), axis] = sign * half[axis]
-    normals[np.arange(count), axis] = sign
-    return points, normals
-
-
-def _largest_remainder(weights: np.ndarray, total: int, minimum: int) -> np.ndarray:
-    counts = np.full(len(weights), minimum, dtype=np.int64)
-    rest = total - counts.sum()
-    if rest <= 0:
-        return counts
-    share = weights / weights.sum() * rest
-    counts += np.floor(share).astype(np.int64)
-    left = rest - int(np.floor(share).sum())
-    order = np.argsort(-(share - np.floor(share)), kind="stable")
-    counts[order[:left]] += 1
-    return counts
-
-
-def _prim_matrix(prim: Primitive) -> tuple[np.ndarray, np.ndarray]:
-    return quat_to_matrix(prim.quat), np.asarray(prim.xyz, dtype=np.float64)
-
-
-def sample_surface(spec: HandSpec, *, point_density: float | None = None, point_count: int | None = None,
-                   seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Surface samples of a hand: ``(link [P] int32, local [P, 3], normal [P, 3])`` in link frames.
-
-    Points are area-uniform on each primitive; a primitive with its own ``point_count`` gets exactly that many, the
-    others share ``point_density`` [1/m²] or a ``point_count`` total (the spec's ``surface`` settings by default), at
-    least ``min_per_primitive`` each; points lying inside another primitive
-    of the same link (deeper than 0.1 mm) are dropped. Links with explicit surface samples use those instead.
-    """
-    rng = np.random.default_rng(seed)
-    prims = [(li, p) for li, link in enumerate(spec.links) if link.surface_points is None for p in link.collision]
-    density = spec.surface.density if point_density is None else float(point_density)
-    count = spec.surface.count if point_count is None and point_density is None else point_count
-    if density <= 0 or (count is not None and count <= 0):
-        raise HandSpecError(f"{spec.source}: surface point density/count must be > 0 (got {density}, {count})")
-    areas = np.array([primitive_area(p.type, p.size) for _, p in prims])
-    minimum = spec.surface.min_per_primitive
-    fixed = np.array([p.point_count is not None for _, p in prims], dtype=bool)
-    counts = np.array([p.point_count or 0 for _, p in prims], dtype=np.int64)
-    free = ~fixed
-    if count is not None:
-        if free.any():
-            counts[free] = _largest_remainder(areas[free], max(int(count) - int(counts[fixed].sum()), 0), minimum)
-    else:
-        counts[free] = np.maximum(np.round(areas[free] * density).astype(np.int64), minimum)
-    links, locals_, normals = [], [], []
-    for (li, prim), n in zip(prims, counts):
-        if n == 0:
-            continue
-        pts, nrm = sample_primitive(prim.type, prim.size, int(n), rng)
-        rot, pos = _prim_matrix(prim)
-        pts, nrm = pts @ rot.T + pos, nrm @ rot.T
-        keep = np.ones(len(pts), dtype=bool)
-        for other in spec.links[li].collision:
-            if other is prim:
-                continue
-            orot, opos = _prim_matrix(other)
-            keep &= primitive_sdf(other.type, other.size, (pts - opos) @ orot) > -1e-4
-        links.append(np.full(int(keep.sum()), li, dtype=np.int32))
-        locals_.append(pts[keep])
-        normals.append(nrm[keep])
-    for li, link in enumerate(spec.links):
-        if link.surface_points is not None:
-            links.append(np.full(len(link.surface_points), li, dtype=np.int32))
-            locals_.append(np.asarray(link.surface_points, dtype=np.float64).reshape(-1, 3))
-            normals.append(np.asarray(link.surface_normals, dtype=np.float64).reshape(-1, 3))
-    if not links:
-        return np.zeros(0, np.int32), np.zeros((0, 3)), np.zeros((0, 3))
-    return np.concatenate(links), np.concatenate(locals_), np.concatenate(normals)
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -204,7 +60,9 @@ def _rigid_body(spec: HandSpec, index: dict[str, int]) -> list[int]:
 
 def build_host_arrays(spec: HandSpec, *, point_density: float | None = None, point_count: int | None = None,
                       seed: int = 0) -> dict[str, np.ndarray]:
-    """All model arrays as NumPy (names as in docs/conventions.md plus the ``fk_chain_*`` tables of the FK kernel)."""
+    """The hand's one host form: every :class:`HandModel` array as NumPy, by field name (float32 / int32; the
+    ``fk_chain_*`` tables of the FK kernel included). ``HandModel.from_spec`` puts these on a device, the USD
+    converter's ``HandArrays`` and the torch FK read them."""
     index = {name: i for i, name in enumerate(spec.link_names)}
     dof_index = {name: i for i, name in enumerate(spec.dof_names)}
     L = len(spec.links)
@@ -221,8 +79,7 @@ def build_host_arrays(spec: HandSpec, *, point_density: float | None = None, poi
         h["link_parent"][li] = index[joint.parent]
         h["link_X_parent"][li] = [*joint.xyz, *joint.quat]
         h["link_joint_axis"][li] = joint.axis
-        h["link_joint_type"][li] = {"fixed": JointType.FIXED, "revolute": JointType.REVOLUTE,
-                                    "prismatic": JointType.PRISMATIC}[joint.type]
+        h["link_joint_type"][li] = JointType[joint.type.upper()]
         if joint.mimic is not None:
             h["link_dof"][li] = dof_index[joint.mimic.joint]
             h["link_mimic_scale"][li] = joint.mimic.scale
@@ -246,7 +103,8 @@ def build_host_arrays(spec: HandSpec, *, point_density: float | None = None, poi
         paths.append(path[::-1])
     D = max(1, max(len(p) for p in paths))
     if D > FK_CHAIN_MAX:
-        raise HandSpecError(f"{spec.source}: {D} joints between the root and a link; the FK kernel supports {FK_CHAIN_MAX}")
+        raise HandSpecError(f"{spec.source}: {D} joints between the root and a link; "
+                            f"the FK kernel supports {FK_CHAIN_MAX}")
     chain = {"X": np.tile(np.array([0, 0, 0, 0, 0, 0, 1], np.float32), (L, D, 1)),
              "type": np.zeros((L, D), np.int32), "axis": np.tile(np.array([0, 0, 1], np.float32), (L, D, 1)),
              "dof": np.full((L, D), -1, np.int32), "scale": np.zeros((L, D), np.float32),
@@ -264,9 +122,9 @@ def build_host_arrays(spec: HandSpec, *, point_density: float | None = None, poi
         h[f"fk_chain_{key}"] = value
 
     # Point sets.
+    surface = sample_surface(spec, point_density=point_density, point_count=point_count, seed=seed)
     h["surface_link"], h["surface_local"], h["surface_normal"] = (
-        a.astype(dt) for a, dt in zip(sample_surface(spec, point_density=point_density, point_count=point_count, seed=seed),
-                                      (np.int32, np.float32, np.float32)))
+        a.astype(dt) for a, dt in zip(surface, (np.int32, np.float32, np.float32)))
 
     def points(items, with_normal=False):
         link = np.array([index[p.link] for p in items], dtype=np.int32)
@@ -288,8 +146,7 @@ def build_host_arrays(spec: HandSpec, *, point_density: float | None = None, poi
     # Collision primitives and self-collision pairs.
     prims = [(li, p) for li, link in enumerate(spec.links) for p in link.collision]
     h["prim_link"] = np.array([li for li, _ in prims], dtype=np.int32)
-    h["prim_type"] = np.array([{"sphere": PrimType.SPHERE, "capsule": PrimType.CAPSULE, "box": PrimType.BOX}[p.type]
-                               for _, p in prims], dtype=np.int32)
+    h["prim_type"] = np.array([PrimType[p.type.upper()] for _, p in prims], dtype=np.int32)
     h["prim_X_link"] = np.array([[*p.xyz, *p.quat] for _, p in prims], dtype=np.float32).reshape(-1, 7)
     h["prim_size"] = np.array([p.size for _, p in prims], dtype=np.float32).reshape(-1, 3)
     cparent = _collision_parent(spec, index)
@@ -313,57 +170,202 @@ def build_host_arrays(spec: HandSpec, *, point_density: float | None = None, poi
     return h
 
 
-_DTYPES = {"link_X_parent": wp.transform, "prim_X_link": wp.transform, "fk_chain_X": wp.transform,
-           "link_joint_axis": wp.vec3, "fk_chain_axis": wp.vec3, "prim_size": wp.vec3, "prim_pair": wp.vec2i}
+def link_joint_names(spec: HandSpec) -> tuple[str, ...]:
+    """Name of the joint that moves each link (``""`` for the root), in link order."""
+    names = [""] * len(spec.links)
+    for li, link in enumerate(spec.link_names[1:], start=1):
+        joint = spec.parent_joint(link)
+        names[li] = joint.name if joint is not None else ""
+    return tuple(names)
 
 
+_WP_DTYPES = {"link_X_parent": wp.transform, "prim_X_link": wp.transform, "fk_chain_X": wp.transform,
+              "link_joint_axis": wp.vec3, "fk_chain_axis": wp.vec3, "prim_size": wp.vec3, "prim_pair": wp.vec2i}
+
+
+def _wp_dtype(name: str, value: np.ndarray):
+    return _WP_DTYPES.get(name, wp.vec3 if name.endswith(("_local", "_normal")) else wp.dtype_from_numpy(value.dtype))
+
+
+@dataclass(eq=False)
 class HandModel:
-    """Static hand arrays on one device. Build with :meth:`from_spec`.
+    """Static hand arrays on one device (``L`` links, ``D`` independent joints, ``C`` collision primitives, ``P`` points
+    of a point set, ``F`` functional fingers, ``K`` self-collision pairs, ``S`` the deepest root→link chain). Build
+    with :meth:`from_spec`. Frames: link frames, metres, quaternions (x, y, z, w) inside ``wp.transform``."""
 
-    Attributes (Warp arrays, names and shapes per docs/conventions.md): ``link_parent [L]``, ``link_X_parent [L]``,
-    ``link_joint_axis [L]``, ``link_joint_type [L]``, ``link_dof [L]``, ``link_mimic_scale/offset [L]``,
-    ``joint_lower/upper [dof]``, ``dof_flex_sign [dof]`` (+1/−1 for inward-flexion joints, 0 otherwise), point sets
-    ``<name>_link [P]``, ``<name>_local [P]`` (+ ``<name>_normal``, and ``<name>_by_link [P]`` /
-    ``<name>_link_start [L + 1]``, see :meth:`point_groups`) for ``surface``, ``contact``, ``anchor_grasp``,
-    ``anchor_func`` (+ ``anchor_func_offsets [F+1]``), the initialization axes ``gf_start``/``gf_end`` (one row per
-    GF option, finger in ``gf_finger``) and ``fa`` (one per functional finger; ``fa_normal`` is the push direction),
-    primitives ``prim_link/type/X_link/size [C]``, ``prim_pair [K]``, and ``fk_chain_*`` ``[L, D]``
-    (root→link joint tables read by the FK kernel, ``D`` = the deepest chain).
-    """
+    spec: HandSpec
+    """The spec the arrays were built from."""
+    device: str
+    """Warp device alias the arrays live on."""
+    host: dict[str, np.ndarray]
+    """:func:`build_host_arrays` of the spec: a NumPy copy of every array field below, by field name."""
+    link_names: list[str]
+    """Link names in topological order (parent before child), length L."""
+    link_joint_names: tuple[str, ...]
+    """Name of the joint that moves each link (``""`` for the root), length L."""
+    dof_names: list[str]
+    """Independent joint names (the columns ``q[:, 9:]``), length D."""
+    functional_fingers: list[str]
+    """Functional finger names, length F."""
+    gf_names: list[str]
+    """GF option names, one per ``gf_start``/``gf_end`` row."""
+    link_count: int
+    """Number of links L."""
+    joint_count: int
+    """Number of movable joints (independent and mimic)."""
+    dof_count: int
+    """Number of independent joints D."""
 
-    def __init__(self, spec: HandSpec, host: dict[str, np.ndarray], device: str):
-        self.spec = spec
-        self.host = host
-        self.device = device
-        self.link_names = spec.link_names
-        self.dof_names = spec.dof_names
-        self.functional_fingers = [f.name for f in spec.functional]
-        self.gf_names = [g.name for f in spec.functional for g in f.gf]
-        self.link_count = len(spec.links)
-        self.joint_count = sum(1 for j in spec.joints if j.movable)
-        self.dof_count = spec.dof_count
-        for name, value in host.items():
-            dtype = _DTYPES.get(name, wp.vec3 if name.endswith(("_local", "_normal")) else wp.dtype_from_numpy(value.dtype))
-            setattr(self, name, wp.array(value, dtype=dtype, device=device))
+    link_parent: wp.array
+    """Parent link index, shape [L], int32 (−1 for the root)."""
+    link_X_parent: wp.array
+    """Joint origin in the parent link frame (identity for the root), shape [L], transform."""
+    link_joint_axis: wp.array
+    """Joint axis in the joint frame (unit), shape [L], vec3."""
+    link_joint_type: wp.array
+    """:class:`JointType` of the joint that moves each link, shape [L], int32."""
+    link_dof: wp.array
+    """Index into the dof vector of the joint (its leader for a mimic joint), shape [L], int32 (−1 when fixed)."""
+    link_mimic_scale: wp.array
+    """Joint displacement = scale · q[dof] + offset, shape [L], float32 (1 for independent joints)."""
+    link_mimic_offset: wp.array
+    """Mimic offset [rad or m], shape [L], float32."""
+    joint_lower: wp.array
+    """Lower limit per dof [rad or m], shape [D], float32."""
+    joint_upper: wp.array
+    """Upper limit per dof [rad or m], shape [D], float32."""
+    dof_flex_sign: wp.array
+    """Inward-flexion sign per dof (+1 / −1 closes the hand, 0 = not a flexion joint), shape [D], float32."""
+
+    fk_chain_X: wp.array
+    """Step k of the root→link chain of each link: joint origin in its parent frame, shape [L, S], transform
+    (identity padding)."""
+    fk_chain_type: wp.array
+    """:class:`JointType` per chain step, shape [L, S], int32 (FIXED padding)."""
+    fk_chain_axis: wp.array
+    """Joint axis per chain step, shape [L, S], vec3."""
+    fk_chain_dof: wp.array
+    """Dof index per chain step, shape [L, S], int32 (−1 for fixed steps and padding)."""
+    fk_chain_scale: wp.array
+    """Mimic scale per chain step, shape [L, S], float32 (0 for fixed steps and padding)."""
+    fk_chain_offset: wp.array
+    """Mimic offset [rad or m] per chain step, shape [L, S], float32."""
+
+    surface_link: wp.array
+    """Link of each surface sample, shape [P], int32."""
+    surface_local: wp.array
+    """Surface samples on the collision primitives, in the link frame [m], shape [P], vec3."""
+    surface_normal: wp.array
+    """Outward unit normals of the surface samples (link frame), shape [P], vec3."""
+    contact_link: wp.array
+    """Link of each force-closure contact candidate, shape [P], int32."""
+    contact_local: wp.array
+    """Contact candidates in the link frame [m], shape [P], vec3."""
+    contact_normal: wp.array
+    """Inward unit normals of the contact candidates (friction-cone axes, link frame), shape [P], vec3."""
+    anchor_grasp_link: wp.array
+    """Link of each grasp anchor (A_H_G), shape [P], int32."""
+    anchor_grasp_local: wp.array
+    """Grasp anchors in the link frame [m], shape [P], vec3."""
+    anchor_func_link: wp.array
+    """Link of each functional anchor (A_H_F), shape [P], int32."""
+    anchor_func_local: wp.array
+    """Functional anchors in the link frame [m], shape [P], vec3 (grouped by finger)."""
+    anchor_func_offsets: wp.array
+    """CSR offsets of each functional finger's anchors, shape [F + 1], int32."""
+    gf_finger: wp.array
+    """Functional finger of each GF option, shape [G], int32."""
+    gf_start_link: wp.array
+    """Link of the start (grasp centre) of each GF option, shape [G], int32."""
+    gf_start_local: wp.array
+    """GF start points in the link frame [m], shape [G], vec3."""
+    gf_end_link: wp.array
+    """Link of the end (functional contact) of each GF option, shape [G], int32."""
+    gf_end_local: wp.array
+    """GF end points in the link frame [m], shape [G], vec3."""
+    fa_link: wp.array
+    """Link of each functional finger's FA point, shape [F], int32."""
+    fa_local: wp.array
+    """FA points in the link frame [m], shape [F], vec3."""
+    fa_normal: wp.array
+    """FA push directions (unit, link frame), shape [F], vec3."""
+
+    prim_link: wp.array
+    """Link of each collision primitive, shape [C], int32."""
+    prim_type: wp.array
+    """:class:`PrimType` of each primitive, shape [C], int32."""
+    prim_X_link: wp.array
+    """Primitive frame in its link frame, shape [C], transform."""
+    prim_size: wp.array
+    """SPHERE ``(r, 0, 0)``, CAPSULE ``(r, half_height, 0)`` along local z, BOX half extents [m], shape [C], vec3."""
+    prim_pair: wp.array
+    """Primitive pairs ``(i, j)``, i < j, checked for self-penetration, shape [K], vec2i (same rigid body, adjacent
+    bodies and the spec's ignore pairs left out)."""
+
+    surface_by_link: wp.array
+    """Surface-sample indices sorted by link (stable), shape [P], int32; see :meth:`point_groups`."""
+    surface_link_start: wp.array
+    """Where each link's run starts in ``surface_by_link``, shape [L + 1], int32."""
+    contact_by_link: wp.array
+    """``contact`` indices sorted by link, shape [P], int32."""
+    contact_link_start: wp.array
+    """Run starts of ``contact_by_link``, shape [L + 1], int32."""
+    anchor_grasp_by_link: wp.array
+    """``anchor_grasp`` indices sorted by link, shape [P], int32."""
+    anchor_grasp_link_start: wp.array
+    """Run starts of ``anchor_grasp_by_link``, shape [L + 1], int32."""
+    anchor_func_by_link: wp.array
+    """``anchor_func`` indices sorted by link, shape [P], int32."""
+    anchor_func_link_start: wp.array
+    """Run starts of ``anchor_func_by_link``, shape [L + 1], int32."""
+    gf_start_by_link: wp.array
+    """``gf_start`` indices sorted by link, shape [G], int32."""
+    gf_start_link_start: wp.array
+    """Run starts of ``gf_start_by_link``, shape [L + 1], int32."""
+    gf_end_by_link: wp.array
+    """``gf_end`` indices sorted by link, shape [G], int32."""
+    gf_end_link_start: wp.array
+    """Run starts of ``gf_end_by_link``, shape [L + 1], int32."""
+    fa_by_link: wp.array
+    """``fa`` indices sorted by link, shape [F], int32."""
+    fa_link_start: wp.array
+    """Run starts of ``fa_by_link``, shape [L + 1], int32."""
+
+    @classmethod
+    def array_names(cls) -> tuple[str, ...]:
+        """Names of the ``wp.array`` fields (= the keys of :func:`build_host_arrays`)."""
+        return tuple(f.name for f in fields(cls) if f.type in ("wp.array", wp.array))
+
+    @classmethod
+    def from_host(cls, spec: HandSpec, host: dict[str, np.ndarray], device: str = "cpu") -> HandModel:
+        """Put the host form ``host`` (:func:`build_host_arrays` of ``spec``) on ``device``."""
+        names = cls.array_names()
+        if set(host) != set(names):
+            raise HandSpecError(f"hand {spec.name!r}: host arrays {sorted(set(host) ^ set(names))} do not match the "
+                                "HandModel fields; build them with adfg_warp.hands.model.build_host_arrays")
+        arrays = {name: wp.array(host[name], dtype=_wp_dtype(name, host[name]), device=device) for name in names}
+        return cls(spec=spec, device=device, host=host, link_names=spec.link_names,
+                   link_joint_names=link_joint_names(spec), dof_names=spec.dof_names,
+                   functional_fingers=[f.name for f in spec.functional],
+                   gf_names=[g.name for f in spec.functional for g in f.gf], link_count=len(spec.links),
+                   joint_count=sum(1 for j in spec.joints if j.movable), dof_count=spec.dof_count, **arrays)
 
     @classmethod
     def from_spec(cls, spec: HandSpec, device: str = "cpu", *, point_density: float | None = None,
                   point_count: int | None = None, seed: int = 0) -> HandModel:
         """Flatten ``spec`` onto ``device``; surface points by ``point_density`` [1/m²] or ``point_count`` (defaults:
         the spec's ``surface`` settings), deterministic by ``seed``."""
-        return cls(spec, build_host_arrays(spec, point_density=point_density, point_count=point_count, seed=seed), device)
+        host = build_host_arrays(spec, point_density=point_density, point_count=point_count, seed=seed)
+        return cls.from_host(spec, host, device)
 
     @property
     def q_width(self) -> int:
         """Columns of ``q``: 9 + dof."""
-        return 9 + self.dof_count
+        return layout.q_width(self.dof_count)
 
     def point_count(self, name: str) -> int:
         """Number of points of a point set (see :data:`POINT_SETS`)."""
         return int(self.host[f"{name}_link"].shape[0])
-
-    def has_normals(self, name: str) -> bool:
-        return f"{name}_normal" in self.host
 
     def point_set(self, name: str) -> tuple[wp.array, wp.array, wp.array | None]:
         """``(link [P] int32, local [P] vec3, normal [P] vec3 | None)`` of a point set."""

@@ -19,11 +19,14 @@ import yaml
 
 from adfg_warp.config import config_path
 from adfg_warp.errors import HandSpecError
+from adfg_warp.kernels.enums import JointType, PrimType, spec_name
 from adfg_warp.kernels.fk import FK_CHAIN_MAX
 from adfg_warp.rotations import quat_from_rpy
 
-JOINT_TYPES = ("fixed", "revolute", "prismatic")
-PRIM_TYPES = ("sphere", "capsule", "box")
+JOINT_TYPES = tuple(spec_name(t) for t in JointType)
+"""YAML spellings of :class:`~adfg_warp.kernels.enums.JointType` (``fixed``, ``revolute``, ``prismatic``)."""
+PRIM_TYPES = tuple(spec_name(t) for t in PrimType)
+"""YAML spellings of :class:`~adfg_warp.kernels.enums.PrimType` (``sphere``, ``capsule``, ``box``)."""
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]

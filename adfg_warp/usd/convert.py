@@ -16,210 +16,26 @@ Stages are Z-up, metres, kilograms. Writing is deterministic (same input, same b
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from adfg_warp.errors import AssetError, HandSpecError
-from adfg_warp import rotations
-from adfg_warp.rotations import quat_between, quat_from_axis_angle, quat_mul, quat_to_matrix, tf_mul
+from adfg_warp.kernels.enums import JointType, PrimType
+from adfg_warp.rotations import quat_between, quat_mul
+from adfg_warp.usd.hand_arrays import HandArrays, hand_arrays_from_spec, hand_link_poses
+from adfg_warp.usd.mass import link_mass_properties, object_mass_properties
 
 try:  # pxr is a hard dependency (usd-core); import lazily-failing so the message is clear
     from pxr import Gf, Sdf, Usd, UsdGeom, UsdPhysics, Vt
 except ImportError as exc:  # pragma: no cover - depends on the environment
     raise ImportError("adfg_warp.usd needs usd-core: pip install 'usd-core>=25.5'") from exc
 
-# Joint types of the hand arrays (values of adfg_warp.hands JointType; docs/conventions.md).
-JOINT_FIXED = 0
-JOINT_REVOLUTE = 1
-JOINT_PRISMATIC = 2
-# Primitive types of the hand arrays (PrimType in docs/conventions.md).
-PRIM_SPHERE = 0
-PRIM_CAPSULE = 1
-PRIM_BOX = 2
+__all__ = ["HandArrays", "HandUsdOptions", "hand_arrays_from_spec", "hand_to_usd", "object_mass_properties",
+           "object_prim_name", "write_hand_usd", "write_object_usd"]  # HandArrays & co. re-exported for validation/
 
 _DEG = 180.0 / np.pi
-
-
-@dataclass(frozen=True)
-class HandArrays:
-    """Host (NumPy) copy of the hand-model arrays the converter and the validator need.
-
-    Field names and meanings follow ``HandModel`` in docs/conventions.md; transforms are ``[p(3), q(4)]`` with
-    quaternions in ``(x, y, z, w)`` order, in metres.
-    """
-
-    name: str
-    """Hand name, a valid USD identifier (e.g. ``"shadow"``)."""
-    link_names: tuple[str, ...]
-    """Link names in topological order, length ``link_count``."""
-    joint_names: tuple[str, ...]
-    """Name of the joint that moves each link (``""`` for the root), length ``link_count``."""
-    dof_names: tuple[str, ...]
-    """Independent joint names, length ``dof_count``."""
-    link_parent: np.ndarray
-    """Parent link index, shape [L], int32 (−1 for the root)."""
-    link_X_parent: np.ndarray
-    """Joint origin in the parent link frame, shape [L, 7] (p [m], q xyzw)."""
-    link_joint_axis: np.ndarray
-    """Joint axis in the joint frame, shape [L, 3] (unit)."""
-    link_joint_type: np.ndarray
-    """Joint type per link (FIXED = 0, REVOLUTE = 1, PRISMATIC = 2), shape [L], int32."""
-    link_dof: np.ndarray
-    """Index into the dof vector, shape [L], int32 (−1 when fixed)."""
-    link_mimic_scale: np.ndarray
-    """angle = scale · q[dof] + offset, shape [L]."""
-    link_mimic_offset: np.ndarray
-    """Mimic offset [rad], shape [L]."""
-    joint_lower: np.ndarray
-    """Lower limit per dof [rad], shape [D]."""
-    joint_upper: np.ndarray
-    """Upper limit per dof [rad], shape [D]."""
-    prim_link: np.ndarray
-    """Link of each collision primitive, shape [C], int32."""
-    prim_type: np.ndarray
-    """Primitive type (SPHERE = 0, CAPSULE = 1, BOX = 2), shape [C], int32."""
-    prim_X_link: np.ndarray
-    """Primitive frame in its link frame, shape [C, 7]."""
-    prim_size: np.ndarray
-    """SPHERE (r, 0, 0), CAPSULE (r, half_height, 0) along local z, BOX half extents [m], shape [C, 3]."""
-    flexion_dof: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    """Inward-flexion sign per dof (+1 / −1 closes the hand, 0 = not a flexion joint), shape [D] (may be empty)."""
-
-    @property
-    def link_count(self) -> int:
-        return len(self.link_names)
-
-    @property
-    def dof_count(self) -> int:
-        return len(self.dof_names)
-
-    def is_mimic(self, link: int) -> bool:
-        """True when the joint of ``link`` follows its dof with a scale or offset other than (1, 0) or when
-        another link with a lower index already owns the same dof."""
-        dof = int(self.link_dof[link])
-        if dof < 0:
-            return False
-        owner = self.dof_owner(dof)
-        return owner != link
-
-    def dof_owner(self, dof: int) -> int:
-        """The link whose joint *is* dof ``dof`` (scale 1, offset 0; first such link)."""
-        candidates = [l for l in range(self.link_count) if int(self.link_dof[l]) == dof]
-        for l in candidates:
-            if abs(self.link_mimic_scale[l] - 1.0) < 1e-12 and abs(self.link_mimic_offset[l]) < 1e-12:
-                return l
-        if not candidates:
-            raise HandSpecError(f"hand {self.name!r}: dof {dof} ({self.dof_names[dof]}) is moved by no link")
-        return candidates[0]
-
-    def validate(self) -> None:
-        """Raise :class:`HandSpecError` when shapes or indices are inconsistent."""
-        L, D, C = self.link_count, self.dof_count, len(self.prim_link)
-        checks = {
-            "joint_names": (len(self.joint_names), L),
-            "link_parent": (self.link_parent.shape, (L,)),
-            "link_X_parent": (self.link_X_parent.shape, (L, 7)),
-            "link_joint_axis": (self.link_joint_axis.shape, (L, 3)),
-            "link_joint_type": (self.link_joint_type.shape, (L,)),
-            "link_dof": (self.link_dof.shape, (L,)),
-            "joint_lower": (self.joint_lower.shape, (D,)),
-            "joint_upper": (self.joint_upper.shape, (D,)),
-            "prim_type": (self.prim_type.shape, (C,)),
-            "prim_X_link": (self.prim_X_link.shape, (C, 7)),
-            "prim_size": (self.prim_size.shape, (C, 3)),
-        }
-        for name, (got, want) in checks.items():
-            if got != want:
-                raise HandSpecError(f"hand {self.name!r}: {name} has shape {got}, expected {want}")
-        for l in range(L):
-            parent = int(self.link_parent[l])
-            if l == 0 and parent != -1:
-                raise HandSpecError(f"hand {self.name!r}: link 0 ({self.link_names[0]}) must be the root (parent −1)")
-            if l > 0 and not 0 <= parent < l:
-                raise HandSpecError(
-                    f"hand {self.name!r}: link {self.link_names[l]} has parent {parent}; links must be in "
-                    "topological order (parent before child)")
-        if np.any(self.link_joint_type == JOINT_PRISMATIC):
-            raise HandSpecError(f"hand {self.name!r}: prismatic joints are not supported by the USD converter yet")
-
-
-# ----------------------------------------------------------------------------------------------------------------
-# Host forward kinematics.
-
-def matrix_to_quat(matrix) -> np.ndarray:
-    """:func:`adfg_warp.rotations.matrix_to_quat` with the arithmetic the converter's stored results were made with
-    (``"scalar"``); adfg_warp/validation imports it from here."""
-    return rotations.matrix_to_quat(matrix, arithmetic="scalar")
-
-
-def hand_link_poses(hand: HandArrays, dof_q: np.ndarray | None = None) -> np.ndarray:
-    """Forward kinematics on the host: link frames in the root frame, shape [L, 7], for dof angles ``dof_q`` [D]
-    (zeros when ``None``). Mimic joints follow ``scale · q + offset``."""
-    q = np.zeros(hand.dof_count) if dof_q is None else np.asarray(dof_q, dtype=np.float64)
-    poses = np.zeros((hand.link_count, 7))
-    poses[0] = hand.link_X_parent[0]
-    for l in range(1, hand.link_count):
-        X = tf_mul(poses[int(hand.link_parent[l])], hand.link_X_parent[l])
-        if int(hand.link_joint_type[l]) == JOINT_REVOLUTE:
-            angle = hand.link_mimic_scale[l] * q[int(hand.link_dof[l])] + hand.link_mimic_offset[l]
-            X = tf_mul(X, np.concatenate([np.zeros(3), quat_from_axis_angle(hand.link_joint_axis[l], angle)]))
-        poses[l] = X
-    return poses
-
-
-# ----------------------------------------------------------------------------------------------------------------
-# Mass properties of the collision primitives (uniform density).
-
-def _primitive_mass_inertia(ptype: int, size: np.ndarray, density: float) -> tuple[float, np.ndarray]:
-    """Mass [kg] and inertia tensor about the primitive's centre in its own frame [kg m²]."""
-    if ptype == PRIM_SPHERE:
-        r = size[0]
-        m = density * 4.0 / 3.0 * np.pi * r**3
-        return m, np.eye(3) * 0.4 * m * r * r
-    if ptype == PRIM_CAPSULE:
-        r, hh = size[0], size[1]
-        h = 2.0 * hh
-        mc = density * np.pi * r * r * h
-        ms = density * 4.0 / 3.0 * np.pi * r**3
-        izz = mc * r * r / 2.0 + ms * 0.4 * r * r
-        ixx = mc * (h * h / 12.0 + r * r / 4.0) + ms * (0.4 * r * r + h * h / 4.0 + 3.0 * h * r / 8.0)
-        return mc + ms, np.diag([ixx, ixx, izz])
-    if ptype == PRIM_BOX:
-        a, b, c = 2.0 * size
-        m = density * a * b * c
-        return m, np.diag([b * b + c * c, a * a + c * c, a * a + b * b]) * m / 12.0
-    raise HandSpecError(f"prim_type {ptype}: expected SPHERE = 0, CAPSULE = 1 or BOX = 2")
-
-
-def link_mass_properties(hand: HandArrays, link: int, density: float, min_mass: float = 1e-3):
-    """Mass [kg], centre of mass [m] (link frame), principal moments [kg m²] and principal-axes quaternion of one
-    link from its collision primitives. A link without primitives gets ``min_mass`` as a 1 cm sphere."""
-    prims = np.nonzero(hand.prim_link == link)[0]
-    masses, coms, inertias = [], [], []
-    for c in prims:
-        m, I = _primitive_mass_inertia(int(hand.prim_type[c]), hand.prim_size[c], density)
-        R = quat_to_matrix(hand.prim_X_link[c, 3:])
-        masses.append(m)
-        coms.append(hand.prim_X_link[c, :3])
-        inertias.append(R @ I @ R.T)
-    if not masses:
-        r = 0.01
-        return min_mass, np.zeros(3), np.full(3, 0.4 * min_mass * r * r), np.array([0.0, 0.0, 0.0, 1.0])
-    total = float(np.sum(masses))
-    com = np.sum([m * c for m, c in zip(masses, coms)], axis=0) / total
-    I = np.zeros((3, 3))
-    for m, c, Ic in zip(masses, coms, inertias):
-        d = c - com
-        I += Ic + m * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
-    if total < min_mass:
-        I *= min_mass / total
-        total = min_mass
-    moments, axes = np.linalg.eigh(0.5 * (I + I.T))
-    if np.linalg.det(axes) < 0:
-        axes[:, 2] = -axes[:, 2]
-    return total, com, np.maximum(moments, 1e-12), matrix_to_quat(axes)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -320,23 +136,23 @@ def write_hand_usd(hand: HandArrays, path: str | Path | None = None, *,
         for k, c in enumerate(np.nonzero(hand.prim_link == l)[0]):
             cpath = f"{lpath}/collision_{k}"
             ptype, size = int(hand.prim_type[c]), hand.prim_size[c]
-            if ptype == PRIM_SPHERE:
+            if ptype == PrimType.SPHERE:
                 geom = UsdGeom.Sphere.Define(stage, cpath)
                 geom.CreateRadiusAttr(_f(size[0]))
                 _set_pose(geom, hand.prim_X_link[c, :3], hand.prim_X_link[c, 3:])
-            elif ptype == PRIM_CAPSULE:
+            elif ptype == PrimType.CAPSULE:
                 geom = UsdGeom.Capsule.Define(stage, cpath)
                 geom.CreateAxisAttr(UsdGeom.Tokens.z)
                 geom.CreateRadiusAttr(_f(size[0]))
                 geom.CreateHeightAttr(_f(2.0 * size[1]))
                 _set_pose(geom, hand.prim_X_link[c, :3], hand.prim_X_link[c, 3:])
-            elif ptype == PRIM_BOX:
+            elif ptype == PrimType.BOX:
                 geom = UsdGeom.Cube.Define(stage, cpath)
                 geom.CreateSizeAttr(2.0)
                 _set_pose(geom, hand.prim_X_link[c, :3], hand.prim_X_link[c, 3:])
                 geom.AddScaleOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*map(_f, size)))
             else:
-                raise HandSpecError(f"hand {hand.name!r}: prim_type[{c}] = {ptype}; expected 0, 1 or 2")
+                raise HandSpecError(f"hand {hand.name!r}: prim_type[{c}] = {ptype} is not a PrimType code")
             UsdPhysics.CollisionAPI.Apply(geom.GetPrim())
             geom.GetPrim().CreateAttribute("adfg:primIndex", Sdf.ValueTypeNames.Int).Set(int(c))
 
@@ -350,7 +166,7 @@ def write_hand_usd(hand: HandArrays, path: str | Path | None = None, *,
         jpath = f"/{hand.name}/joints/{jname}"
         jtype = int(hand.link_joint_type[l])
         X = hand.link_X_parent[l]
-        if jtype == JOINT_FIXED:
+        if jtype == JointType.FIXED:
             joint = UsdPhysics.FixedJoint.Define(stage, jpath)
             rot0, rot1 = X[3:], np.array([0.0, 0.0, 0.0, 1.0])
         else:
@@ -391,50 +207,6 @@ def write_hand_usd(hand: HandArrays, path: str | Path | None = None, *,
     if path is not None:
         stage.GetRootLayer().Save()
     return stage
-
-
-@dataclass(frozen=True)
-class ObjectMassProperties:
-    """Mass properties of an object body in its canonical frame."""
-
-    mass: float
-    com: np.ndarray
-    """Centre of mass [m], shape [3]."""
-    moments: np.ndarray
-    """Principal moments of inertia [kg m²], shape [3]."""
-    axes: np.ndarray
-    """Principal axes as a quaternion (x, y, z, w)."""
-
-
-def object_mass_properties(vertices: np.ndarray, faces: np.ndarray, mass: float = 1.0) -> ObjectMassProperties:
-    """Uniform-density mass properties of a closed mesh scaled to ``mass`` [kg] (divergence theorem). When the
-    mesh is not closed (signed volume ≤ 0 or tiny), the solid box of its bounds is used instead."""
-    v = np.asarray(vertices, dtype=np.float64)
-    f = np.asarray(faces, dtype=np.int64)
-    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
-    det = np.einsum("ij,ij->i", a, np.cross(b, c))  # 6 × signed tetra volume
-    volume = det.sum() / 6.0
-    lo, hi = v.min(axis=0), v.max(axis=0)
-    box_volume = float(np.prod(np.maximum(hi - lo, 1e-9)))
-    if volume <= 1e-3 * box_volume:
-        ext = hi - lo
-        I = np.diag([ext[1] ** 2 + ext[2] ** 2, ext[0] ** 2 + ext[2] ** 2, ext[0] ** 2 + ext[1] ** 2]) * mass / 12.0
-        return ObjectMassProperties(mass, 0.5 * (lo + hi), np.diag(I).copy(), np.array([0.0, 0.0, 0.0, 1.0]))
-    com = ((a + b + c) * det[:, None]).sum(axis=0) / (24.0 * volume)
-    # Second moments ∫ x_i x_j dV over the tetrahedra (origin, a, b, c).
-    S = np.zeros((3, 3))
-    for i in range(3):
-        for j in range(3):
-            S[i, j] = np.sum(det * (2 * (a[:, i] * a[:, j] + b[:, i] * b[:, j] + c[:, i] * c[:, j])
-                                    + a[:, i] * b[:, j] + a[:, j] * b[:, i] + a[:, i] * c[:, j]
-                                    + a[:, j] * c[:, i] + b[:, i] * c[:, j] + b[:, j] * c[:, i])) / 120.0
-    density = mass / volume
-    S = S * density - mass * np.outer(com, com)  # central second moments
-    I = np.trace(S) * np.eye(3) - S
-    moments, axes = np.linalg.eigh(0.5 * (I + I.T))
-    if np.linalg.det(axes) < 0:
-        axes[:, 2] = -axes[:, 2]
-    return ObjectMassProperties(mass, com, np.maximum(moments, 1e-12), matrix_to_quat(axes))
 
 
 def object_prim_name(name: str) -> str:
@@ -496,36 +268,6 @@ def write_object_usd(asset, path: str | Path | None = None, *, mass: float = 1.0
     if path is not None:
         stage.GetRootLayer().Save()
     return stage
-
-
-# ----------------------------------------------------------------------------------------------------------------
-# From the project's hand spec.
-
-def hand_arrays_from_spec(spec) -> HandArrays:
-    """:class:`HandArrays` of a :class:`~adfg_warp.hands.spec.HandSpec`, through the same host arrays that
-    ``HandModel.from_spec`` puts on the device (so the USD, the FK kernel and the validator agree)."""
-    from adfg_warp.hands.model import build_host_arrays
-
-    host = build_host_arrays(spec, point_count=1)
-    names = spec.link_names
-    joint_names = [""] * len(names)
-    for l, link in enumerate(names[1:], start=1):
-        joint = spec.parent_joint(link)
-        joint_names[l] = joint.name if joint is not None else ""
-    flex = host.get("dof_flex_sign", np.zeros(spec.dof_count))
-    return HandArrays(
-        name=spec.name, link_names=tuple(names), joint_names=tuple(joint_names), dof_names=tuple(spec.dof_names),
-        link_parent=host["link_parent"].astype(np.int32), link_X_parent=host["link_X_parent"].astype(np.float64),
-        link_joint_axis=host["link_joint_axis"].astype(np.float64),
-        link_joint_type=host["link_joint_type"].astype(np.int32), link_dof=host["link_dof"].astype(np.int32),
-        link_mimic_scale=host["link_mimic_scale"].astype(np.float64),
-        link_mimic_offset=host["link_mimic_offset"].astype(np.float64),
-        joint_lower=host["joint_lower"].astype(np.float64), joint_upper=host["joint_upper"].astype(np.float64),
-        prim_link=host["prim_link"].astype(np.int32), prim_type=host["prim_type"].astype(np.int32),
-        prim_X_link=host["prim_X_link"].astype(np.float64).reshape(-1, 7),
-        prim_size=host["prim_size"].astype(np.float64).reshape(-1, 3),
-        flexion_dof=np.asarray(flex, dtype=np.float64),
-    )
 
 
 def hand_to_usd(spec, path: str | Path | None = None, *, options: HandUsdOptions | None = None) -> Usd.Stage:

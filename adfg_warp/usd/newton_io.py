@@ -11,7 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from adfg_warp.errors import SimulationError
-from adfg_warp.usd.convert import HandArrays
+from adfg_warp.kernels.enums import JointType
+from adfg_warp.usd.hand_arrays import HandArrays
 
 
 @dataclass(frozen=True)
@@ -59,7 +60,7 @@ def add_hand_usd(builder, stage, hand: HandArrays, *, xform=None) -> HandIndexMa
     for l in range(1, hand.link_count):
         name = hand.joint_names[l]
         j = joint_of.get(f"/{hand.name}/joints/{name}")
-        if j is not None and int(hand.link_joint_type[l]) != 0:
+        if j is not None and int(hand.link_joint_type[l]) != JointType.FIXED:
             link_coord[l] = builder.joint_q_start[j]
     body_shapes: dict[int, list[int]] = {}
     for s in range(shape_start, builder.shape_count):

@@ -13,7 +13,8 @@ from adfg_warp.config import config_path
 from adfg_warp.errors import HandSpecError
 from adfg_warp.hands.export import to_mjcf, to_urdf
 from adfg_warp.hands.importer import fit_capsule, import_hand
-from adfg_warp.hands.model import HandModel, primitive_sdf
+from adfg_warp.hands.model import HandModel
+from adfg_warp.hands.sampling import primitive_sdf
 from adfg_warp.rotations import quat_to_matrix
 
 ANCHORS = config_path("hands", "shadow_gym_anchors.yaml")
@@ -123,7 +124,7 @@ def test_urdf_mesh_becomes_enclosing_capsule_and_surface(tmp_path):
 
 def test_fit_capsule_of_a_sampled_capsule():
     rng = np.random.default_rng(0)
-    from adfg_warp.hands.model import sample_primitive
+    from adfg_warp.hands.sampling import sample_primitive
 
     pts, _ = sample_primitive("capsule", (0.01, 0.03, 0), 3000, rng)
     rot = quat_to_matrix((0.2, -0.3, 0.1, 0.9))

@@ -7,7 +7,8 @@ import pytest
 import warp as wp
 
 from adfg_warp.errors import HandSpecError
-from adfg_warp.hands.model import HandModel, JointType, PrimType, primitive_sdf, sample_primitive
+from adfg_warp.hands.model import HandModel, JointType, PrimType
+from adfg_warp.hands.sampling import primitive_sdf, sample_primitive
 from adfg_warp.rotations import quat_to_matrix
 
 

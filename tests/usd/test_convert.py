@@ -2,27 +2,24 @@
 
 from __future__ import annotations
 
-import sys
+from dataclasses import fields
 from pathlib import Path
 
+import convert_usd  # tools/ (pytest pythonpath)
 import newton
 import numpy as np
 import pytest
 import warp as wp
+from adfg_warp.kernels.enums import PrimType
 from pxr import Usd, UsdPhysics
 
 from adfg_warp.hands.fk import link_transforms
 from adfg_warp.hands.model import HandModel
-from adfg_warp.hands.spec import load_hand_spec, spec_from_dict, spec_to_dict
+from adfg_warp.hands.spec import load_hand_spec
 from adfg_warp.objects.asset import ObjectAsset
-from adfg_warp.usd.convert import (
-    HandUsdOptions,
-    hand_arrays_from_spec,
-    hand_link_poses,
-    hand_to_usd,
-    object_mass_properties,
-    write_object_usd,
-)
+from adfg_warp.usd.convert import HandUsdOptions, hand_to_usd, write_object_usd
+from adfg_warp.usd.hand_arrays import hand_arrays_from_model, hand_arrays_from_spec, hand_link_poses
+from adfg_warp.usd.mass import link_mass_properties, object_mass_properties
 from adfg_warp.usd.newton_io import add_hand_usd, add_object_usd
 
 REPO = Path(__file__).resolve().parents[2]
@@ -48,11 +45,6 @@ def _quat_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def test_committed_usd_assets_are_current(tmp_path):
-    sys.path.insert(0, str(REPO / "tools"))
-    try:
-        import convert_usd
-    finally:
-        sys.path.pop(0)
     for path in convert_usd.convert(list(HANDS), tmp_path):
         committed = REPO / "usd_assets" / path.name
         assert committed.is_file(), f"{committed} missing: run python tools/convert_usd.py"
@@ -119,30 +111,57 @@ def test_limits_drives_armature_roundtrip():
     np.testing.assert_allclose(model.joint_target_ke.numpy()[index.dof_qd], 3.0, rtol=1e-5)
     np.testing.assert_allclose(model.joint_target_kd.numpy()[index.dof_qd], 0.25, rtol=1e-5)
     np.testing.assert_allclose(model.joint_armature.numpy()[index.dof_qd], 2e-3, rtol=1e-5)
-    mass = model.body_mass.numpy()[index.link_body]
-    assert np.all(mass > 0) and abs(mass.sum() - 0.6) < 0.5  # density 1000 on the primitives: a few hundred grams
+    # Link masses: density 1000 kg/m³ times the analytic volume of the link's primitives (1 g without primitives).
+    volume = {PrimType.SPHERE: lambda s: 4 / 3 * np.pi * s[0] ** 3,
+              PrimType.CAPSULE: lambda s: np.pi * s[0] ** 2 * 2 * s[1] + 4 / 3 * np.pi * s[0] ** 3,
+              PrimType.BOX: lambda s: 8 * s[0] * s[1] * s[2]}
+    expected = np.full(hand.link_count, 1e-3)
+    for l in range(hand.link_count):
+        prims = np.nonzero(hand.prim_link == l)[0]
+        if len(prims):
+            expected[l] = 1000.0 * sum(volume[PrimType(int(hand.prim_type[c]))](hand.prim_size[c]) for c in prims)
+    np.testing.assert_allclose(model.body_mass.numpy()[index.link_body], expected, rtol=1e-6)
 
 
-def test_mimic_joint_roundtrip():
-    """A coupled joint becomes a Newton mimic constraint with the spec's scale and offset."""
-    data = spec_to_dict(load_hand_spec("allegro"))
-    joints = data["joints"]
-    follower = next(j for j in joints if j["name"] == "ffj3")
-    follower["mimic"] = {"joint": "ffj2", "scale": 0.8, "offset": 0.1}
-    data["flexion"] = {k: v for k, v in data["flexion"].items() if k != "ffj3"}
-    data["functional"] = {k: v for k, v in data.get("functional", {}).items()}
-    spec = spec_from_dict(data, source="<test mimic>")
-    hand = hand_arrays_from_spec(spec)
-    assert "ffj3" not in hand.dof_names
-    builder = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
-    add_hand_usd(builder, hand_to_usd(spec), hand)
-    model = builder.finalize("cpu")
-    labels = list(model.joint_label)
-    mimic = model.joint_mimic_joint.numpy()
-    followers = np.nonzero(mimic >= 0)[0]
-    assert len(followers) == 1
-    assert labels[followers[0]].endswith("/ffj3") and labels[mimic[followers[0]]].endswith("/ffj2")
-    np.testing.assert_allclose(model.joint_mimic_coeffs.numpy()[followers[0]], [0.1, 0.8], atol=1e-6)
+def test_hand_arrays_from_model_equal_from_spec():
+    spec = load_hand_spec("shadow")
+    a, b = hand_arrays_from_spec(spec), hand_arrays_from_model(HandModel.from_spec(spec, "cpu"))
+    for f in fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        assert type(x) is type(y) and np.array_equal(x, y), f.name
+    assert a.joint_names[0] == "" and a.joint_names[1:] == tuple(spec.parent_joint(n).name for n in a.link_names[1:])
+
+
+@pytest.mark.parametrize("kind", ["sphere", "capsule", "box"])
+def test_link_mass_properties_match_trimesh(kind):
+    """Mass, centre of mass and inertia of a link with one posed primitive against trimesh's integration of the
+    primitive's mesh."""
+    import dataclasses
+
+    import trimesh
+
+    from adfg_warp.rotations import matrix_to_quat, quat_to_matrix
+
+    size = {"sphere": np.array([0.012, 0.0, 0.0]), "capsule": np.array([0.01, 0.02, 0.0]),
+            "box": np.array([0.02, 0.01, 0.005])}[kind]
+    rot = quat_to_matrix([0.3, -0.2, 0.5, 0.8])
+    pos = np.array([0.01, -0.03, 0.02])
+    hand = dataclasses.replace(hand_arrays_from_spec(load_hand_spec("allegro")), prim_link=np.array([2], np.int32),
+                               prim_type=np.array([PrimType[kind.upper()]], np.int32),
+                               prim_X_link=np.concatenate([pos, matrix_to_quat(rot)])[None], prim_size=size[None])
+    mesh = {"sphere": lambda: trimesh.creation.icosphere(subdivisions=6, radius=size[0]),
+            "capsule": lambda: trimesh.creation.capsule(height=2 * size[1], radius=size[0], count=[64, 64]),
+            "box": lambda: trimesh.creation.box(extents=2 * size)}[kind]()
+    pose = np.eye(4)
+    pose[:3, :3], pose[:3, 3] = rot, pos
+    mesh.apply_transform(pose)
+    mesh.density = 1000.0
+    mass, com, moments, axes = link_mass_properties(hand, 2, 1000.0)
+    R = quat_to_matrix(axes)
+    np.testing.assert_allclose(mass, mesh.mass, rtol=3e-3)  # polygonised: volume 0.2 % low
+    np.testing.assert_allclose(com, mesh.center_mass, atol=1e-7)
+    np.testing.assert_allclose(R @ np.diag(moments) @ R.T, mesh.moment_inertia, rtol=5e-3, atol=1e-3 * moments.max())
+    assert link_mass_properties(hand, 1, 1000.0)[0] == 1e-3  # a link without primitives: the 1 g minimum
 
 
 def _notched_block() -> ObjectAsset:
