@@ -25,14 +25,21 @@ filter:                   # keep grasps with every metric at or below its thresh
   d_f: 0.002
   d_ip: 0.002
   d_sp: 0.002
-weights:                  # λ of each loss term; names and units as in configs/losses.yaml (adfg_warp.losses)
-  lambda_f: 30000.0       # functional Chamfer CD(A_H_F, A_O_F) [m²]
-  lambda_g: 3000.0        # grasp Chamfer CD(A_H_G, A_O_G) [m²]
-  lambda_fc: 0.05         # force closure ‖G c‖
-  lambda_contact: 100.0   # mean |SDF| of contact candidates [m]
-  lambda_ip: 300.0        # hand-primitive SDF at object points, Σ −min(SDF, 0) [m] (the paper's L_IP)
-  lambda_pen: 300.0       # object grid SDF at hand surface points, Σ relu(−SDF) [m]
-  lambda_sp: 10.0         # self-penetration between hand parts [m]
+weights:                  # loss configuration, part 1: λ of each energy term (docs/synthesis.md, "Loss configuration")
+  lambda_f: 30000.0
+  lambda_g: 3000.0
+  lambda_fc: 0.05
+  lambda_contact: 100.0
+  lambda_ip: 300.0
+  lambda_pen: 300.0
+  lambda_sp: 10.0
+loss_options:             # loss configuration, part 2: numerical options of the energy (docs/synthesis.md)
+  fc_eps: 1.0e-6
+  contact_max_dist: 1.0
+  contact_query: grid
+  contact_grid_fd_cells: 0.5
+  contact_grid_max_depth_cells: 1.0
+  exact_max_dist_scale: 2.0
 batch:
   unit_grasps_cpu: 64     # grasps per work unit (the resume granularity) on the CPU
   unit_grasps_cuda: 16384 # and on a GPU

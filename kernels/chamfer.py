@@ -32,8 +32,8 @@ def nearest_set_point_kernel(
     set_offsets: wp.array(dtype=wp.int32),
     set_points: wp.array(dtype=wp.vec3),
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    anchors: wp.array2d(dtype=wp.vec3),
+    grasp_object_in: wp.array(dtype=wp.int32),
+    anchors_in: wp.array2d(dtype=wp.vec3),
     # Data out:
     index_out: wp.array2d(dtype=wp.int32),
 ):
@@ -42,8 +42,8 @@ def nearest_set_point_kernel(
     A search, not differentiable: launch it unrecorded, then :func:`hand_to_object_kernel` reads the index.
     """
     b, a = wp.tid()
-    o = grasp_object[b]
-    x = anchors[b, a]
+    o = grasp_object_in[b]
+    x = anchors_in[b, a]
     best = int(-1)
     best_d2 = float(3.4e38)
     for j in range(set_offsets[o], set_offsets[o + 1]):
@@ -61,22 +61,22 @@ def nearest_anchor_kernel(
     set_points: wp.array(dtype=wp.vec3),
     finger_offsets: wp.array(dtype=wp.int32),
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    anchors: wp.array2d(dtype=wp.vec3),
+    grasp_object_in: wp.array(dtype=wp.int32),
+    anchors_in: wp.array2d(dtype=wp.vec3),
     # Data out:
     index_out: wp.array3d(dtype=wp.int32),
 ):
     """Per object affordance point ``j`` and group ``f``: the nearest anchor's index, −1 for padding slots beyond
     the object's set size or an empty group; dim ``[B, F, M_max]`` (unrecorded search)."""
     b, f, j = wp.tid()
-    o = grasp_object[b]
+    o = grasp_object_in[b]
     start = set_offsets[o]
     best = int(-1)
     if j < set_offsets[o + 1] - start:
         y = set_points[start + j]
         best_d2 = float(3.4e38)
         for a in range(finger_offsets[f], finger_offsets[f + 1]):
-            d2 = wp.length_sq(anchors[b, a] - y)
+            d2 = wp.length_sq(anchors_in[b, a] - y)
             if d2 < best_d2:
                 best_d2 = d2
                 best = a
@@ -88,18 +88,18 @@ def hand_to_object_kernel(
     # Model:
     set_points: wp.array(dtype=wp.vec3),
     # Data in:
-    anchors: wp.array2d(dtype=wp.vec3),
-    nearest: wp.array2d(dtype=wp.int32),
+    anchors_in: wp.array2d(dtype=wp.vec3),
+    nearest_in: wp.array2d(dtype=wp.int32),
     # Data out:
     sq_out: wp.array2d(dtype=float),
     dist_out: wp.array2d(dtype=float),
 ):
     """Per anchor: squared and plain distance to its nearest affordance point (differentiable); dim ``[B, A]``."""
     b, a = wp.tid()
-    j = nearest[b, a]
+    j = nearest_in[b, a]
     sq = float(0.0)
     if j >= 0:
-        sq = wp.length_sq(anchors[b, a] - set_points[j])
+        sq = wp.length_sq(anchors_in[b, a] - set_points[j])
     sq_out[b, a] = sq
     dist_out[b, a] = safe_sqrt(sq)
 
@@ -110,9 +110,9 @@ def object_to_hand_kernel(
     set_offsets: wp.array(dtype=wp.int32),
     set_points: wp.array(dtype=wp.vec3),
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    anchors: wp.array2d(dtype=wp.vec3),
-    nearest: wp.array3d(dtype=wp.int32),
+    grasp_object_in: wp.array(dtype=wp.int32),
+    anchors_in: wp.array2d(dtype=wp.vec3),
+    nearest_in: wp.array3d(dtype=wp.int32),
     # Data out:
     sq_out: wp.array3d(dtype=float),
     dist_out: wp.array3d(dtype=float),
@@ -120,10 +120,10 @@ def object_to_hand_kernel(
     """Per object affordance point: distance to its nearest anchor of group ``f`` (0 in padding slots); dim
     ``[B, F, M_max]``."""
     b, f, j = wp.tid()
-    a = nearest[b, f, j]
+    a = nearest_in[b, f, j]
     sq = float(0.0)
     if a >= 0:
-        sq = wp.length_sq(anchors[b, a] - set_points[set_offsets[grasp_object[b]] + j])
+        sq = wp.length_sq(anchors_in[b, a] - set_points[set_offsets[grasp_object_in[b]] + j])
     sq_out[b, f, j] = sq
     dist_out[b, f, j] = safe_sqrt(sq)
 
@@ -134,11 +134,11 @@ def chamfer_reduce_kernel(
     set_offsets: wp.array(dtype=wp.int32),
     finger_offsets: wp.array(dtype=wp.int32),
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    h2o_sq: wp.array2d(dtype=float),
-    h2o_dist: wp.array2d(dtype=float),
-    o2h_sq: wp.array3d(dtype=float),
-    o2h_dist: wp.array3d(dtype=float),
+    grasp_object_in: wp.array(dtype=wp.int32),
+    h2o_sq_in: wp.array2d(dtype=float),
+    h2o_dist_in: wp.array2d(dtype=float),
+    o2h_sq_in: wp.array3d(dtype=float),
+    o2h_dist_in: wp.array3d(dtype=float),
     # Data out:
     chamfer_out: wp.array2d(dtype=float),
     d_h2o_out: wp.array2d(dtype=float),
@@ -146,20 +146,20 @@ def chamfer_reduce_kernel(
 ):
     """Means per side → ``CD``, ``d_h2o``, ``d_o2h`` per (grasp, group); dim ``[B, F]``."""
     b, f = wp.tid()
-    o = grasp_object[b]
+    o = grasp_object_in[b]
     a0 = finger_offsets[f]
     a1 = finger_offsets[f + 1]
     m = set_offsets[o + 1] - set_offsets[o]
     s1 = float(0.0)
     t1 = float(0.0)
     for a in range(a0, a1):
-        s1 += h2o_sq[b, a]
-        t1 += h2o_dist[b, a]
+        s1 += h2o_sq_in[b, a]
+        t1 += h2o_dist_in[b, a]
     s2 = float(0.0)
     t2 = float(0.0)
     for j in range(m):
-        s2 += o2h_sq[b, f, j]
-        t2 += o2h_dist[b, f, j]
+        s2 += o2h_sq_in[b, f, j]
+        t2 += o2h_dist_in[b, f, j]
     inv_a = 1.0 / float(wp.max(a1 - a0, 1))
     inv_m = 1.0 / float(wp.max(m, 1))
     chamfer_out[b, f] = s1 * inv_a + s2 * inv_m
@@ -170,16 +170,18 @@ def chamfer_reduce_kernel(
 @wp.kernel
 def select_group_energy_kernel(
     # Data in:
-    chamfer: wp.array2d(dtype=float),
-    grasp_group: wp.array(dtype=wp.int32),
+    chamfer_in: wp.array2d(dtype=float),
+    grasp_group_in: wp.array(dtype=wp.int32),
+    # In:
     weight: float,
     column: int,
     # Data out:
     value_out: wp.array(dtype=float),
     energy_out: wp.array2d(dtype=float),
 ):
-    """``value_out[b] = chamfer[b, grasp_group[b]]``; ``energy_out[b, column] = weight · value_out[b]``; dim ``[B]``."""
+    """``value_out[b] = chamfer_in[b, grasp_group_in[b]]``; ``energy_out[b, column] = weight · value_out[b]``;
+    dim ``[B]``."""
     b = wp.tid()
-    v = chamfer[b, grasp_group[b]]
+    v = chamfer_in[b, grasp_group_in[b]]
     value_out[b] = v
     energy_out[b, column] = weight * v

@@ -83,7 +83,7 @@ def grid_sdf_sample(
 
 @wp.kernel(enable_backward=False)
 def build_grid_kernel(
-    # Model:
+    # In (one object per launch):
     mesh_id: wp.uint64,
     origin: wp.vec3,
     cell: float,
@@ -103,18 +103,19 @@ def build_grid_kernel(
 def exact_sdf_points_kernel(
     # Model:
     mesh_id: wp.array(dtype=wp.uint64),
+    # In:
     max_dist: float,
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    points: wp.array2d(dtype=wp.vec3),
+    grasp_object_in: wp.array(dtype=wp.int32),
+    points_in: wp.array2d(dtype=wp.vec3),
     # Data out:
     sdf_out: wp.array2d(dtype=float),
     depth_out: wp.array2d(dtype=float),
 ):
     """Exact SDF [m] of hand points and their depth ``relu(−sdf)``: dim ``[grasp_count, P]``; world = object frame."""
     b, p = wp.tid()
-    o = grasp_object[b]
-    d = mesh_sdf_exact(mesh_id[o], points[b, p], max_dist)
+    o = grasp_object_in[b]
+    d = mesh_sdf_exact(mesh_id[o], points_in[b, p], max_dist)
     sdf_out[b, p] = d
     depth_out[b, p] = wp.max(-d, 0.0)
 
@@ -127,16 +128,16 @@ def grid_sdf_points_kernel(
     sdf_cell: wp.array(dtype=float),
     sdf_res: int,
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    points: wp.array2d(dtype=wp.vec3),
+    grasp_object_in: wp.array(dtype=wp.int32),
+    points_in: wp.array2d(dtype=wp.vec3),
     # Data out:
     sdf_out: wp.array2d(dtype=float),
 ):
     """Grid SDF [m] of hand points (trilinear): launch dim ``[grasp_count, P]``."""
     b, p = wp.tid()
-    o = grasp_object[b]
+    o = grasp_object_in[b]
     base = o * sdf_res * sdf_res * sdf_res
-    sdf_out[b, p] = grid_sdf_sample(sdf_values, base, sdf_res, sdf_origin[o], sdf_cell[o], points[b, p])
+    sdf_out[b, p] = grid_sdf_sample(sdf_values, base, sdf_res, sdf_origin[o], sdf_cell[o], points_in[b, p])
 
 
 @wp.kernel
@@ -147,16 +148,16 @@ def grid_penetration_kernel(
     sdf_cell: wp.array(dtype=float),
     sdf_res: int,
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    points: wp.array2d(dtype=wp.vec3),
+    grasp_object_in: wp.array(dtype=wp.int32),
+    points_in: wp.array2d(dtype=wp.vec3),
     # Data out:
     depth_out: wp.array2d(dtype=float),
 ):
     """Penetration depth ``relu(−sdf)`` [m] of each hand point in its grasp's object (grid SDF); dim ``[B, P]``."""
     b, p = wp.tid()
-    o = grasp_object[b]
+    o = grasp_object_in[b]
     base = o * sdf_res * sdf_res * sdf_res
-    d = grid_sdf_sample(sdf_values, base, sdf_res, sdf_origin[o], sdf_cell[o], points[b, p])
+    d = grid_sdf_sample(sdf_values, base, sdf_res, sdf_origin[o], sdf_cell[o], points_in[b, p])
     depth_out[b, p] = wp.max(-d, 0.0)
 
 
@@ -167,27 +168,29 @@ def rigid_candidates_max_depth_kernel(
     sdf_origin: wp.array(dtype=wp.vec3),
     sdf_cell: wp.array(dtype=float),
     sdf_res: int,
-    points_local: wp.array(dtype=wp.vec3),
-    distances: wp.array(dtype=float),
     # Data in:
-    cand_object: wp.array(dtype=wp.int32),
-    cand_rot: wp.array(dtype=wp.mat33),
-    cand_origin: wp.array(dtype=wp.vec3),
-    cand_dir: wp.array(dtype=wp.vec3),
+    points_local_in: wp.array(dtype=wp.vec3),
+    distances_in: wp.array(dtype=float),
+    cand_object_in: wp.array(dtype=wp.int32),
+    cand_rot_in: wp.array(dtype=wp.mat33),
+    cand_origin_in: wp.array(dtype=wp.vec3),
+    cand_dir_in: wp.array(dtype=wp.vec3),
     # Data out:
     depth_out: wp.array2d(dtype=float),
 ):
     """Max grid-SDF penetration depth [m] of a rigid point set along candidate rays (not differentiable: searches).
 
-    Candidate ``c`` places ``points_local [P]`` by ``x = cand_rot[c] · p + cand_origin[c] + distances[s] ·
-    cand_dir[c]`` for every ``s`` of ``distances [S]``; ``depth_out [C, S]`` (zeroed by the caller) receives the max
-    of ``−SDF`` over the points that are inside. Dim ``[C, P]``; each thread walks the ``S`` distances."""
+    Candidate ``c`` places ``points_local_in [P]`` by ``x = cand_rot_in[c] · p + cand_origin_in[c] +
+    distances_in[s] · cand_dir_in[c]`` for every ``s`` of ``distances_in [S]``; ``depth_out [C, S]`` (zeroed by the
+    caller) receives the max of ``−SDF`` over the points that are inside. Dim ``[C, P]``; each thread walks the ``S``
+    distances."""
     c, i = wp.tid()
-    o = cand_object[c]
+    o = cand_object_in[c]
     base = o * sdf_res * sdf_res * sdf_res
-    x0 = cand_rot[c] * points_local[i] + cand_origin[c]
-    for s in range(distances.shape[0]):
-        d = grid_sdf_sample(sdf_values, base, sdf_res, sdf_origin[o], sdf_cell[o], x0 + distances[s] * cand_dir[c])
+    x0 = cand_rot_in[c] * points_local_in[i] + cand_origin_in[c]
+    for s in range(distances_in.shape[0]):
+        x = x0 + distances_in[s] * cand_dir_in[c]
+        d = grid_sdf_sample(sdf_values, base, sdf_res, sdf_origin[o], sdf_cell[o], x)
         if d < 0.0:
             wp.atomic_max(depth_out, c, s, -d)
 
@@ -207,9 +210,12 @@ def grid_sdf_gradient(
     ex = wp.vec3(step, 0.0, 0.0)
     ey = wp.vec3(0.0, step, 0.0)
     ez = wp.vec3(0.0, 0.0, step)
-    gx = grid_sdf_sample(values, base, res, origin, cell, p + ex) - grid_sdf_sample(values, base, res, origin, cell, p - ex)
-    gy = grid_sdf_sample(values, base, res, origin, cell, p + ey) - grid_sdf_sample(values, base, res, origin, cell, p - ey)
-    gz = grid_sdf_sample(values, base, res, origin, cell, p + ez) - grid_sdf_sample(values, base, res, origin, cell, p - ez)
+    gx = (grid_sdf_sample(values, base, res, origin, cell, p + ex)
+          - grid_sdf_sample(values, base, res, origin, cell, p - ex))
+    gy = (grid_sdf_sample(values, base, res, origin, cell, p + ey)
+          - grid_sdf_sample(values, base, res, origin, cell, p - ey))
+    gz = (grid_sdf_sample(values, base, res, origin, cell, p + ez)
+          - grid_sdf_sample(values, base, res, origin, cell, p - ez))
     return wp.vec3(gx, gy, gz) / (2.0 * step)
 
 
@@ -221,11 +227,12 @@ def exact_depth_culled_kernel(
     sdf_origin: wp.array(dtype=wp.vec3),
     sdf_cell: wp.array(dtype=float),
     sdf_res: int,
+    # In:
     max_dist: float,
     cull_cells: float,
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    points: wp.array2d(dtype=wp.vec3),
+    grasp_object_in: wp.array(dtype=wp.int32),
+    points_in: wp.array2d(dtype=wp.vec3),
     # Data out:
     depth_out: wp.array2d(dtype=float),
 ):
@@ -233,8 +240,8 @@ def exact_depth_culled_kernel(
     more than ``cull_cells`` cells outside (their depth is 0 for certain when the grid error is below that);
     dim ``[grasp_count, P]``."""
     b, p = wp.tid()
-    o = grasp_object[b]
-    x = points[b, p]
+    o = grasp_object_in[b]
+    x = points_in[b, p]
     g = grid_sdf_sample(sdf_values, o * sdf_res * sdf_res * sdf_res, sdf_res, sdf_origin[o], sdf_cell[o], x)
     depth = float(0.0)
     if g <= cull_cells * sdf_cell[o]:

@@ -2,7 +2,7 @@
 
 For grasp ``b`` with contact candidates ``x_i`` (world = object frame, ``[B, K]``), ``c_i`` is the inward surface
 normal at the nearest object surface point ``cp_i`` (from the SDF grid, :func:`contact_query_grid_kernel`, or the
-exact BVH query, :func:`contact_normal_grid_kernel`; treated as a constant, i.e. no gradient flows
+exact BVH query, :func:`contact_query_mesh_kernel`; treated as a constant, i.e. no gradient flows
 through the normal, as in the paper's friction-cone axes) and ``r_i = x_i − com[o]``:
 
     G c = Σ_i [c_i ; r_i × c_i]  (6-vector),     L_FC[b] = sqrt(‖G c‖² + eps²)      [N-ish units, as in the paper]
@@ -19,23 +19,26 @@ from .sdf import grid_sdf_gradient, grid_sdf_sample
 
 
 @wp.kernel(enable_backward=False)
-def contact_normal_grid_kernel(
+def contact_query_mesh_kernel(
     # Model:
     mesh_id: wp.array(dtype=wp.uint64),
     sdf_values: wp.array(dtype=float),
     sdf_origin: wp.array(dtype=wp.vec3),
     sdf_cell: wp.array(dtype=float),
     sdf_res: int,
+    # In:
     max_dist: float,
     min_dist: float,
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    contacts: wp.array2d(dtype=wp.vec3),
+    grasp_object_in: wp.array(dtype=wp.int32),
+    contacts_in: wp.array2d(dtype=wp.vec3),
     # Data out:
     closest_out: wp.array2d(dtype=wp.vec3),
     normal_out: wp.array2d(dtype=wp.vec3),
 ):
-    """Per contact, exactly: nearest surface point and inward unit normal ``c_i``; dim ``[B, K]``.
+    """Exact contact query (``contact_query: mesh``): per contact, the nearest mesh surface point (BVH) and the
+    inward unit normal ``c_i``; dim ``[B, K]``. The SDF grid is read only to skip the winding-number evaluation
+    where it already knows the sign (below), never for the point or the normal.
 
     ``c_i = −s · (x − cp)/‖x − cp‖`` (``s`` = inside/outside sign, +1 outside): the exact inward normal at ``cp`` for
     smooth surfaces and unique even when ``cp`` is on an edge or a vertex; within ``min_dist`` of the surface the
@@ -47,8 +50,8 @@ def contact_normal_grid_kernel(
     results as a winding-number query everywhere, cheaper for contacts away from the surface. Launch *unrecorded*.
     """
     b, i = wp.tid()
-    o = grasp_object[b]
-    x = contacts[b, i]
+    o = grasp_object_in[b]
+    x = contacts_in[b, i]
     mid = mesh_id[o]
     cell = sdf_cell[o]
     g = grid_sdf_sample(sdf_values, o * sdf_res * sdf_res * sdf_res, sdf_res, sdf_origin[o], cell, x)
@@ -95,13 +98,14 @@ def contact_query_grid_kernel(
     sdf_origin: wp.array(dtype=wp.vec3),
     sdf_cell: wp.array(dtype=float),
     sdf_res: int,
+    # In:
     max_dist: float,
     min_dist: float,
     fd_cells: float,
     max_depth_cells: float,
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    contacts: wp.array2d(dtype=wp.vec3),
+    grasp_object_in: wp.array(dtype=wp.int32),
+    contacts_in: wp.array2d(dtype=wp.vec3),
     # Data out:
     closest_out: wp.array2d(dtype=wp.vec3),
     normal_out: wp.array2d(dtype=wp.vec3),
@@ -110,14 +114,14 @@ def contact_query_grid_kernel(
 
     Inside the grid box: ``g = SDF_grid(x)``, ``n = normalize(∇SDF_grid(x))`` (central differences with a step of
     ``fd_cells`` cells), ``cp = x − g·n`` and ``c = −n`` (the inward normal; for ``x`` outside the object ``−n``
-    points from ``x`` to ``cp``, as in :func:`contact_normal_grid_kernel`). Approximate: error measured in
+    points from ``x`` to ``cp``, as in :func:`contact_query_mesh_kernel`). Approximate: error measured in
     docs/kernels.md. Outside the grid box, deeper inside the object than ``max_depth_cells`` cells (near the medial
     axis the grid's closest point is unreliable), or where the grid gradient vanishes (``‖∇‖ < 0.1``, a ridge
-    point), the exact :func:`contact_normal_grid_kernel` query is used. Launch *unrecorded*.
+    point), the exact :func:`contact_query_mesh_kernel` query is used. Launch *unrecorded*.
     """
     b, i = wp.tid()
-    o = grasp_object[b]
-    x = contacts[b, i]
+    o = grasp_object_in[b]
+    x = contacts_in[b, i]
     cell = sdf_cell[o]
     lo = sdf_origin[o]
     side = cell * float(sdf_res - 1)
@@ -159,24 +163,25 @@ def contact_wrench_kernel(
     # Model:
     com: wp.array(dtype=wp.vec3),
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    contacts: wp.array2d(dtype=wp.vec3),
-    closest: wp.array2d(dtype=wp.vec3),
-    normals: wp.array2d(dtype=wp.vec3),
+    grasp_object_in: wp.array(dtype=wp.int32),
+    contacts_in: wp.array2d(dtype=wp.vec3),
+    closest_in: wp.array2d(dtype=wp.vec3),
+    normals_in: wp.array2d(dtype=wp.vec3),
     # Data out:
     torque_out: wp.array2d(dtype=wp.vec3),
     dist_out: wp.array2d(dtype=float),
 ):
     """Per contact: torque ``(x_i − com) × c_i`` and unsigned distance ``‖x_i − cp_i‖`` [m]; dim ``[B, K]``.
 
-    ``closest`` and ``normals`` come from :func:`contact_normal_grid_kernel` (constants for the tape), so the gradient
-    w.r.t. ``x_i`` is the lever-arm term and the distance gradient ``(x − cp)/‖x − cp‖``.
+    ``closest_in`` and ``normals_in`` come from a contact query (:func:`contact_query_grid_kernel` or
+    :func:`contact_query_mesh_kernel`; constants for the tape), so the gradient w.r.t. ``x_i`` is the lever-arm term
+    and the distance gradient ``(x − cp)/‖x − cp‖``.
     """
     b, i = wp.tid()
-    x = contacts[b, i]
-    n = normals[b, i]
-    torque_out[b, i] = wp.cross(x - com[grasp_object[b]], n)
-    e = x - closest[b, i]
+    x = contacts_in[b, i]
+    n = normals_in[b, i]
+    torque_out[b, i] = wp.cross(x - com[grasp_object_in[b]], n)
+    e = x - closest_in[b, i]
     e2 = wp.dot(e, e)
     d = float(0.0)
     if e2 > 0.0:
@@ -187,9 +192,10 @@ def contact_wrench_kernel(
 @wp.kernel
 def wrench_sum_kernel(
     # Data in:
-    normals: wp.array2d(dtype=wp.vec3),
-    torques: wp.array2d(dtype=wp.vec3),
-    dists: wp.array2d(dtype=float),
+    normals_in: wp.array2d(dtype=wp.vec3),
+    torques_in: wp.array2d(dtype=wp.vec3),
+    dists_in: wp.array2d(dtype=float),
+    # In:
     weight_contact: float,
     column_contact: int,
     # Data out:
@@ -204,14 +210,14 @@ def wrench_sum_kernel(
     loop-carried sums of a dynamic loop.
     """
     b = wp.tid()
-    k = normals.shape[1]
+    k = normals_in.shape[1]
     f = wp.vec3(0.0, 0.0, 0.0)
     t = wp.vec3(0.0, 0.0, 0.0)
     s = float(0.0)
     for i in range(k):
-        f += normals[b, i]
-        t += torques[b, i]
-        s += dists[b, i]
+        f += normals_in[b, i]
+        t += torques_in[b, i]
+        s += dists_in[b, i]
     contact = s / float(wp.max(k, 1))
     force_out[b] = f
     torque_out[b] = t
@@ -222,8 +228,9 @@ def wrench_sum_kernel(
 @wp.kernel
 def force_closure_kernel(
     # Data in:
-    force: wp.array(dtype=wp.vec3),
-    torque: wp.array(dtype=wp.vec3),
+    force_in: wp.array(dtype=wp.vec3),
+    torque_in: wp.array(dtype=wp.vec3),
+    # In:
     eps: float,
     weight_fc: float,
     column_fc: int,
@@ -233,8 +240,8 @@ def force_closure_kernel(
 ):
     """``L_FC[b] = sqrt(‖Σ c‖² + ‖Σ r × c‖² + eps²)`` into ``fc_out`` and ``energy``; dim ``[B]``."""
     b = wp.tid()
-    f = force[b]
-    t = torque[b]
+    f = force_in[b]
+    t = torque_in[b]
     fc = wp.sqrt(wp.dot(f, f) + wp.dot(t, t) + eps * eps)
     fc_out[b] = fc
     energy_out[b, column_fc] = weight_fc * fc

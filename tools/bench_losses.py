@@ -23,7 +23,7 @@ import warp as wp
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import torch_reference as tr  # noqa: E402
 
-from adfg_warp.losses import TERM_NAMES, GraspEnergy, HandBatch, HandGeometry, LossWeights  # noqa: E402
+from adfg_warp.energy import TERM_NAMES, GraspEnergy, HandBatch, HandGeometry, LossWeights  # noqa: E402
 from adfg_warp.objects.asset import ObjectAsset, PartLabel  # noqa: E402
 from adfg_warp.objects.model import ObjectModel  # noqa: E402
 

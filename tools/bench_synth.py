@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import warp as wp  # noqa: E402
 
-from adfg_warp.losses import TERM_NAMES  # noqa: E402
+from adfg_warp.energy import TERM_NAMES  # noqa: E402
 
 TERM_METHODS = {"func": "func_chamfer", "grasp": "grasp_chamfer", "fc+contact": "force_closure",
                 "ip": "hand_part_penetration", "pen": "object_penetration", "sp": "self_penetration"}
@@ -94,7 +94,7 @@ def _sphere_asset(level: int, size: float):
 
 def initialize_chunked(ctx, obj, grasp_index, seed, chunk):
     """``initialize`` in chunks of ``chunk`` grasps (seed + chunk number), as ``run_synth`` does per work unit."""
-    from adfg_warp.synthesis.optimize import initialize
+    from adfg_warp.synthesis.init import initialize
 
     parts = [initialize(ctx, obj[s:s + chunk], grasp_index[s:s + chunk], seed + i)
              for i, s in enumerate(range(0, len(obj), chunk))]
@@ -127,7 +127,8 @@ def end_to_end(args, config) -> dict:
         _sync(args.device)
         wall = time.perf_counter() - t0
         size = (Path(tmp) / "bench.h5").stat().st_size
-    return {"wall_s": round(wall, 3), "grasps": summary["grasps_run"], "grasps_per_s": round(summary["grasps_run"] / wall, 1),
+    return {"wall_s": round(wall, 3), "grasps": summary["grasps_run"],
+            "grasps_per_s": round(summary["grasps_run"] / wall, 1),
             "compute_s": summary["compute_s"], "accepted": summary["accepted"], "pass_rate": summary["pass_rate"],
             "hdf5_bytes": size}
 
@@ -149,7 +150,7 @@ def grasp_objects(args, B: int) -> np.ndarray:
 def build_context(args, config, asset=None):
     from adfg_warp.hands.model import HandModel
     from adfg_warp.hands.spec import load_hand_spec
-    from adfg_warp.synthesis.optimize import SynthContext
+    from adfg_warp.synthesis.context import SynthContext
 
     spec = load_hand_spec(args.hand)
     hand = HandModel.from_spec(spec, args.device, seed=args.seed)
@@ -164,7 +165,7 @@ def build_context(args, config, asset=None):
 
 def stages(args, config) -> tuple[dict, object, np.ndarray, np.ndarray, np.ndarray]:
     """Seconds of each stage of one batch (context, init, optimize, metrics + filter)."""
-    from adfg_warp.synthesis.solver import optimize
+    from adfg_warp.synthesis.optimize import optimize
 
     B, d = args.grasps, args.device
     out = {}
@@ -178,7 +179,7 @@ def stages(args, config) -> tuple[dict, object, np.ndarray, np.ndarray, np.ndarr
     _sync(d)
     out["init_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    q, energy, batch, finite, _ = optimize(ctx, q0, obj, finger)
+    q, energy, batch, finite = optimize(ctx, q0, obj, finger)
     _sync(d)
     out["optimize_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
@@ -194,9 +195,7 @@ def stages(args, config) -> tuple[dict, object, np.ndarray, np.ndarray, np.ndarr
 
 def step_profile(args, ctx, q0, obj, finger) -> dict:
     """Milliseconds per step of FK, each term (forward + backward on its own tape), Adam, the whole step."""
-    from adfg_warp.kernels import optim as optim_kernels
-
-    from adfg_warp.synthesis.solver import AdamProgram, hand_batch
+    from adfg_warp.synthesis.optimize import AdamProgram, hand_batch
 
     d, R = args.device, args.repeat
     prog = AdamProgram(ctx, q0, obj, finger)
@@ -224,12 +223,12 @@ def step_profile(args, ctx, q0, obj, finger) -> dict:
     seed_all = wp.ones(energy.energy.shape, dtype=float, device=d)
     for name, method in TERM_METHODS.items():
         def fwd(method=method):
-            getattr(energy, method)(batch)
+            getattr(energy, method)(batch, energy.weights)
 
         def fwd_bwd(method=method):
             tape = wp.Tape()
             with tape:
-                getattr(energy, method)(batch)
+                getattr(energy, method)(batch, energy.weights)
             tape.backward(grads={energy.energy: seed_all})
             tape.zero()
 
@@ -245,13 +244,7 @@ def step_profile(args, ctx, q0, obj, finger) -> dict:
 
     ms["losses_fwd_bwd"] = _timed(losses_fwd_bwd, d, R)
 
-    def adam():
-        wp.launch(optim_kernels.adam_step_counted_kernel, dim=(prog.grasp_count, prog.width),
-                  inputs=[prog.lr, prog.lower, prog.upper, prog.beta1, prog.beta2, 1.0e-8, prog.lr_scale,
-                          prog.step_count, prog.q.grad, prog.active],
-                  outputs=[prog.q, prog.m, prog.v, prog.finite], device=d)
-
-    ms["adam"] = _timed(adam, d, R)
+    ms["adam"] = _timed(prog.adam_update, d, R)
     prog.step_count.fill_(2)
     ms["step_eager"] = _timed(lambda: (prog.step(False), prog.step_count.fill_(2)), d, R)
     if wp.get_device(d).is_cuda:
@@ -266,7 +259,7 @@ def torch_reference(args, ctx, q0, obj, finger, warp_losses_ms: float) -> dict:
     import torch_reference as tr
 
     from adfg_warp.hands.fk import HandFK
-    from adfg_warp.synthesis.solver import hand_batch, loss_weights
+    from adfg_warp.synthesis.optimize import hand_batch
 
     d = args.device
     tdev = torch.device("cuda", wp.get_device(d).ordinal) if wp.get_device(d).is_cuda else torch.device("cpu")
@@ -294,7 +287,7 @@ def torch_reference(args, ctx, q0, obj, finger, warp_losses_ms: float) -> dict:
     arrays = {k: np.asarray(v.numpy(), np.float32).reshape(B, v.shape[1], -1) for k, v in host.items()}
     arrays["grasp_object"] = obj[:B].astype(np.int64)
     arrays["grasp_finger"] = finger[:B].astype(np.int64)
-    w = torch.tensor([loss_weights(ctx.config).of(t) for t in TERM_NAMES], device=tdev)
+    w = torch.tensor([ctx.loss.weights.of(t) for t in TERM_NAMES], device=tdev)
 
     def step():
         batch = {k: torch.tensor(v, device=tdev, requires_grad=k in host) for k, v in arrays.items()}
@@ -318,9 +311,9 @@ def torch_reference(args, ctx, q0, obj, finger, warp_losses_ms: float) -> dict:
     if tdev.type == "cuda":
         out["peak_bytes"] = int(torch.cuda.max_memory_allocated(tdev))
     # the Warp energy of the same batch, for a sanity check of the comparison
-    from adfg_warp.losses import GraspEnergy
+    from adfg_warp.energy import GraspEnergy
 
-    energy = GraspEnergy(ctx.objects, ctx.geometry, B, weights=loss_weights(ctx.config))
+    energy = GraspEnergy(ctx.objects, ctx.geometry, B, weights=ctx.loss.weights, options=ctx.loss.options)
     warp_total = energy.evaluate(wb).numpy()
     ref = total.detach().cpu().numpy()
     out["median_rel_diff_total"] = float(np.median(np.abs(ref - warp_total) / np.maximum(np.abs(ref), 1e-6)))
@@ -332,7 +325,7 @@ def torch_reference(args, ctx, q0, obj, finger, warp_losses_ms: float) -> dict:
 
 def sweep(args, config, sizes: list[int], assets=None) -> list[dict]:
     """Graph step time, optimize-stage grasps/s at ``--steps`` and peak memory per batch size (or per asset)."""
-    from adfg_warp.synthesis.solver import AdamProgram, use_cuda_graph
+    from adfg_warp.synthesis.optimize import AdamProgram, use_cuda_graph
 
     rows = []
     cases = [(B, None) for B in sizes] if assets is None else [(sizes[0], a) for a in assets]
@@ -350,9 +343,9 @@ def sweep(args, config, sizes: list[int], assets=None) -> list[dict]:
         graph = use_cuda_graph(args.device, config)
         if graph:
             prog.capture()
-            sec = _timed(lambda: wp.capture_launch(prog.graph), args.device, args.repeat)
+            sec = _timed(lambda p=prog: wp.capture_launch(p.graph), args.device, args.repeat)
         else:
-            sec = _timed(lambda: prog.step(False), args.device, args.repeat)
+            sec = _timed(lambda p=prog: p.step(False), args.device, args.repeat)
         row = {"grasps": B, "faces": int(len(ctx.assets[0].faces)), "ms_per_step": round(1e3 * sec, 3),
                "optimize_grasps_per_s": round(B / (sec * args.steps), 1), "peak_bytes": _peak_bytes(args.device)}
         if before is not None:
@@ -472,7 +465,8 @@ def _print_table(out: dict) -> None:
     st = out["stages"]
     print("stages [s]: " + ", ".join(f"{k} {v}" for k, v in st.items() if k.endswith("_s")))
     if out.get("peak_bytes"):
-        print(f"peak Warp memory: {out['peak_bytes'] / 2**30:.2f} GiB ({out['peak_bytes_per_grasp'] / 1024:.1f} KiB/grasp)")
+        print(f"peak Warp memory: {out['peak_bytes'] / 2**30:.2f} GiB "
+              f"({out['peak_bytes_per_grasp'] / 1024:.1f} KiB/grasp)")
     print(f"{'per step':<22}{'ms':>10}")
     for k, v in out["step_ms"].items():
         print(f"  {k:<20}{v:>10.3f}")

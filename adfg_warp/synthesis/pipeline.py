@@ -8,14 +8,16 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from tqdm import tqdm
 
 from adfg_warp.config import load_stage_config, merge
 from adfg_warp.dataset.store import REJECT_REASONS, GraspStore
+from adfg_warp.energy.config import OPTIONS_SECTION
 from adfg_warp.errors import AssetError, ConfigError
 from adfg_warp.hands.model import HandModel
 from adfg_warp.hands.spec import HandSpec, load_hand_spec, spec_to_dict
@@ -23,7 +25,8 @@ from adfg_warp.objects.asset import ObjectAsset, PartLabel
 from adfg_warp.objects.categories import CATEGORIES
 from adfg_warp.objects.model import ObjectBase, ObjectModel
 from adfg_warp.objects.scales import scale_sizes
-from adfg_warp.synthesis.optimize import LOSS_TERMS, SynthContext, synthesize_batch
+from adfg_warp.synthesis.batch import LOSS_TERMS, synthesize_batch
+from adfg_warp.synthesis.context import SynthContext
 from adfg_warp.synthesis.plan import ObjectSource, SynthPlan, WorkUnit, file_objects, procedural_objects
 from adfg_warp.timing import StageTimes, stage_of
 
@@ -125,8 +128,10 @@ class _ObjectCache:
         return self._assets[source.name]
 
 
-def build_plan(req: SynthRequest) -> SynthPlan:
-    """The deterministic plan of a request (objects, scale grid, unit size)."""
+def build_plan(req: SynthRequest, config: dict | None = None) -> SynthPlan:
+    """The deterministic plan of a request (objects, scale grid, unit size); ``config``: the run's merged config
+    (default ``req.config``)."""
+    config = req.config if config is None else config
     if req.mesh_dir is not None:
         from adfg_warp.objects.store import list_asset_files
 
@@ -134,9 +139,7 @@ def build_plan(req: SynthRequest) -> SynthPlan:
         if not paths:
             raise AssetError(f"--mesh-dir {req.mesh_dir}: no assets found (prepare them with `adfg-warp assets "
                              "ingest ... --out DIR`)")
-        if len(req.categories) != 1:
-            raise ConfigError("--mesh-dir takes exactly one --category (the category of every mesh in it)")
-        objects = file_objects(paths, lambda _: req.categories[0])
+        objects = file_objects(paths, req.categories)  # each asset's own category; only those of --category
     else:
         if req.objects < 1:
             raise ConfigError(f"--objects {req.objects}: need at least 1")
@@ -149,7 +152,7 @@ def build_plan(req: SynthRequest) -> SynthPlan:
     subset = tuple(range(req.scales)) if req.scale_subset is None else tuple(req.scale_subset)
     if any(not 0 <= s < req.scales for s in subset):
         raise ConfigError(f"--scale-subset {subset}: indices must lie in 0..{req.scales - 1}")
-    unit_size = int(req.config["batch"]["unit_grasps_cuda" if req.device != "cpu" else "unit_grasps_cpu"])
+    unit_size = int(config["batch"]["unit_grasps_cuda" if req.device != "cpu" else "unit_grasps_cpu"])
     return SynthPlan(objects=objects, scale_sizes=tuple(sizes), scale_indices=subset, grasps_per_entry=req.grasps,
                      unit_size=max(1, unit_size), seed=req.seed)
 
@@ -194,53 +197,134 @@ class BaseCache:
         return [self._bases.get(a.name) for a in assets]
 
 
-def _records_for_unit(hand, spec, plan: SynthPlan, unit: WorkUnit, cache: _ObjectCache, config, device,
-                      bases: BaseCache, times: StageTimes | None = None):
-    with stage_of(times)("objects"):
-        assets, objects, local, obj, scale, within, entries = _unit_objects(plan, unit, cache, bases)
-    rec = synthesize(hand, spec, assets, local, within, config, device, plan.unit_seed(unit), bases=bases,
-                     times=times)
-    rec["object_name"] = [plan.objects[o].name for o in obj]
-    rec["scale_index"] = scale.astype(np.int16)
-    # Per (object, scale) entry, not per grasp (an asset's extent is a reduction over its vertices).
-    size = np.array([plan.scale_sizes[o][s] for o, s in entries], np.float64)
-    extent = np.array([cache.get(plan.objects[o]).extent for o, _ in entries], np.float64)
-    rec["object_scale"] = size[local].astype(np.float32)
-    rec["scale_factor"] = (size / extent)[local].astype(np.float32)
-    rec["unit_id"] = np.full(len(obj), unit.unit_id, np.int32)
-    return rec, objects
+class UnitObjects(NamedTuple):
+    """The objects of one work unit: its distinct (object, scale) entries, their scaled assets, and per grasp."""
+
+    entries: list[tuple[int, int]]
+    """The unit's (object index, scale index) entries, sorted."""
+    assets: list[ObjectAsset]
+    """The scaled asset of each entry."""
+    rows: list[dict]
+    """The unit's ``/objects`` rows (one per distinct object of the plan, unscaled)."""
+    grasp_entry: np.ndarray
+    """Entry (index into ``entries`` / ``assets``) of each grasp [G], int32."""
+    grasp_object: np.ndarray
+    """Plan object index of each grasp [G]."""
+    grasp_scale: np.ndarray
+    """Scale index of each grasp [G]."""
+    grasp_within: np.ndarray
+    """Index of each grasp within its (object, scale) entry [G] (picks the initialization variant)."""
 
 
-def _unit_objects(plan: SynthPlan, unit: WorkUnit, cache: _ObjectCache, bases: BaseCache):
-    """The scaled assets of a unit's (object, scale) entries, its /objects rows and each grasp's entry index."""
-    obj, scale, within = plan.entries_of(unit)
-    entries = sorted(set(zip(obj.tolist(), scale.tolist())))
-    entry_of = {e: i for i, e in enumerate(entries)}
-    assets, objects = [], []
-    for o, s in entries:
-        source = plan.objects[o]
-        base = cache.get(source)
-        bases.add(base)
-        assets.append(base.scaled(plan.scale_sizes[o][s]))
-    for o in sorted(set(obj.tolist())):
-        base = cache.get(plan.objects[o])
-        objects.append({"name": plan.objects[o].name, "category": base.category, "source": base.source,
-                        "seed": -1 if base.seed is None else int(base.seed),
-                        "file_hash": str(base.meta.get("file_hash", "")), "extent": base.extent,
-                        "scale_sizes": np.asarray(plan.scale_sizes[o]), "vertices": base.vertices,
-                        "faces": base.faces, "face_labels": base.face_labels})
-    local = np.array([entry_of[(o, s)] for o, s in zip(obj.tolist(), scale.tolist())], np.int32)
-    return assets, objects, local, obj, scale, within, entries
+@dataclass
+class _Tally:
+    """Running counts of a synth run (the JSON summary's numbers)."""
+
+    grasps: int = 0
+    accepted: int = 0
+    stored: int = 0
+    compute_s: float = 0.0
+    rejected_by: dict[str, int] = field(default_factory=dict)
+
+    def add(self, rec: dict) -> None:
+        accepted = rec["accepted"].astype(bool)
+        self.grasps += len(accepted)
+        self.accepted += int(accepted.sum())
+        for bit, name in enumerate(REJECT_REASONS):
+            count = int(np.count_nonzero(rec["reject_mask"] & (1 << bit)))
+            self.rejected_by[name] = self.rejected_by.get(name, 0) + count
+
+
+@dataclass
+class _SynthJob:
+    """What every unit of one ``run_synth`` call shares: hand, plan, merged config, caches, store, timers."""
+
+    req: SynthRequest
+    config: dict
+    """``req.config`` with the hand's ``hand_overrides`` section merged in."""
+    spec: HandSpec
+    hand: HandModel
+    plan: SynthPlan
+    store: GraspStore
+    cache: _ObjectCache
+    bases: BaseCache
+    times: StageTimes
+
+    def unit_objects(self, unit: WorkUnit) -> UnitObjects:
+        """The scaled assets of a unit's (object, scale) entries, its /objects rows and each grasp's entry."""
+        plan, cache = self.plan, self.cache
+        obj, scale, within = plan.entries_of(unit)
+        entries = sorted(set(zip(obj.tolist(), scale.tolist())))
+        entry_of = {e: i for i, e in enumerate(entries)}
+        assets, rows = [], []
+        for o, s in entries:
+            base = cache.get(plan.objects[o])
+            self.bases.add(base)
+            assets.append(base.scaled(plan.scale_sizes[o][s]))
+        for o in sorted(set(obj.tolist())):
+            base = cache.get(plan.objects[o])
+            rows.append({"name": plan.objects[o].name, "category": base.category, "source": base.source,
+                         "seed": -1 if base.seed is None else int(base.seed),
+                         "file_hash": str(base.meta.get("file_hash", "")), "extent": base.extent,
+                         "scale_sizes": np.asarray(plan.scale_sizes[o]), "vertices": base.vertices,
+                         "faces": base.faces, "face_labels": base.face_labels,
+                         "raw_to_canonical": base.raw_to_canonical})
+        local = np.array([entry_of[(o, s)] for o, s in zip(obj.tolist(), scale.tolist())], np.int32)
+        return UnitObjects(entries, assets, rows, local, obj, scale, within)
+
+    def unit_records(self, unit: WorkUnit) -> tuple[dict, list[dict]]:
+        """The records of one unit (``/grasps`` fields) and its ``/objects`` rows."""
+        plan = self.plan
+        with stage_of(self.times)("objects"):
+            u = self.unit_objects(unit)
+        rec = synthesize(self.hand, self.spec, u.assets, u.grasp_entry, u.grasp_within, self.config,
+                         self.req.device, plan.unit_seed(unit), bases=self.bases, times=self.times)
+        rec["object_name"] = [plan.objects[o].name for o in u.grasp_object]
+        rec["scale_index"] = u.grasp_scale.astype(np.int16)
+        # Per (object, scale) entry, not per grasp (an asset's extent is a reduction over its vertices).
+        size = np.array([plan.scale_sizes[o][s] for o, s in u.entries], np.float64)
+        extent = np.array([self.cache.get(plan.objects[o]).extent for o, _ in u.entries], np.float64)
+        rec["object_scale"] = size[u.grasp_entry].astype(np.float32)
+        rec["scale_factor"] = (size / extent)[u.grasp_entry].astype(np.float32)
+        rec["unit_id"] = np.full(len(u.grasp_object), unit.unit_id, np.int32)
+        return rec, u.rows
+
+    def run_units(self, todo: list[WorkUnit], tally: _Tally, bar) -> None:
+        """Compute and commit each unit of ``todo`` in order (updates ``tally`` and the progress bar)."""
+        for unit in todo:
+            t0 = time.perf_counter()
+            rec, rows = self.unit_records(unit)
+            tally.add(rec)
+            synthesized = np.asarray(rec["reject_mask"])  # every grasp made, stored or not (dataset stats)
+            if not self.req.keep_rejected:
+                accepted = rec["accepted"].astype(bool)
+                rec = {k: (np.asarray(v)[accepted] if k != "object_name" else [n for n, a in zip(v, accepted) if a])
+                       for k, v in rec.items()}
+            tally.stored += len(rec["object_name"])
+            with self.times.stage("write"):
+                self.store.commit_unit(unit.unit_id, rec, rows, synthesized=synthesized)
+            tally.compute_s += time.perf_counter() - t0
+            bar.update(unit.grasp_stop - unit.grasp_start)
+
+
+def dataset_config(config: dict) -> dict:
+    """The config as a dataset records it (its ``config`` attribute and plan hash): ``loss_options`` is left out
+    while it equals the packaged defaults, so that a dataset written before the loss options were part of the
+    synthesis config keeps its plan hash (and resumes); any changed option is recorded in full."""
+    if config.get(OPTIONS_SECTION) == load_stage_config("synth").get(OPTIONS_SECTION):
+        return {k: v for k, v in config.items() if k != OPTIONS_SECTION}
+    return config
 
 
 def run_synth(req: SynthRequest) -> dict:
     """Run (or resume) a synthesis job; returns the JSON summary."""
     t_start = time.perf_counter()
     spec = load_hand_spec(req.hand)
-    req.config = config_for_hand(req.config, spec.name)
-    plan = build_plan(req)
+    config = config_for_hand(req.config, spec.name)
+    plan = build_plan(req, config)
     hand = HandModel.from_spec(spec, req.device, seed=req.seed)
-    identity = {"hand": spec_to_dict(spec), "config": req.config, "mesh_dir": str(req.mesh_dir),
+    recorded = dataset_config(config)
+    identity = {"hand": spec_to_dict(spec), "config": recorded, "mesh_dir": str(req.mesh_dir),
                 "keep_rejected": req.keep_rejected}
     plan_hash = plan.digest(identity)
     joint_names = [j.name for j in spec.joints if j.movable]
@@ -255,59 +339,36 @@ def run_synth(req: SynthRequest) -> dict:
         store = GraspStore.create(
             req.out, hand=spec.name, hand_spec=json.dumps(spec_to_dict(spec)), joint_names=joint_names,
             dof_names=spec.dof_names, functional_fingers=[f.name for f in spec.functional],
-            loss_terms=list(LOSS_TERMS), scale_count=req.scales, config=req.config, plan_hash=plan_hash,
+            loss_terms=list(LOSS_TERMS), scale_count=req.scales, config=recorded, plan_hash=plan_hash,
             overwrite=req.overwrite)
         resumed = False
     done = store.committed_units()
     units = plan.units()
     todo = [u for u in units if u.unit_id not in done]
-    cache = _ObjectCache(req.device, req.seed)
-    bases = BaseCache(req.config, req.device)
+    job = _SynthJob(req=req, config=config, spec=spec, hand=hand, plan=plan, store=store,
+                    cache=_ObjectCache(req.device, req.seed), bases=BaseCache(config, req.device),
+                    times=StageTimes(req.device))
     first_use = dict.fromkeys(o for u in todo for o in np.unique(plan.entries_of(u)[0]).tolist())
-    cache.prefetch([plan.objects[o] for o in first_use])
-    counts = {"grasps": 0, "accepted": 0, "stored": 0, "compute_s": 0.0}
-    rejected: dict[str, int] = {}
-    times = StageTimes(req.device)
+    job.cache.prefetch([plan.objects[o] for o in first_use])
+    tally = _Tally()
     bar = tqdm(total=plan.grasp_count, initial=plan.grasp_count - sum(u.grasp_stop - u.grasp_start for u in todo),
                desc="synth", unit="grasp", disable=not req.progress)
     try:
-        _run_units(req, hand, spec, plan, todo, cache, bases, store, times, counts, rejected, bar)
+        job.run_units(todo, tally, bar)
     finally:
-        cache.close()
+        job.cache.close()
         bar.close()
-    t_compute = counts.pop("compute_s")
     store.mark_complete()
     wall = time.perf_counter() - t_start
     return {
         "out": str(req.out), "hand": spec.name, "device": req.device, "resumed": resumed,
         "units_total": len(units), "units_run": len(todo), "grasps_planned": plan.grasp_count,
-        "grasps_run": counts["grasps"], "accepted": counts["accepted"], "stored": counts["stored"],
-        "dataset_grasps": store.grasp_count(), "rejected_by": rejected,
-        "pass_rate": counts["accepted"] / counts["grasps"] if counts["grasps"] else None,
-        "wall_s": round(wall, 3), "compute_s": round(t_compute, 3), "timings_s": times.rounded(),
-        "grasps_per_s": round(counts["grasps"] / t_compute, 2) if t_compute > 0 else None,
+        "grasps_run": tally.grasps, "accepted": tally.accepted, "stored": tally.stored,
+        "dataset_grasps": store.grasp_count(), "rejected_by": tally.rejected_by,
+        "pass_rate": tally.accepted / tally.grasps if tally.grasps else None,
+        "wall_s": round(wall, 3), "compute_s": round(tally.compute_s, 3), "timings_s": job.times.rounded(),
+        "grasps_per_s": round(tally.grasps / tally.compute_s, 2) if tally.compute_s > 0 else None,
     }
-
-
-def _run_units(req: SynthRequest, hand, spec, plan: SynthPlan, todo: list[WorkUnit], cache: _ObjectCache,
-               bases: BaseCache, store: GraspStore, times: StageTimes, counts: dict, rejected: dict, bar) -> None:
-    """Compute and commit each unit of ``todo`` in order (updates ``counts``, ``rejected`` and the progress bar)."""
-    for unit in todo:
-        t0 = time.perf_counter()
-        rec, objects = _records_for_unit(hand, spec, plan, unit, cache, req.config, req.device, bases, times)
-        accepted = rec["accepted"].astype(bool)
-        counts["grasps"] += len(accepted)
-        counts["accepted"] += int(accepted.sum())
-        for bit, name in enumerate(REJECT_REASONS):
-            rejected[name] = rejected.get(name, 0) + int(np.count_nonzero(rec["reject_mask"] & (1 << bit)))
-        if not req.keep_rejected:
-            rec = {k: (np.asarray(v)[accepted] if k != "object_name" else [n for n, a in zip(v, accepted) if a])
-                   for k, v in rec.items()}
-        counts["stored"] += len(rec["object_name"])
-        with times.stage("write"):
-            store.commit_unit(unit.unit_id, rec, objects)
-        counts["compute_s"] += time.perf_counter() - t0
-        bar.update(unit.grasp_stop - unit.grasp_start)
 
 
 def load_synth_config(user_file=None, overrides=None) -> dict:

@@ -2,18 +2,13 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import trimesh
 import warp as wp
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
-
-from adfg_warp.losses import HandBatch, HandGeometry  # noqa: E402
-from adfg_warp.objects.asset import ObjectAsset, PartLabel  # noqa: E402
-from adfg_warp.objects.model import ObjectModel  # noqa: E402
+from adfg_warp.energy import HandBatch, HandGeometry
+from adfg_warp.objects.asset import ObjectAsset, PartLabel
+from adfg_warp.objects.model import ObjectModel
 
 SPHERE_RADIUS = 0.04
 BOX_HALF = np.array([0.05, 0.03, 0.02])

@@ -10,8 +10,8 @@ import torch_reference as tr
 import warp as wp
 from scipy.spatial import cKDTree
 
+from adfg_warp.energy import GraspEnergy, HandBatch, HandGeometry, LossOptions, LossWeights
 from adfg_warp.errors import KernelInputError
-from adfg_warp.losses import GraspEnergy, HandBatch, HandGeometry, LossOptions, LossWeights
 from adfg_warp.objects.asset import ObjectAsset
 from adfg_warp.objects.model import ObjectModel
 
@@ -123,7 +123,8 @@ def test_force_closure_values_and_known_case(device, query):
     b = HandBatch(grasp_object=wp.array([1], dtype=wp.int32, device=device),
                   surface_points=one, link_X_world=wp.zeros((1, 1), dtype=wp.transform, device=device),
                   anchor_func=one, anchor_grasp=one,
-                  contact_points=wp.array(contacts.astype(np.float32), dtype=wp.vec3, device=device, requires_grad=True),
+                  contact_points=wp.array(contacts.astype(np.float32), dtype=wp.vec3, device=device,
+                                          requires_grad=True),
                   grasp_finger=wp.zeros(1, dtype=wp.int32, device=device))
     e = GraspEnergy(objs, hand, 1, weights=LossWeights(lambda_f=0, lambda_g=0, lambda_ip=0, lambda_pen=0, lambda_sp=0),
                     options=LossOptions(contact_query=query))
@@ -181,7 +182,8 @@ def test_grid_contact_query_close_to_mesh(device):
         angle = np.degrees(np.arccos(cos))
         assert np.median(err) < 0.1 and np.percentile(err, 95) < 0.6, (o, np.median(err), np.percentile(err, 95))
         # p95 of the box is at its edges, where the grid rounds the exact (edge-normal) direction: measured 30°
-        assert np.median(angle) < 3.0 and np.percentile(angle, 95) < 45.0, (o, np.median(angle), np.percentile(angle, 95))
+        assert np.median(angle) < 3.0 and np.percentile(angle, 95) < 45.0, (o, np.median(angle),
+                                                                            np.percentile(angle, 95))
         np.testing.assert_allclose(np.linalg.norm(ng[o], axis=1), 1.0, atol=1e-5)
     np.testing.assert_allclose(contact_g, contact_m, rtol=0.02)
 

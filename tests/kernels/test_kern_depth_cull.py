@@ -3,7 +3,7 @@
 import numpy as np
 import warp as wp
 
-from adfg_warp.losses import exact_penetration_depth
+from adfg_warp.energy import exact_penetration_depth
 from adfg_warp.objects.generators import generate
 from adfg_warp.objects.model import ObjectModel
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import kernel_cases as kc
 import numpy as np
 import pytest
@@ -9,13 +11,22 @@ import torch
 import torch_reference as tr
 import warp as wp
 
+from adfg_warp.config import load_stage_config
+from adfg_warp.energy import (
+    TERM_NAMES,
+    TERM_WEIGHT,
+    GraspEnergy,
+    LossConfig,
+    LossWeights,
+    default_loss_config,
+    term_column,
+)
+from adfg_warp.energy.torch_ops import TorchGraspEnergy, grid_sdf
 from adfg_warp.errors import ConfigError, KernelInputError
-from adfg_warp.losses import TERM_NAMES, GraspEnergy, LossOptions, LossWeights, load_loss_config, term_column
 
-MESH = LossOptions(contact_query="mesh")
+MESH = replace(default_loss_config().options, contact_query="mesh")
 """Exact contact query: the torch reference is exact brute force (the grid query is tested against the
 exact one in test_kern_chamfer_wrench.py)."""
-from adfg_warp.torch_ops import TorchGraspEnergy, grid_sdf
 
 
 def test_energy_columns_weights_total(device):
@@ -90,24 +101,56 @@ def test_input_checks(device):
         e.evaluate(kc.to_batch(bad, device))
 
 
-def test_loss_config_loads_and_rejects_typos():
-    w, opts = load_loss_config(overrides=["weights.lambda_f=5"])
-    assert w.lambda_f == 5.0 and opts.fc_eps > 0
-    assert opts.contact_query == "grid" and opts == LossOptions()  # the yaml matches the dataclass defaults
-    _, opts = load_loss_config(overrides=["options.contact_query=mesh"])
-    assert opts.contact_query == "mesh"
+def test_loss_config_is_the_synth_config_sections():
+    cfg = load_stage_config("synth")
+    loss = default_loss_config()
+    assert loss == LossConfig.from_config(cfg)
+    assert [loss.weights.of(t) for t in TERM_NAMES] == [float(cfg["weights"][TERM_WEIGHT[t]]) for t in TERM_NAMES]
+    assert loss.options.contact_query == cfg["loss_options"]["contact_query"] == "grid"
+    changed = LossConfig.from_config(load_stage_config("synth", None, ["weights.lambda_f=5",
+                                                                       "loss_options.contact_query=mesh"]))
+    assert changed.weights.lambda_f == 5.0 and changed.options.contact_query == "mesh"
+    assert changed.weights.lambda_g == loss.weights.lambda_g and changed.options.fc_eps == loss.options.fc_eps
     with pytest.raises(ConfigError, match="lambda_q"):
-        load_loss_config(overrides=["weights.lambda_q=1"])
+        load_stage_config("synth", None, ["weights.lambda_q=1"])
+
+
+@pytest.mark.parametrize("section,key,value,match", [
+    ("weights", "lambda_f", "big", "weights.lambda_f='big'; expected a number"),
+    ("weights", "lambda_f", True, "expected a number"),
+    ("loss_options", "contact_query", 3, "loss_options.contact_query=3; expected a string"),
+    ("loss_options", "extra", 1.0, r"unknown keys \['extra'\]"),
+])
+def test_loss_config_rejects_bad_values(section, key, value, match):
+    cfg = load_stage_config("synth")
+    cfg[section][key] = value
+    with pytest.raises(ConfigError, match=match):
+        LossConfig.from_config(cfg)
+    del cfg[section]
+    with pytest.raises(ConfigError, match=f"section '{section}' is missing"):
+        LossConfig.from_config(cfg)
+
+
+def test_unit_weights_metrics_leave_the_energy_weights_alone(device):
+    """metrics() evaluates with unit weights without touching ``weights``: a later evaluate is weighted again."""
+    objs, hand = kc.build_objects(device), kc.build_hand(device)
+    e = GraspEnergy(objs, hand, 2)
+    batch = kc.to_batch(kc.batch_arrays([0, 1], seed=15), device)
+    before = e.evaluate(batch).numpy().copy()
+    m = e.metrics(batch)
+    np.testing.assert_array_equal(e.energy.numpy(), np.stack([m[t] for t in TERM_NAMES], axis=1))
+    assert e.weights == default_loss_config().weights
+    np.testing.assert_array_equal(e.evaluate(batch).numpy(), before)
 
 
 def test_torch_energy_matches_reference_gradients():
     objs, hand = kc.build_objects("cpu"), kc.build_hand("cpu")
     arr = kc.batch_arrays([0, 1, 1], seed=21)
-    f = TorchGraspEnergy(GraspEnergy(objs, hand, 3, weights=LossWeights(), options=MESH))
+    f = TorchGraspEnergy(GraspEnergy(objs, hand, 3, options=MESH))
     names = ("surface_points", "link_X_world", "anchor_func", "anchor_grasp", "contact_points")
     t32 = {k: torch.tensor(arr[k], dtype=torch.float32, requires_grad=True) for k in names}
     energy = f(torch.as_tensor(arr["grasp_object"]), *[t32[k] for k in names], torch.as_tensor(arr["grasp_finger"]))
-    w = torch.tensor([LossWeights().of(t) for t in TERM_NAMES], dtype=torch.float64)
+    w = torch.tensor([f.energy.weights.of(t) for t in TERM_NAMES], dtype=torch.float64)
     energy.sum().backward()
     ref_in = kc.torch_batch(arr)
     t64 = {k: ref_in[k].clone().requires_grad_(True) for k in names}

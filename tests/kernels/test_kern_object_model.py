@@ -8,8 +8,8 @@ import pytest
 import trimesh
 import warp as wp
 
+from adfg_warp.energy import exact_object_sdf, grid_object_sdf
 from adfg_warp.errors import AssetError
-from adfg_warp.losses import exact_object_sdf, grid_object_sdf
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
 from adfg_warp.objects.model import ObjectModel, is_watertight
 

@@ -10,7 +10,7 @@ import torch
 import torch_reference as tr
 import warp as wp
 
-from adfg_warp.losses import GraspEnergy, HandBatch, HandGeometry, LossWeights, primitive_sdf
+from adfg_warp.energy import GraspEnergy, HandBatch, HandGeometry, LossWeights, primitive_sdf
 
 
 def test_primitive_sdf_vs_torch(device):

@@ -8,7 +8,7 @@ import torch
 import torch_reference as tr
 import warp as wp
 
-from adfg_warp.losses import GraspEnergy, LossWeights, exact_object_sdf, exact_penetration_depth, grid_object_sdf
+from adfg_warp.energy import GraspEnergy, LossWeights, exact_object_sdf, exact_penetration_depth, grid_object_sdf
 from adfg_warp.objects.model import ObjectModel
 
 
@@ -44,7 +44,8 @@ def test_sign_on_mesh_with_hole(device):
     d = exact_object_sdf(model, g, _pts(np.concatenate([inner, outer])[None], device))[0]
     assert np.all(d[:200] < 0) and np.all(d[200:] > 0)
     to = tr.TorchObjects.from_model(model, dtype=torch.float64)
-    w = tr.winding_number(torch.as_tensor(np.concatenate([inner, outer])), *[to.vertices[0][to.faces[0][:, k]] for k in range(3)])
+    corners = [to.vertices[0][to.faces[0][:, k]] for k in range(3)]
+    w = tr.winding_number(torch.as_tensor(np.concatenate([inner, outer])), *corners)
     assert np.all(w[:200].numpy() > 0.5) and np.all(w[200:].numpy() < 0.5)
 
 
@@ -77,7 +78,8 @@ def test_grid_sample_matches_torch_reference(device):
     gi = np.array([0, 1, 1, 0], np.int32)
     grid = grid_object_sdf(model, wp.array(gi, dtype=wp.int32, device=device), _pts(pts, device)).numpy()
     to = tr.TorchObjects.from_model(model, dtype=torch.float64)
-    ref = tr.grid_sdf(to.sdf_values, to.sdf_origin, to.sdf_cell, torch.as_tensor(gi).long(), torch.as_tensor(pts).double())
+    ref = tr.grid_sdf(to.sdf_values, to.sdf_origin, to.sdf_cell, torch.as_tensor(gi).long(),
+                      torch.as_tensor(pts).double())
     np.testing.assert_allclose(grid, ref.numpy(), atol=2e-6)
 
 

@@ -9,14 +9,14 @@ import pytest
 
 from adfg_warp.cli import main
 from adfg_warp.dataset.store import REJECT_REASONS, GraspStore
-from adfg_warp.hands.layout import rot6d_to_matrix
+from adfg_warp.hands.layout import joints, q_width, rot6d_to_matrix, rotation6d, translation
 from adfg_warp.hands.model import HandModel
 from adfg_warp.hands.spec import load_hand_spec
 from adfg_warp.objects.categories import CATEGORIES
 from adfg_warp.objects.generators import generate
 from adfg_warp.objects.scales import scale_sizes
 from adfg_warp.rotations import quat_to_matrix
-from adfg_warp.synthesis import optimize as synth_optimize
+from adfg_warp.synthesis import batch as synth_batch
 from adfg_warp.synthesis.pipeline import load_synth_config, synthesize
 
 LARGEST = 14  # scale index of the largest object size of the 15-scale grid
@@ -41,13 +41,13 @@ def test_records_are_consistent_and_deterministic(shadow):
     b = synthesize(hand, spec, assets, obj, np.arange(4), config, "cpu", seed=3)
     for key in a:
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
-    assert a["q"].shape == (4, 9 + spec.dof_count) and np.isfinite(a["q"]).all()
+    assert a["q"].shape == (4, q_width(spec.dof_count)) and np.isfinite(a["q"]).all()
     # The stored pose fields are the same rotation as q.
     np.testing.assert_allclose(quat_to_matrix(a["wrist_quat"].astype(float)),
-                               rot6d_to_matrix(a["q"][:, 3:9].astype(float)), atol=1e-5)
-    np.testing.assert_array_equal(a["wrist_translation"], a["q"][:, :3])
+                               rot6d_to_matrix(rotation6d(a["q"]).astype(float)), atol=1e-5)
+    np.testing.assert_array_equal(a["wrist_translation"], translation(a["q"]))
     # Shadow's joints are all independent: joint_angles are q's dof columns, within the limits.
-    np.testing.assert_array_equal(a["joint_angles"], a["q"][:, 9:])
+    np.testing.assert_array_equal(a["joint_angles"], joints(a["q"]))
     lower, upper = hand.joint_lower.numpy(), hand.joint_upper.numpy()
     assert (a["joint_angles"] >= lower - 1e-6).all() and (a["joint_angles"] <= upper + 1e-6).all()
     # Filters: the mask matches the thresholds and the metrics.
@@ -77,15 +77,15 @@ def test_non_finite_grasp_does_not_poison_the_batch(shadow, monkeypatch):
     assets = [_asset("drill")]
     obj = np.zeros(3, np.int32)
     clean = synthesize(hand, spec, assets, obj, np.arange(3), config, "cpu", 0)
-    original = synth_optimize.initialize
+    original = synth_batch.initialize
 
     def broken(*args, **kwargs):
-        q0, finger, option = original(*args, **kwargs)
-        q0 = q0.copy()
-        q0[1, 9:] = np.nan
-        return q0, finger, option
+        init = original(*args, **kwargs)
+        q0 = init.q0.copy()
+        joints(q0)[1] = np.nan
+        return init._replace(q0=q0)
 
-    monkeypatch.setattr(synth_optimize, "initialize", broken)
+    monkeypatch.setattr(synth_batch, "initialize", broken)
     dirty = synthesize(hand, spec, assets, obj, np.arange(3), config, "cpu", 0)
     nan_bit = 1 << REJECT_REASONS.index("non_finite")
     assert dirty["reject_mask"][1] & nan_bit and not dirty["accepted"][1]
@@ -148,17 +148,17 @@ def test_allegro_runs_with_its_config_section():
     assert config["init"]["axes_flex"] == base["hand_overrides"]["allegro"]["init"]["axes_flex"]
     assert config_for_hand(base, "shadow") == base
     rec = synthesize(hand, spec, [_asset("lotion_bottle")], np.zeros(3, np.int32), np.arange(3), config, "cpu", 0)
-    assert rec["q"].shape == (3, 9 + 16) and np.isfinite(rec["q"]).all()
+    assert rec["q"].shape == (3, q_width(16)) and np.isfinite(rec["q"]).all()
     assert (rec["functional_finger"] == hand.functional_fingers.index("thumb")).all()
     assert rec["joint_angles"].shape == (3, 16)
 
 
 def test_cli_preview_of_an_empty_dataset_is_skipped_not_an_error(tmp_path, capsys):
-    """No grasp accepted (a d_G threshold nothing meets) and none kept: synth still succeeds, says why there is no
+    """No grasp accepted (a d_G threshold of 1 nm, which nothing meets) and none kept: synth still succeeds, says why there is no
     picture, and writes no PNG."""
     out, png = tmp_path / "e.h5", tmp_path / "e.png"
     args = ["synth", "--out", str(out), "--category", "spray_bottle", "--scale-subset", "14", "--grasps", "2",
-            "--steps", "2", "--set", "filter.d_g=0.0", "--no-progress", "--json", "--preview", str(png)]
+            "--steps", "2", "--set", "filter.d_g=1.0e-9", "--no-progress", "--json", "--preview", str(png)]
     assert main(args) == 0
     captured = capsys.readouterr()
     summary = json.loads(captured.out.strip().splitlines()[-1])

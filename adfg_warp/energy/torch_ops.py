@@ -11,9 +11,11 @@ import numpy as np
 import torch
 import warp as wp
 
+from adfg_warp.energy.config import TERM_NAMES
+from adfg_warp.energy.geometry import HandBatch
+from adfg_warp.energy.grasp_energy import GraspEnergy
 from adfg_warp.errors import KernelInputError
 from adfg_warp.kernels import sdf as sdf_kernels
-from adfg_warp.losses import TERM_NAMES, GraspEnergy, HandBatch
 from adfg_warp.objects.model import ObjectModel
 
 _FLOAT_FIELDS = (
