@@ -1,8 +1,14 @@
-"""CLI sub-commands ``adfg-warp dataset stats|export``."""
+"""CLI sub-commands ``adfg-warp dataset stats|export|verify|repair``.
+
+``verify`` exits 0 when every committed unit reads back as written (an unfinished run's journal may still hold
+units to append: that is said, not counted as damage), 1 when something is damaged, 2 on bad input."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
+from pathlib import Path
 
 
 def _stats(args: argparse.Namespace) -> dict:
@@ -13,12 +19,75 @@ def _stats(args: argparse.Namespace) -> dict:
         print(f"{stats['file']}: hand {stats['hand']}, {stats['objects']} objects, {stats['grasps']} grasps, "
               f"{stats['accepted']} accepted, {stats['validated']} validated"
               + (f", SR {stats['sr']:.1%}, SR_func {stats['sr_func']:.1%}" if stats["sr"] is not None else ""))
-        print("filter pass rates: " + ", ".join(
+        basis = (f"of {stats['synthesized']} grasps synthesized" if stats["filter_basis"] == "synthesized"
+                 else f"of the {stats['grasps']} stored rows (this file does not record what was synthesized)")
+        print(f"filter pass rates ({basis}): " + ", ".join(
             f"{k} {v['pass_rate']:.1%}" for k, v in stats["filters"].items() if v["pass_rate"] is not None))
-        print(f"{'hand/category/scale':40s} {'grasps':>7s} {'accepted':>9s} {'validated':>9s} {'held':>6s}")
+        print(f"{'hand/category/scale':40s} {'grasps':>7s} {'accepted':>9s} {'validated':>9s} {'held':>6s} "
+              f"{'SR':>7s} {'SR_func':>7s}")
         for key, cell in stats["cells"].items():
-            print(f"{key:40s} {cell['grasps']:7d} {cell['accepted']:9d} {cell['validated']:9d} {cell['success']:6d}")
+            rates = "".join(f" {r:7.1%}" if r is not None else f" {'-':>7s}" for r in (cell["sr"], cell["sr_func"]))
+            print(f"{key:40s} {cell['grasps']:7d} {cell['accepted']:9d} {cell['validated']:9d} {cell['success']:6d}"
+                  + rates)
     return stats
+
+
+def _store(path: str):
+    from adfg_warp.dataset.store import GraspStore
+    from adfg_warp.errors import DatasetError
+
+    store = GraspStore(Path(path))
+    if not store.path.exists() and not store.journal.exists():
+        raise DatasetError(f"{path}: no such dataset")
+    return store
+
+
+def _finish(summary: dict, args: argparse.Namespace, code: int) -> dict:
+    """Return the summary (exit 0), or print it and exit with ``code`` (the CLI prints JSON only on success)."""
+    if code:
+        if args.json:
+            print(json.dumps(summary, sort_keys=True, default=str))
+        sys.exit(code)
+    return summary
+
+
+def _verify(args: argparse.Namespace) -> dict:
+    report = _store(args.file).verify()
+    summary = report.summary()
+    if not args.json:
+        state = ("intact" if report.clean else "intact, unfinished" if report.intact else "DAMAGED")
+        print(f"{args.file}: {state}: {len(report.units)} committed units checked"
+              + ("" if report.checksums else " (structure only: no checksums)"))
+        for line in report.lines():
+            print(f"  {line}")
+        if not report.intact:
+            problem = report.unrepairable()
+            print(f"  repair: {problem}" if problem else f"  repair: `adfg-warp dataset repair {args.file}` "
+                  "rewrites it from the journal")
+    return _finish(summary, args, 0 if report.intact else 1)
+
+
+def _repair(args: argparse.Namespace) -> dict:
+    store = _store(args.file)
+    before = store.verify()
+    problem = before.unrepairable()
+    if problem:
+        print(f"adfg-warp dataset repair: {args.file}: cannot be repaired: {problem}; nothing was changed",
+              file=sys.stderr)
+        return _finish({"file": args.file, "repaired": False, "problems": before.lines()}, args, 1)
+    if before.clean:
+        if not args.json:
+            print(f"{args.file}: intact, nothing to repair")
+        return {"file": args.file, "repaired": False, "problems": []}
+    before, after = store.repair()
+    summary = {"file": args.file, "repaired": True, "problems": before.lines(), "after": after.lines(),
+               "rewritten_units": sorted(before.damaged), "appended_units": before.missing}
+    if not args.json:
+        print(f"{args.file}: repaired from the journal:")
+        for line in before.lines():
+            print(f"  was: {line}")
+        print("  now: " + ("intact" if after.clean else "; ".join(after.lines())))
+    return _finish(summary, args, 0 if after.clean else 1)
 
 
 def _export(args: argparse.Namespace) -> dict:
@@ -42,3 +111,11 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p.add_argument("--format", required=True, choices=["dexgraspnet", "dexgraspbench"])
     p.add_argument("--include-rejected", action="store_true", help="export rejected grasps too")
     p.set_defaults(handler=_export)
+    p = sub.add_parser("verify", parents=[common],
+                       help="check every unit's checksum (and its journal entry); exit 1 when damaged")
+    p.add_argument("file", help="HDF5 dataset")
+    p.set_defaults(handler=_verify)
+    p = sub.add_parser("repair", parents=[common],
+                       help="rewrite damaged or half-written units from the journal; says what cannot be repaired")
+    p.add_argument("file", help="HDF5 dataset")
+    p.set_defaults(handler=_repair)

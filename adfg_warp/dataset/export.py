@@ -16,12 +16,18 @@ EXPORT_FORMATS = ("dexgraspnet", "dexgraspbench")
 
 
 def dataset_stats(path: str | Path) -> dict:
-    """Counts per (hand, category, scale index), pass rate per filter, metric means, validation success rates."""
+    """Counts per (hand, category, scale index), pass rate per filter, metric means, validation success rates.
+
+    Filter pass rates are over every grasp synthesized (``basis: "synthesized"``, from the per-unit counts the
+    writer stored, rejected grasps included even when they were not kept); a file without those counts gives them
+    over its stored rows (``basis: "stored rows"``), which without ``--keep-rejected`` are the accepted ones only.
+    """
     store = GraspStore.open(path)
     attrs = store.attrs()
     objects = store.read_objects()
     g = store.read_grasps(["object_index", "scale_index", "accepted", "reject_mask", "d_g", "d_f", "d_ip", "d_sp",
                            "validated", "valid_success", "valid_func_success"])
+    counts = store.read_progress()["synthesized"]
     total = len(g["accepted"])
     hand = str(attrs.get("hand", "?"))
     categories = objects["category"][g["object_index"]] if total else np.array([], dtype=object)
@@ -35,10 +41,16 @@ def dataset_stats(path: str | Path) -> dict:
         cell["validated"] += int(val)
         cell["success"] += int(val and ok)
         cell["func_success"] += int(val and fok)
+    for cell in cells.values():
+        cell["sr"] = cell["success"] / cell["validated"] if cell["validated"] else None
+        cell["sr_func"] = cell["func_success"] / cell["validated"] if cell["validated"] else None
+    known = len(counts) > 0 and bool(np.all(counts[:, 0] >= 0))
+    basis = "synthesized" if known else "stored rows"
+    synthesized = int(counts[:, 0].sum()) if known else total
     filters = {}
     for bit, name in enumerate(REJECT_REASONS):
-        failed = int(np.count_nonzero(g["reject_mask"] & (1 << bit)))
-        filters[name] = {"failed": failed, "pass_rate": (1.0 - failed / total) if total else None}
+        failed = int(counts[:, 2 + bit].sum()) if known else int(np.count_nonzero(g["reject_mask"] & (1 << bit)))
+        filters[name] = {"failed": failed, "pass_rate": (1.0 - failed / synthesized) if synthesized else None}
     accepted = g["accepted"].astype(bool)
     means = {}
     for name in ("d_g", "d_f", "d_ip", "d_sp"):
@@ -47,9 +59,12 @@ def dataset_stats(path: str | Path) -> dict:
         means[name] = {"mean_all": float(values.mean()) if len(values) else None,
                        "mean_accepted": float(acc_values.mean()) if len(acc_values) else None}
     validated = g["validated"].astype(bool)
+    synth_accepted = int(counts[:, 1].sum()) if known else int(accepted.sum())
     return {
         "file": str(path), "hand": hand, "complete": bool(attrs.get("complete", False)), "grasps": total,
         "accepted": int(accepted.sum()), "objects": len(objects["name"]), "filters": filters, "metrics": means,
+        "filter_basis": basis, "synthesized": synthesized, "synthesized_accepted": synth_accepted,
+        "pass_rate": synth_accepted / synthesized if synthesized else None,
         "validated": int(validated.sum()),
         "sr": float(g["valid_success"][validated].mean()) if validated.any() else None,
         "sr_func": float(g["valid_func_success"][validated].mean()) if validated.any() else None,
@@ -82,7 +97,11 @@ def export_dataset(path: str | Path, fmt: str, out: str | Path, *, accepted_only
     ``dexgraspbench``: ``OUT/<object>/scale<k>.npy`` holding a dict with ``obj_path``, ``obj_scale`` (factor),
     ``obj_pose`` (identity: grasps are in the object's frame, [x y z qw qx qy qz]), ``grasp_qpos`` [N, 7 + J]
     (wrist position, wrist quaternion w-first, joints in ``joint_names`` order), ``joint_names``, ``grasp_error``
-    (d_g, d_f, d_ip, d_sp per grasp). Pre-grasp and squeeze poses are not produced by adfg-warp and are omitted.
+    (d_g, d_f, d_ip, d_sp per grasp), ``obj_raw_to_canonical`` (4x4, below). Pre-grasp and squeeze poses are not
+    produced by adfg-warp and are omitted.
+    Both: ``OUT/objects.json`` maps each exported object to its mesh, category, source and ``raw_to_canonical``
+    (4x4: ``x_mesh = A[:3, :3] @ x_raw + A[:3, 3]`` from the ingested file's coordinates to the exported mesh;
+    identity for procedural objects), so results can be mapped back onto the original mesh.
     """
     if fmt not in EXPORT_FORMATS:
         raise DatasetError(f"--format {fmt!r}: choose one of {', '.join(EXPORT_FORMATS)}")
@@ -125,11 +144,18 @@ def export_dataset(path: str | Path, fmt: str, out: str | Path, *, accepted_only
                     "grasp_qpos": np.concatenate([g["wrist_translation"][sel], quat_wxyz, g["joint_angles"][sel]], 1),
                     "joint_names": joint_names,
                     "grasp_error": np.stack([g[k][sel] for k in ("d_g", "d_f", "d_ip", "d_sp")], axis=1),
+                    "obj_raw_to_canonical": objects["raw_to_canonical"][obj],
                 }
                 target = out / name / f"scale{int(scale):02d}.npy"
                 target.parent.mkdir(parents=True, exist_ok=True)
                 np.save(target, record, allow_pickle=True)
                 written.append(target)
+    exported = [int(o) for o in np.unique(g["object_index"][keep])]
+    catalogue = {str(objects["name"][o]): {
+        "mesh": f"meshes/{objects['name'][o]}.obj", "category": str(objects["category"][o]),
+        "source": str(objects["source"][o]), "raw_to_canonical": objects["raw_to_canonical"][o].tolist()}
+        for o in exported}
+    (out / "objects.json").write_text(json.dumps(catalogue, indent=2))
     summary = {"format": fmt, "out": str(out), "files": len(written), "grasps": int(keep.sum())}
     (out / "export.json").write_text(json.dumps(summary, indent=2))
     return summary
