@@ -1,6 +1,6 @@
 """Plain-PyTorch reference of the grasp loss terms (correctness reference in tests, speed baseline in benchmarks).
 
-Same definitions as adfg_warp.losses / kernels/*.py, written as dense batched tensor algebra: every grasp, point,
+Same definitions as adfg_warp.energy / kernels/*.py, written as dense batched tensor algebra: every grasp, point,
 primitive and triangle is a tensor axis; Python loops only run over chunks (to bound memory), objects and fingers.
 Gradients come from torch autograd. Transforms are [..., 7] tensors ``(p, q_xyzw)`` as in Warp.
 """
@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
+from adfg_warp.kernels.enums import PrimType
 
 # ---------------------------------------------------------------------------------------------- transforms
 
@@ -164,7 +165,7 @@ def prim_sdf(prim_type: torch.Tensor, size: torch.Tensor, p: torch.Tensor) -> to
     capsule = q.norm(dim=-1) - r
     bq = p.abs() - size
     box = bq.clamp_min(0.0).norm(dim=-1) + bq.max(dim=-1).values.clamp_max(0.0)
-    return torch.where(prim_type == 0, sphere, torch.where(prim_type == 1, capsule, box))
+    return torch.where(prim_type == PrimType.SPHERE, sphere, torch.where(prim_type == PrimType.CAPSULE, capsule, box))
 
 
 def prim_world(link_X_world: torch.Tensor, prim_link: torch.Tensor, prim_X_link: torch.Tensor) -> torch.Tensor:

@@ -115,22 +115,18 @@ def _section(kind, config: dict[str, Any], name: str, source: str):
     if not isinstance(section, dict):
         raise ConfigError(f"{source}: section {name!r} is missing or not a mapping (see configs/synth.yaml)")
     known = {f.name: f.type for f in fields(kind)}
-    unknown = sorted(set(section) - set(known))
-    missing = sorted(set(known) - set(section))
+    unknown, missing = sorted(set(section) - set(known)), sorted(set(known) - set(section))
     if unknown or missing:
         raise ConfigError(f"{source}: {name} has unknown keys {unknown} / lacks keys {missing}; "
                           f"expected {', '.join(known)}")
     values = {}
-    for key, kind_name in known.items():
+    for key, type_name in known.items():
         value = section[key]
-        if kind_name == "str":
-            if not isinstance(value, str):
-                raise ConfigError(f"{source}: {name}.{key}={value!r}; expected a string")
-            values[key] = value
-        else:
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(f"{source}: {name}.{key}={value!r}; expected a number")
-            values[key] = float(value)
+        if type_name == "str" and not isinstance(value, str):
+            raise ConfigError(f"{source}: {name}.{key}={value!r}; expected a string")
+        if type_name != "str" and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise ConfigError(f"{source}: {name}.{key}={value!r}; expected a number")
+        values[key] = value if type_name == "str" else float(value)
     return kind(**values)
 
 

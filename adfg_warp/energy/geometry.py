@@ -10,7 +10,7 @@ import numpy as np
 import warp as wp
 
 from adfg_warp.errors import KernelInputError
-from adfg_warp.hands.model import PrimType
+from adfg_warp.kernels.enums import PrimType
 
 
 @dataclass

@@ -10,23 +10,26 @@ import numpy as np
 from adfg_warp.dataset.store import GraspStore
 from adfg_warp.errors import DatasetError
 from adfg_warp.hands.spec import spec_from_dict
+from adfg_warp.kernels.enums import PrimType
+from adfg_warp.objects.asset import PartLabel
 from adfg_warp.rotations import quat_to_matrix
 
-_LABEL_COLOURS = {0: (0.75, 0.75, 0.75), 1: (0.35, 0.55, 0.85), 2: (0.95, 0.35, 0.2)}
+_LABEL_COLOURS = {PartLabel.OTHER: (0.75, 0.75, 0.75), PartLabel.GRASP: (0.35, 0.55, 0.85),
+                  PartLabel.FUNCTIONAL: (0.95, 0.35, 0.2)}
 """OTHER grey, GRASP blue, FUNCTIONAL red-orange."""
 
 
-def _primitive_surface(kind: int, size: np.ndarray, n: int = 10) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _primitive_surface(kind: PrimType, size: np.ndarray, n: int = 10) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Grid surface (X, Y, Z) [n, n] of a primitive in its own frame (capsule along z)."""
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n), np.linspace(0, np.pi, n))
     x, y, z = np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)
-    if kind == 0:  # sphere
+    if kind == PrimType.SPHERE:
         r = size[0]
         return r * x, r * y, r * z
-    if kind == 1:  # capsule: sphere stretched along z by the half height
+    if kind == PrimType.CAPSULE:  # a sphere stretched along z by the half height
         r, h = size[0], size[1]
         return r * x, r * y, r * z + np.sign(z) * h
-    # box: a cube map of the unit sphere, scaled
+    # PrimType.BOX: a cube map of the unit sphere, scaled
     m = np.maximum(np.maximum(np.abs(x), np.abs(y)), np.abs(z))
     return size[0] * x / m, size[1] * y / m, size[2] * z / m
 
@@ -40,7 +43,7 @@ def draw_grasp(ax, vertices, faces, face_labels, hand_model, link_pos, link_rot,
     ax.add_collection3d(Poly3DCollection(tris, facecolors=colours, edgecolors="none", alpha=0.55))
     host = hand_model.host
     for link, kind, xform, size in zip(host["prim_link"], host["prim_type"], host["prim_X_link"], host["prim_size"]):
-        x, y, z = _primitive_surface(int(kind), size)
+        x, y, z = _primitive_surface(PrimType(int(kind)), size)
         local = np.stack([x, y, z], axis=-1) @ quat_to_matrix(xform[3:]).T + xform[:3]
         world = local @ link_rot[link].T + link_pos[link]
         ax.plot_surface(world[..., 0], world[..., 1], world[..., 2], color=(0.93, 0.78, 0.6), linewidth=0,

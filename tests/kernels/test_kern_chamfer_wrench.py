@@ -57,7 +57,9 @@ def test_chamfer_anchors_on_the_set_give_zero(device):
     arr["anchor_grasp"][0] = gp[:kc.ANCHOR_GRASP_COUNT]
     m = GraspEnergy(objs, hand, 1).metrics(kc.to_batch(arr, device))
     assert m["d_G"][0] == 0.0 and m["grasp"][0] > 0.0  # object → hand side stays positive
-    assert np.isfinite(m["grasp"]).all()
+    # L_G is then the object → hand mean squared nearest distance alone (k-d tree over the anchors)
+    o2h = cKDTree(gp[:kc.ANCHOR_GRASP_COUNT]).query(gp)[0]
+    np.testing.assert_allclose(m["grasp"][0], np.mean(o2h.astype(np.float64) ** 2), rtol=1e-5)
 
 
 def test_chamfer_and_fc_gradients(device):
@@ -103,8 +105,11 @@ def test_empty_affordance_set_raises():
     batch = kc.to_batch(kc.batch_arrays([0, 1], seed=0), "cpu")
     with pytest.raises(KernelInputError, match="unlabelled.*empty func affordance set"):
         energy.evaluate(batch)
-    energy.evaluate(kc.to_batch(kc.batch_arrays([0, 0], seed=0), "cpu"))  # labelled object only: fine
-    assert np.isfinite(energy.total.numpy()).all()
+    arr = kc.batch_arrays([0, 0], seed=0)
+    total = energy.evaluate(kc.to_batch(arr, "cpu")).numpy()  # labelled object only: fine, and the right value
+    ref = tr.energy_terms(tr.TorchObjects.from_model(objs, dtype=torch.float64), kc.torch_hand(), kc.torch_batch(arr))
+    np.testing.assert_allclose(energy.values["func"].numpy(), ref["func"].numpy(), rtol=1e-5)
+    np.testing.assert_allclose(total, energy.energy.numpy().sum(axis=1), rtol=1e-6)
 
 
 @pytest.mark.parametrize("query", ["mesh", "grid"])

@@ -5,6 +5,8 @@ from __future__ import annotations
 import kernel_cases as kc
 import numpy as np
 import pytest
+import torch
+import torch_reference as tr
 import trimesh
 import warp as wp
 
@@ -97,8 +99,17 @@ def test_degenerate_triangle_is_harmless():
     lab = np.concatenate([base.face_labels, [PartLabel.FUNCTIONAL, PartLabel.GRASP]]).astype(np.int8)
     asset = ObjectAsset("degenerate", "test", v, f, lab)
     model = ObjectModel.build([asset], "cpu", point_count=128, sdf_res=12)
-    assert np.all(np.isfinite(model.points.numpy())) and np.all(np.isfinite(model.normals.numpy()))
-    assert np.all(np.isfinite(model.sdf_values.numpy()))
+    # as if the slivers were not there: samples on the sphere's surface with unit normals, and grid nodes equal to
+    # the brute-force exact SDF of the mesh without the slivers
+    verts, tris = torch.as_tensor(v, dtype=torch.float64), torch.as_tensor(base.faces)
+    on, _, _ = tr.mesh_sdf(torch.as_tensor(model.points.numpy(), dtype=torch.float64), verts, tris)
+    np.testing.assert_allclose(on.numpy(), 0.0, atol=1e-6)
+    np.testing.assert_allclose(np.linalg.norm(model.normals.numpy(), axis=1), 1.0, atol=1e-5)
+    res, origin, cell = model.sdf_res, model.sdf_origin.numpy()[0], model.sdf_cell.numpy()[0]
+    i = np.arange(res)
+    nodes = origin + cell * np.stack(np.meshgrid(i, i, i, indexing="ij"), axis=-1).reshape(-1, 3)
+    ref, _, _ = tr.mesh_sdf(torch.as_tensor(nodes), verts, tris)
+    np.testing.assert_allclose(model.sdf_values.numpy(), ref.numpy(), atol=2e-6)
     g = wp.array([0], dtype=wp.int32)
     d = exact_object_sdf(model, g, wp.array(np.array([[[0, 0, 0], [0.1, 0, 0]]], np.float32), dtype=wp.vec3))
     np.testing.assert_allclose(d[0], [-kc.SPHERE_RADIUS, 0.1 - kc.SPHERE_RADIUS], atol=0.02 * kc.SPHERE_RADIUS)

@@ -58,7 +58,6 @@ def test_points_on_surface_and_far_outside(device):
     exact = exact_object_sdf(model, g, _pts(pts, device))
     np.testing.assert_allclose(exact[0], 0.0, atol=1e-6)
     grid = grid_object_sdf(model, g, _pts(pts, device)).numpy()
-    assert np.all(np.isfinite(grid)) and np.all(np.isfinite(exact))
     np.testing.assert_allclose(grid[0], 0.0, atol=0.5 * model.sdf_cell.numpy()[1])
     # far points: grid value is at least the distance to the grid box (a lower bound of the true SDF)
     lo = model.sdf_origin.numpy()[1]
