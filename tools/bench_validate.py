@@ -8,7 +8,8 @@ Prints one JSON line per batch size: wall time, grasps/s, seconds per grasp, ms 
 of the model build, the settle phase and the six push phases.
 
     python tools/bench_validate.py --device cuda:0 --grasps 2048 --worlds 64,512,2048 --data grasps.h5
-    python tools/bench_validate.py --data grasps.h5 --grasps 8 --worlds 8 --probe 5 --set six_axis.collider_max_faces=2000
+    python tools/bench_validate.py --data grasps.h5 --grasps 8 --worlds 8 --probe 5 \
+        --set six_axis.collider_max_faces=2000
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ def box_case(count: int, seed: int):
     """(spec, [asset], q [count], finger [count]): the perturbed Allegro box grasp."""
     import trimesh
 
+    from adfg_warp.hands import layout
     from adfg_warp.hands.spec import load_hand_spec
     from adfg_warp.objects.asset import ObjectAsset
 
@@ -36,10 +38,10 @@ def box_case(count: int, seed: int):
     labels = np.where(mesh.triangles_center[:, 0] > 0.024, 2, 1).astype(np.int8)
     asset = ObjectAsset("bench_box", "bench", np.asarray(mesh.vertices), np.asarray(mesh.faces), labels)
     rng = np.random.default_rng(seed)
-    base = np.concatenate([[-0.045, 0.0, -0.04], [1, 0, 0, 0, 1, 0], [0, 0.5, 0.5, 0.5] * 3 + [1.2, 0.3, 0.3, 0.3]])
-    q = np.tile(base, (count, 1))
-    q[:, 0:3] += rng.uniform(-0.005, 0.005, size=(count, 3))
-    q[:, 9:] += rng.uniform(-0.1, 0.1, size=(count, spec.dof_count))
+    joints = np.array([0, 0.5, 0.5, 0.5] * 3 + [1.2, 0.3, 0.3, 0.3])
+    q = np.tile(layout.make_q(np.array([[-0.045, 0.0, -0.04]]), np.eye(3)[None], joints[None]), (count, 1))
+    q[:, layout.TRANSLATION] += rng.uniform(-0.005, 0.005, size=(count, 3))
+    q[:, layout.joint_slice(spec.dof_count)] += rng.uniform(-0.1, 0.1, size=(count, spec.dof_count))
     return spec, [asset], q.astype(np.float32), np.full(count, -1, np.int64)
 
 
@@ -47,13 +49,13 @@ def data_case(path: str, count: int):
     """The accepted grasps of the dataset's most common (object, scale) entry, tiled to ``count``."""
     from adfg_warp.validation.commands import load_validation_inputs
 
-    spec, assets, q, obj, finger, _, _ = load_validation_inputs(path)
-    if len(q) == 0:
+    inputs = load_validation_inputs(path)
+    if len(inputs.q) == 0:
         raise SystemExit(f"{path}: no accepted grasps to validate")
-    top = np.bincount(obj).argmax()
-    rows = np.flatnonzero(obj == top)
+    top = np.bincount(inputs.grasp_object).argmax()
+    rows = np.flatnonzero(inputs.grasp_object == top)
     pick = rows[np.arange(count) % len(rows)]
-    return spec, [assets[top]], q[pick], finger[pick]
+    return inputs.spec, [inputs.assets[top]], inputs.q[pick], inputs.grasp_finger[pick]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -98,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     validate_grasps(spec, assets, q[:1], obj[:1], cfg, device, grasp_finger=finger[:1])
     warmup = time.perf_counter() - t0
     print(f"warm-up (1 grasp; loads or compiles every module): {warmup:.1f} s", file=sys.stderr, flush=True)
-    steps = cfg.settle_steps + 6 * cfg.phase_steps
+    steps = cfg.test_steps
     for w in worlds:
         run_cfg = dataclasses.replace(cfg, worlds_per_batch=w, worlds_per_batch_cuda=w)
         n = min(len(q), max(w, 1)) if args.worlds else len(q)
@@ -112,7 +114,8 @@ def main(argv: list[str] | None = None) -> int:
                           "grasps": n, "worlds_per_simulation": min(w, n), "cuda_graph": cfg.cuda_graph,
                           "seconds": round(seconds, 3), "grasps_per_s": round(n / seconds, 4),
                           "seconds_per_grasp": round(seconds / n, 5), "steps": steps,
-                          "ms_per_step": round(1000 * (times.seconds["settle"] + times.seconds["push"]) / (steps * sims), 3),
+                          "ms_per_step": round(1000 * (times.seconds["settle"] + times.seconds["push"])
+                                               / (steps * sims), 3),
                           "warmup_seconds": round(warmup, 3), "timings_s": times.rounded(),
                           "success_rate": float(result.success.mean()),
                           "func_success_rate": float(result.func_success.mean()),

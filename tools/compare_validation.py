@@ -1,4 +1,4 @@
-"""Compare the six-axis verdicts of two validations of the same grasps: ``python tools/compare_validation.py A.h5 B.h5``.
+"""Agreement of two six-axis validations of the same grasps: ``python tools/compare_validation.py A.h5 B.h5``.
 
 For example the CPU and a GPU validating copies of one dataset, or the full mesh and a decimated collider
 (``--set six_axis.collider_max_faces=5000``). The two files must hold the same grasps (same ``q`` rows). Prints one
@@ -42,7 +42,8 @@ def compare(path_a: str, path_b: str) -> dict:
         "func_success_a": rate(a, "valid_func_success"), "func_success_b": rate(b, "valid_func_success"),
         "success_agree": int((a["valid_success"] == b["valid_success"])[both].sum()),
         "func_success_agree": int((a["valid_func_success"] == b["valid_func_success"])[both].sum()),
-        "max_abs_displacement_diff_m": round(float(np.abs(a["valid_displacement"] - b["valid_displacement"])[both].max()), 6),
+        "max_abs_displacement_diff_m": round(float(np.abs(a["valid_displacement"]
+                                                          - b["valid_displacement"])[both].max()), 6),
         "max_abs_rotation_diff_rad": round(float(np.abs(a["valid_rotation"] - b["valid_rotation"])[both].max()), 6),
     }
 

@@ -3,9 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import sys
 import time
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from adfg_warp.dataset.store import GraspStore
+    from adfg_warp.hands.spec import HandSpec
+    from adfg_warp.objects.asset import ObjectAsset
 
 
 def selected_rows(g: dict, *, limit: int | None = None, all_grasps: bool = False) -> np.ndarray:
@@ -14,12 +22,28 @@ def selected_rows(g: dict, *, limit: int | None = None, all_grasps: bool = False
     return rows if limit is None else rows[: max(0, int(limit))]
 
 
-def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: bool = False,
-                           skip_validated: bool = False):
-    """Read what :func:`~adfg_warp.validation.six_axis.validate_grasps` needs from an HDF5 grasp store.
+class ValidationInputs(NamedTuple):
+    """What :func:`~adfg_warp.validation.six_axis.validate_grasps` needs, read from an HDF5 grasp store."""
 
-    Returns ``(spec, assets, q [B, 9+dof], grasp_object [B], grasp_finger [B], rows [B], store)``: one asset per
-    distinct (stored object, scale factor) pair, the stored mesh scaled by the grasp's ``scale_factor``. Only
+    spec: HandSpec
+    """The dataset's hand (its stored ``hand_spec``)."""
+    assets: list[ObjectAsset]
+    """One asset per distinct (stored object, scale factor) pair: the stored mesh scaled by ``scale_factor`` [m]."""
+    q: np.ndarray
+    """Grasp parameters, [B, 9 + dof] (``hands.layout``)."""
+    grasp_object: np.ndarray
+    """Index into ``assets`` per grasp, [B] int64."""
+    grasp_finger: np.ndarray
+    """Functional finger per grasp (−1: unknown), [B] int64."""
+    rows: np.ndarray
+    """The grasps' rows in ``/grasps``, [B]."""
+    store: GraspStore
+    """The open store (results are written back through it)."""
+
+
+def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: bool = False,
+                           skip_validated: bool = False) -> ValidationInputs:
+    """Read the :class:`ValidationInputs` of the grasps of an HDF5 grasp store that a validate command covers: only
     accepted grasps unless ``all_grasps``; the first ``limit`` of them when given; of those, only the ones not yet
     validated when ``skip_validated`` (so the same command resumes where it stopped).
     """
@@ -52,11 +76,31 @@ def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: b
                                   faces=np.asarray(faces, dtype=np.int64), face_labels=np.asarray(labels, np.int8)))
     grasp_object = np.array([key_index[(int(g["object_index"][r]), float(g["scale_factor"][r]))] for r in rows],
                             dtype=np.int64)
-    return (spec, assets, g["q"][rows], grasp_object, g["functional_finger"][rows].astype(np.int64), rows, store)
+    return ValidationInputs(spec, assets, g["q"][rows], grasp_object, g["functional_finger"][rows].astype(np.int64),
+                            rows, store)
 
 
-def _validate_batch(spec, assets, q, obj, finger, cfg, device):
-    """One batch in a worker process: ``(SixAxisResult, stage seconds)`` (module level so it can be pickled)."""
+class _Ticks:
+    """``progress(grasps)`` for a worker process: sums the shares and sends them to ``queue`` at most every
+    ``every`` seconds (a queue put per simulation step would cost more than the step on a GPU)."""
+
+    def __init__(self, queue, every: float = 0.5):
+        self.queue, self.every, self.share, self.last = queue, every, 0.0, time.perf_counter()
+
+    def __call__(self, grasps: float) -> None:
+        self.share += grasps
+        if time.perf_counter() - self.last >= self.every:
+            self.flush()
+
+    def flush(self) -> None:
+        if self.share:
+            self.queue.put(self.share)
+        self.share, self.last = 0.0, time.perf_counter()
+
+
+def _validate_batch(spec, assets, q, obj, finger, cfg, device, ticks=None):
+    """One batch in a worker process: ``(SixAxisResult, stage seconds)`` (module level so it can be pickled);
+    progress goes to the ``ticks`` queue when given."""
     import warp as wp
 
     from adfg_warp.timing import StageTimes
@@ -64,13 +108,48 @@ def _validate_batch(spec, assets, q, obj, finger, cfg, device):
 
     wp.config.log_level = wp.LOG_WARNING
     times = StageTimes(device)
-    result = validate_grasps(spec, assets, q, obj, cfg, device, grasp_finger=finger, times=times)
+    progress = _Ticks(ticks) if ticks is not None else None
+    result = validate_grasps(spec, assets, q, obj, cfg, device, grasp_finger=finger, times=times, progress=progress)
+    if progress is not None:
+        progress.flush()
     return result, times.seconds
 
 
-def _validate(args: argparse.Namespace) -> dict:
-    from tqdm import tqdm
+class _Progress:
+    """The validate bar on stderr: moves after every simulation step (``step``, fractional grasps; tqdm redraws at
+    most every 0.1 s) and shows the grasps whose results are stored (``done``)."""
 
+    def __init__(self, total: int, *, disable: bool, desc: str = "validate"):
+        from tqdm import tqdm
+
+        self.total, self.stored = total, 0
+        self.bar = tqdm(total=total, desc=desc, disable=disable, file=sys.stderr,
+                        bar_format="{desc}: {percentage:3.0f}%|{bar}| {postfix} [{elapsed}<{remaining}]")
+        self.bar.set_postfix_str(f"0/{total} grasps done", refresh=False)
+
+    def step(self, grasps: float) -> None:
+        self.bar.update(min(grasps, self.total - self.bar.n))
+
+    def done(self, count: int) -> None:
+        self.stored += count
+        self.bar.n = max(self.bar.n, self.stored)
+        self.bar.set_postfix_str(f"{self.stored}/{self.total} grasps done")
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def _validate(args: argparse.Namespace) -> dict:
+    # Anything a library prints on stdout (Newton logs "USD output saved" there) goes to stderr: stdout carries
+    # only this command's own result line (the JSON summary with --json).
+    with contextlib.redirect_stdout(sys.stderr):
+        summary, message = _run_validate(args)
+    if message:
+        print(message)
+    return summary
+
+
+def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]:
     from adfg_warp.config import load_stage_config
     from adfg_warp.device import resolve_device
     from adfg_warp.errors import ConfigError
@@ -89,11 +168,21 @@ def _validate(args: argparse.Namespace) -> dict:
                           "simulates a whole batch at once")
     if workers > 1 and args.record:
         raise ConfigError("--record needs --workers 1 (the recorded batch is simulated in this process)")
-    spec, assets, q, obj, finger, rows, store = load_validation_inputs(args.file, limit=args.limit,
-                                                                       all_grasps=args.all, skip_validated=not args.redo)
+    inputs = load_validation_inputs(args.file, limit=args.limit, all_grasps=args.all, skip_validated=not args.redo)
+    store, rows = inputs.store, inputs.rows
     flags = store.read_grasps(["accepted", "validated"])
     chosen = selected_rows(flags, limit=args.limit, all_grasps=args.all)
     already = 0 if args.redo else len(chosen) - len(rows)
+    # --record when every chosen grasp already has results: the first batch of them is simulated for the recording
+    # only (the same simulation that validated them), and nothing is written to the store.
+    record_only = bool(args.record) and len(rows) == 0 and already > 0
+    shown = load_validation_inputs(args.file, limit=args.limit, all_grasps=args.all) if record_only else inputs
+    batches = simulation_batches(shown.grasp_object, cfg, device)
+    if record_only:
+        first = batches[0]
+        shown = shown._replace(q=shown.q[first], grasp_object=shown.grasp_object[first],
+                               grasp_finger=shown.grasp_finger[first], rows=shown.rows[first])
+        batches = [np.arange(len(first))]
     t0 = time.perf_counter()
     times = StageTimes(device)
     recorder = None
@@ -104,6 +193,7 @@ def _validate(args: argparse.Namespace) -> dict:
     # (CPU) N processes simulate batches side by side; a grasp's result does not depend on its batch, so the
     # results are the same as with one process.
     counts = {"success": 0, "func_success": 0, "overflow": 0}
+    bar = _Progress(len(shown.rows), disable=args.json, desc="record" if record_only else "validate")
 
     def write(idx, result) -> None:
         store.update_grasps(rows[idx], {
@@ -113,26 +203,19 @@ def _validate(args: argparse.Namespace) -> dict:
         counts["success"] += int(result.success.sum())
         counts["func_success"] += int(result.func_success.sum())
         counts["overflow"] += int(result.contact_overflow.sum())
-        bar.update(len(idx))
+        bar.done(len(idx))
 
-    with tqdm(total=len(rows), desc="validate", unit="grasp", disable=args.json) as bar:
+    try:
         if workers == 1:  # one call: the hand and each object are prepared once, not per batch
-            validate_grasps(spec, assets, q, obj, cfg, device, grasp_finger=finger, recorder=recorder, times=times,
-                            on_batch=lambda idx, result: write(idx, result.take(idx)))
+            on_batch = (lambda idx, result: bar.done(len(idx))) if record_only else (
+                lambda idx, result: write(idx, result.take(idx)))
+            validate_grasps(inputs.spec, shown.assets, shown.q, shown.grasp_object, cfg, device,
+                            grasp_finger=shown.grasp_finger, recorder=recorder, times=times, on_batch=on_batch,
+                            progress=bar.step)
         else:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor, as_completed
-
-            with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-                jobs = {}
-                for idx in simulation_batches(obj, cfg, device):
-                    used = np.unique(obj[idx])
-                    jobs[pool.submit(_validate_batch, spec, [assets[o] for o in used], q[idx],
-                                     np.searchsorted(used, obj[idx]), finger[idx], cfg, device)] = idx
-                for job in as_completed(jobs):
-                    result, seconds = job.result()
-                    times.add(seconds)
-                    write(jobs[job], result)
+            _run_workers(inputs, batches, cfg, device, workers, times, write, bar)
+    finally:
+        bar.close()
     success, func_success, overflow = counts["success"], counts["func_success"], counts["overflow"]
     if recorder is not None:
         recorder.close()
@@ -142,20 +225,51 @@ def _validate(args: argparse.Namespace) -> dict:
                "func_success": func_success, "sr": success / n if n else None,
                "sr_func": func_success / n if n else None,
                "seconds": round(seconds, 3), "grasps_per_s": round(n / seconds, 4) if n and seconds > 0 else None,
-               "timings_s": times.rounded(), "objects": len(assets),
+               "timings_s": times.rounded(), "objects": len(inputs.assets),
                "contact_overflow": overflow,
-               "device": device, "record": args.record, "recorded_frames": recorder.frames if recorder else 0}
+               "device": device, "record": args.record, "recorded_frames": recorder.frames if recorder else 0,
+               "recorded_grasps": len(batches[0]) if recorder and batches else 0}
     if summary["contact_overflow"]:
-        import sys
-
         print(f"adfg-warp validate: warning: {summary['contact_overflow']} of {n} grasps were simulated in batches "
               "that dropped contacts (Newton's triangle-pair buffer was full); their results are less reliable: "
               "rerun with a larger --set six_axis.triangle_pairs_per_world=N (now "
               f"{cfg.triangle_pairs_per_world})", file=sys.stderr)
+    message = None
     if not args.json:
-        print(f"{args.file}: validated {n} grasps on {device} in {seconds:.1f} s; SR {summary['sr']}, "
-              f"SR_func {summary['sr_func']}")
-    return summary
+        message = (f"{args.file}: validated {n} grasps on {device} in {seconds:.1f} s; SR {summary['sr']}, "
+                   f"SR_func {summary['sr_func']}")
+        if record_only:
+            message += (f"; every grasp had results, so {summary['recorded_grasps']} of them were simulated again "
+                        f"for {args.record} (stored results unchanged)")
+    return summary, message
+
+
+def _run_workers(inputs: ValidationInputs, batches, cfg, device: str, workers: int, times, write, bar) -> None:
+    """``--workers N``: the batches in N spawned processes; ``write(idx, result)`` as each finishes, the bar fed
+    from the workers' progress queue meanwhile."""
+    import multiprocessing
+    import queue as queue_module
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    context = multiprocessing.get_context("spawn")
+    with context.Manager() as manager, ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        ticks = manager.Queue()
+        obj = inputs.grasp_object
+        jobs = {}
+        for idx in batches:
+            used = np.unique(obj[idx])
+            jobs[pool.submit(_validate_batch, inputs.spec, [inputs.assets[o] for o in used], inputs.q[idx],
+                             np.searchsorted(used, obj[idx]), inputs.grasp_finger[idx], cfg, device, ticks)] = idx
+        pending = set(jobs)
+        while pending:
+            finished, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+            with contextlib.suppress(queue_module.Empty):
+                while True:
+                    bar.step(ticks.get_nowait())
+            for job in finished:
+                result, seconds = job.result()
+                times.add(seconds)
+                write(jobs[job], result)
 
 
 def register(subparsers, common: argparse.ArgumentParser) -> None:

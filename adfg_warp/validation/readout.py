@@ -7,19 +7,16 @@ from __future__ import annotations
 import numpy as np
 
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
+from adfg_warp.rotations import quat_mul
+
+_CONJUGATE = np.array([-1.0, -1.0, -1.0, 1.0])
 
 
 def quat_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Rotation angle between quaternion arrays [..., 4] (float64, robust near 0)."""
-    a = a.astype(np.float64)
-    b = b.astype(np.float64)
-    # relative rotation r = a^-1 b; angle = 2 atan2(|r.xyz|, |r.w|)
-    ax, ay, az, aw = -a[..., 0], -a[..., 1], -a[..., 2], a[..., 3]
-    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    rx = aw * bx + ax * bw + ay * bz - az * by
-    ry = aw * by - ax * bz + ay * bw + az * bx
-    rz = aw * bz + ax * by - ay * bx + az * bw
-    rw = aw * bw - ax * bx - ay * by - az * bz
+    """Rotation angle [rad] between quaternion arrays ``[..., 4]`` (xyzw; float64, robust near 0): of the relative
+    rotation ``r = a⁻¹ ⊗ b``, ``2 atan2(|r.xyz|, |r.w|)``."""
+    r = quat_mul(a.astype(np.float64) * _CONJUGATE, b.astype(np.float64))
+    rx, ry, rz, rw = r[..., 0], r[..., 1], r[..., 2], r[..., 3]
     return 2.0 * np.arctan2(np.sqrt(rx * rx + ry * ry + rz * rz), np.abs(rw))
 
 

@@ -123,7 +123,7 @@ class Simulation:
     def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Objects' centres of mass [W, 3] [m] and orientations [W, 4] (xyzw), wrist frame (host sync)."""
         bq = self.state_0.body_q.numpy()[self.obj_rows].astype(np.float64)
-        R = np.stack([quat_to_matrix(r[3:]) for r in bq])
+        R = quat_to_matrix(bq[:, 3:])
         com = bq[:, :3] + np.einsum("wij,wj->wi", R, self.com_local)
         return com, bq[:, 3:]
 
@@ -177,7 +177,7 @@ def simulate(hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_obje
         com0, quat0 = sim.object_pose()
     W = len(q)
     settle_disp = np.linalg.norm(com0 - com_start, axis=1)
-    R0 = np.stack([quat_to_matrix(r) for r in quat0])
+    R0 = quat_to_matrix(quat0)
     disp = np.zeros((W, 6))
     rot = np.zeros((W, 6))
     with stage("push"):

@@ -16,36 +16,21 @@ import numpy as np
 from adfg_warp.errors import ConfigError
 from adfg_warp.hands import layout
 from adfg_warp.objects.asset import ObjectAsset
-from adfg_warp.usd.convert import (
-    HandArrays,
-    HandUsdOptions,
-    matrix_to_quat,
-    object_mass_properties,
-    write_hand_usd,
-    write_object_usd,
-)
+from adfg_warp.rotations import matrix_to_quat, rot6d_to_matrix
+from adfg_warp.usd.convert import HandArrays, HandUsdOptions, object_mass_properties, write_hand_usd, write_object_usd
 from adfg_warp.usd.newton_io import add_hand_usd, add_object_usd
 from adfg_warp.validation.config import SixAxisConfig
 from adfg_warp.validation.readout import FaceLabeler
 
 
-def _rot6d_to_matrix(r6: np.ndarray) -> np.ndarray:
-    # Kept apart from hands.layout.rot6d_to_matrix: np.dot and np.linalg.norm of a vector sum in another order than
-    # its ``.sum(-1)``, so the poses (and every stored result) would change in the last bits.
-    a, b = r6[:3].astype(np.float64), r6[3:6].astype(np.float64)
-    e1 = a / np.linalg.norm(a)
-    b = b - np.dot(e1, b) * e1
-    e2 = b / np.linalg.norm(b)
-    return np.stack([e1, e2, np.cross(e1, e2)], axis=1)
-
-
 def object_pose_in_wrist(q_row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Object canonical frame in the wrist frame for one grasp row: ``(p [3], quat xyzw [4])`` (inverse of the
-    wrist pose, which is given in the object frame)."""
-    R = _rot6d_to_matrix(layout.rotation6d(q_row))
+    wrist pose, which is given in the object frame). The ``scalar`` arithmetic of :mod:`adfg_warp.rotations` is the
+    one the stored validation results were made with."""
+    R = rot6d_to_matrix(layout.rotation6d(q_row), arithmetic="scalar")
     p = layout.translation(q_row).astype(np.float64)
     Rt = R.T
-    return -(Rt @ p), matrix_to_quat(Rt)
+    return -(Rt @ p), matrix_to_quat(Rt, arithmetic="scalar")
 
 
 def hand_stage(hand: HandArrays, cfg: SixAxisConfig):

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
+from validation_cases import BOX_CENTER, ENCLOSE, OPEN, PINCH
+from validation_cases import box as _box
 
 from adfg_warp.errors import ConfigError, SimulationError
 from adfg_warp.hands.spec import load_hand_spec
@@ -12,28 +14,6 @@ from adfg_warp.objects.asset import ObjectAsset, PartLabel
 from adfg_warp.validation.six_axis import SixAxisConfig, object_pose_in_wrist, validate_grasps
 
 CFG = SixAxisConfig(settle_time=0.2, phase_time=0.2, dt=0.002)
-BOX_CENTER = np.array([0.045, 0.0, 0.04])  # in the palm frame: in front of the palm (+x), level with the fingers
-
-
-def _box(func_side: str) -> ObjectAsset:
-    """5 × 10 × 5 cm box, subdivided so that part labels are local; the functional part is either the far face
-    (+x, where the fingertips press) or the near face (−x, against the palm: no finger touches it)."""
-    mesh = trimesh.creation.box(extents=(0.05, 0.1, 0.05)).subdivide().subdivide()
-    c = mesh.triangles_center
-    func = c[:, 0] > 0.024 if func_side == "far" else c[:, 0] < -0.024
-    labels = np.where(func, PartLabel.FUNCTIONAL, PartLabel.GRASP).astype(np.int8)
-    return ObjectAsset(f"box_{func_side}", "test", np.asarray(mesh.vertices), np.asarray(mesh.faces), labels)
-
-
-def _grasp(joints) -> np.ndarray:
-    """Wrist pose in the box frame (palm axes = box axes), hand joints as given."""
-    return np.concatenate([-BOX_CENTER, [1, 0, 0, 0, 1, 0], joints]).astype(np.float32)
-
-
-ENCLOSE = _grasp([0, 0.5, 0.5, 0.5] * 3 + [1.2, 0.3, 0.3, 0.3])
-OPEN = _grasp([0, -0.19, -0.17, -0.2] * 3 + [0.27, -0.1, -0.18, -0.16])
-# Only the index finger touches (from the far side); the other fingers bend backwards, the thumb stays out.
-PINCH = _grasp([0, 0.5, 0.5, 0.5] + [0, -0.19, -0.17, -0.2] * 2 + [0.27, -0.1, -0.18, -0.16])
 
 
 @pytest.fixture(scope="module")
@@ -239,14 +219,21 @@ def test_failed_graph_capture_falls_back_to_eager_steps(spec, batch, monkeypatch
 
 def test_on_batch_reports_each_simulation_with_final_rows(spec, batch):
     """``on_batch(indices, result)`` runs once per simulation, and the rows it reports are already final (the CLI
-    stores them batch by batch)."""
+    stores them batch by batch); ``progress(grasps)`` runs after every step, its shares adding up to the grasps."""
     from dataclasses import replace
 
     q = np.stack([ENCLOSE, OPEN, PINCH, ENCLOSE])
-    seen = []
+    seen, shares = [], []
     out = validate_grasps(spec, [_box("far"), _box("near")], q, np.array([0, 0, 0, 1]),
                           replace(CFG, worlds_per_batch=2), "cpu",
-                          on_batch=lambda idx, result: seen.append((idx.copy(), result.take(idx))))
+                          on_batch=lambda idx, result: seen.append((idx.copy(), result.take(idx), len(shares))),
+                          progress=shares.append)
+    assert CFG.test_steps == CFG.settle_steps + 6 * CFG.phase_steps == 700
+    assert len(shares) == 2 * CFG.test_steps  # two simulations of 700 steps, one call per step
+    np.testing.assert_allclose(shares, 2 / CFG.test_steps)  # two worlds each
+    assert [calls for _, _, calls in seen] == [CFG.test_steps, 2 * CFG.test_steps]  # progress comes before on_batch
+    np.testing.assert_allclose(sum(shares), len(q))
+    seen = [(idx, part) for idx, part, _ in seen]
     assert len(seen) == 2
     assert sorted(np.concatenate([idx for idx, _ in seen]).tolist()) == [0, 1, 2, 3]
     for idx, part in seen:

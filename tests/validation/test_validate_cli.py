@@ -1,20 +1,23 @@
-"""``adfg-warp validate`` on a tiny HDF5 store: results are written back, --record writes a playable USD stage."""
+"""``adfg-warp validate`` on a tiny HDF5 store: results are written back, --record writes a playable USD stage,
+the bar moves within a batch on stderr, and with --json stdout holds the JSON line only."""
 
 from __future__ import annotations
 
 import json
-import sys
+import re
 from pathlib import Path
 
 import numpy as np
 from pxr import Usd
+from validation_cases import ENCLOSE, OPEN
+from validation_cases import box as _box
 
 from adfg_warp.cli import main
 from adfg_warp.dataset.store import GraspStore, grasp_fields
 from adfg_warp.hands.spec import load_hand_spec, resolve_hand_path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_six_axis import ENCLOSE, OPEN, _box  # noqa: E402
+RESULT_FIELDS = ["validated", "valid_success", "valid_func_success", "valid_displacement", "valid_rotation",
+                 "valid_func_force"]
 
 
 def _store(path: Path) -> None:
@@ -40,8 +43,12 @@ def test_validate_command_writes_results_and_record(tmp_path, capsys):
     rc = main(["validate", str(data), "--device", "cpu", "--json", "--record", str(record),
                "--set", "six_axis.settle_time=0.2", "--set", "six_axis.phase_time=0.2"])
     assert rc == 0
-    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert summary["validated"] == 2 and summary["success"] == 1
+    captured = capsys.readouterr()
+    lines = captured.out.strip().splitlines()
+    assert len(lines) == 1, captured.out  # the JSON line only: no bar, nothing Newton prints (saving the stage)
+    summary = json.loads(lines[0])
+    assert "%|" not in captured.err and "grasps done" not in captured.err  # --json: no bar on stderr either
+    assert summary["validated"] == 2 and summary["success"] == 1 and summary["recorded_grasps"] == 2
     assert set(summary["timings_s"]) == {"build", "settle", "push"} and summary["timings_s"]["push"] > 0
     g = GraspStore.open(data).read_grasps(["validated", "valid_success", "valid_displacement", "valid_func_force"])
     assert g["validated"].all()
@@ -100,8 +107,7 @@ def test_compare_validation_tool(tmp_path, capsys):
     """tools/compare_validation.py counts agreeing verdicts of two validations of the same grasps."""
     import shutil
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
-    import compare_validation
+    import compare_validation  # tools/ is on pytest's pythonpath
 
     a, b = tmp_path / "a.h5", tmp_path / "b.h5"
     _store(a)
@@ -123,3 +129,45 @@ def test_compare_validation_tool(tmp_path, capsys):
     GraspStore.open(other).update_grasps(np.array([0]), {"q": moved})
     assert compare_validation.main([str(a), str(other)]) == 2
     assert "/grasps/q" in capsys.readouterr().err
+
+
+def test_validate_bar_moves_within_a_batch_on_stderr(tmp_path, capsys):
+    """Without --json the bar (stderr) moves during the one 2-grasp batch, not only when it ends, and shows the
+    grasps done; stdout holds the one-line human summary."""
+    data = tmp_path / "data.h5"
+    _store(data)
+    assert main(["validate", str(data), "--device", "cpu", "--set", "six_axis.settle_time=0.2",
+                 "--set", "six_axis.phase_time=0.1"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.strip().splitlines() == [captured.out.strip()] and "validated 2 grasps" in captured.out
+    shown = [int(p) for p in re.findall(r"(\d+)%\|", captured.err)]
+    assert shown[0] == 0 and shown[-1] == 100
+    assert len({p for p in shown if 0 < p < 100}) >= 3, captured.err  # intermediate states inside one batch
+    assert "0/2 grasps done" in captured.err and "2/2 grasps done" in captured.err
+
+
+def test_record_of_validated_grasps_records_without_changing_results(tmp_path, capsys):
+    """--record when every grasp already has results simulates the first batch again for the recording only: exit
+    0, a playable stage, stored results bit-identical, nothing counted as validated."""
+    data = tmp_path / "data.h5"
+    _store(data)
+    fast = ["--set", "six_axis.settle_time=0.1", "--set", "six_axis.phase_time=0.1"]
+    assert main(["validate", str(data), "--device", "cpu", "--json", *fast]) == 0
+    before = GraspStore.open(data).read_grasps(RESULT_FIELDS)
+    capsys.readouterr()
+    record = tmp_path / "again.usda"
+    assert main(["validate", str(data), "--device", "cpu", "--json", "--record", str(record), *fast]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 1
+    summary = json.loads(lines[0])
+    assert summary["validated"] == 0 and summary["already_validated"] == 2
+    assert summary["recorded_grasps"] == 2 and summary["recorded_frames"] > 10
+    stage = Usd.Stage.Open(str(record))
+    assert stage.GetEndTimeCode() > stage.GetStartTimeCode()
+    after = GraspStore.open(data).read_grasps(RESULT_FIELDS)
+    for name in RESULT_FIELDS:
+        assert after[name].tobytes() == before[name].tobytes(), name
+    # without --json the one stdout line says what happened
+    assert main(["validate", str(data), "--device", "cpu", "--record", str(record), *fast]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert len(out) == 1 and "simulated again" in out[0] and "stored results unchanged" in out[0]
