@@ -58,9 +58,12 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     import warp as wp
 
+    from adfg_warp.device import init_warp
+
     wp.config.log_level = wp.LOG_WARNING  # no init banner or per-module load lines between our progress bars and JSON
     parser = build_parser()
     args = parser.parse_args(argv)
+    init_warp()  # before any stage touches Warp: no CUDA-driver line on machines without one
     try:
         summary = args.handler(args)
     except AdfgError as exc:

@@ -19,6 +19,12 @@ class PartLabel(enum.IntEnum):
     """The functional part A_O_F (trigger, button, pump head, stapler top, spray trigger)."""
 
 
+def procedural_name(category: str, seed: int) -> str:
+    """Name of the procedural object of ``category`` made with generator seed ``seed``, e.g. ``"drill_0000042"``
+    (``assets generate`` and ``synth`` both name objects with it, so one seed's object has one name)."""
+    return f"{category}_{int(seed):07d}"
+
+
 @dataclass(frozen=True)
 class ObjectAsset:
     """A labelled object mesh in its canonical frame, in metres.
@@ -28,7 +34,7 @@ class ObjectAsset:
     """
 
     name: str
-    """Unique object id, e.g. ``"drill_000042"``."""
+    """Unique object id, e.g. ``"drill_0000042"`` (:func:`procedural_name`) or ``"drill_<file stem>"`` (ingested)."""
     category: str
     """Category name (``drill``, ``flashlight``, ``stapler``, ``spray_bottle``, ``lotion_bottle``)."""
     vertices: np.ndarray
@@ -49,9 +55,23 @@ class ObjectAsset:
         """Largest side [m] of the axis-aligned box of the canonical frame (= the OBB's largest extent)."""
         return float(np.max(self.vertices.max(axis=0) - self.vertices.min(axis=0)))
 
+    @property
+    def raw_to_canonical(self) -> np.ndarray:
+        """4×4 float64 matrix from the source geometry to this asset: ``x_asset = A[:3, :3] @ x_raw + A[:3, 3]``.
+
+        Ingested assets: ``x_raw`` is a point of the mesh file, in the file's units (``meta["raw_to_canonical"]``,
+        written by ingestion: rotation into the canonical frame, then the unit factor). Procedural assets are made in
+        their canonical frame: the identity (their build frame is ``meta["build_to_canonical"]``). :meth:`scaled`
+        composes its scale factor on top, so the matrix always maps the source onto these vertices.
+        """
+        stored = self.meta.get("raw_to_canonical")
+        return np.eye(4) if stored is None else np.asarray(stored, dtype=np.float64).reshape(4, 4)
+
     def scaled(self, size: float) -> ObjectAsset:
         """A copy scaled uniformly about the origin so that :attr:`extent` equals ``size`` [m]."""
         factor = size / self.extent
+        to_scaled = self.raw_to_canonical.copy()
+        to_scaled[:3, :] *= factor
         return ObjectAsset(
             name=self.name,
             category=self.category,
@@ -60,5 +80,5 @@ class ObjectAsset:
             face_labels=self.face_labels,
             source=self.source,
             seed=self.seed,
-            meta={**self.meta, "scale_factor": factor},
+            meta={**self.meta, "scale_factor": factor, "raw_to_canonical": to_scaled.tolist()},
         )

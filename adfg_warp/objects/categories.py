@@ -68,7 +68,8 @@ def spec_from_dict(data: dict, *, source: str) -> CategorySpec:
             raise ConfigError(f"{source}: missing field {key!r}")
     parts = data["parts"]
     if not isinstance(parts, dict) or "functional" not in parts or "grasp" not in parts:
-        raise ConfigError(f"{source}: field 'parts' must map 'functional' and 'grasp' (and optionally 'other') to names")
+        raise ConfigError(f"{source}: field 'parts' must map 'functional' and 'grasp' (and optionally 'other') "
+                          "to names")
     finger = str(data["functional_finger"])
     if finger not in FINGERS:
         raise ConfigError(f"{source}: functional_finger {finger!r} is not one of {', '.join(FINGERS)}")

@@ -73,13 +73,28 @@ def apply_transform(vertices: np.ndarray, transform: np.ndarray) -> np.ndarray:
 
 
 def mesh_report(vertices: np.ndarray, faces: np.ndarray) -> dict:
-    """Health of a triangle mesh: watertightness, winding consistency, boundary edges, signed volume [m³], area [m²]."""
+    """Health of a triangle mesh [m]: closed edges, winding, components and their overlap, signed volume, area.
+
+    ``closed``: every edge is shared by exactly two faces. ``components_overlap``: two closed connected components
+    share volume (a self-intersecting assembly of primitives, or one shell inside another); ``None`` when some
+    component is open, so the test cannot be made; a single component crossing itself is not detected.
+    ``watertight``: closed, consistently wound and no overlap, i.e. the faces bound one solid whose signed volume,
+    centre of mass and inside test can be trusted as they are.
+    """
     mesh = trimesh.Trimesh(vertices, faces, process=False, validate=False)
     edges = np.sort(mesh.edges, axis=1)
     _, counts = np.unique(edges, axis=0, return_counts=True)
+    labels = trimesh.graph.connected_component_labels(mesh.face_adjacency, node_count=len(faces))
+    component_count = int(labels.max()) + 1 if len(labels) else 0
+    closed = bool(mesh.is_watertight)
+    winding = bool(mesh.is_winding_consistent)
+    overlap = components_overlap(vertices, faces, labels) if component_count > 1 else False
     return {
-        "watertight": bool(mesh.is_watertight),
-        "winding_consistent": bool(mesh.is_winding_consistent),
+        "watertight": bool(closed and winding and overlap is False),
+        "closed": closed,
+        "winding_consistent": winding,
+        "component_count": component_count,
+        "components_overlap": overlap,
         "boundary_edge_count": int(np.sum(counts == 1)),
         "nonmanifold_edge_count": int(np.sum(counts > 2)),
         "volume": float(mesh.volume),
@@ -87,6 +102,29 @@ def mesh_report(vertices: np.ndarray, faces: np.ndarray) -> dict:
         "face_count": int(len(faces)),
         "vertex_count": int(len(vertices)),
     }
+
+
+def components_overlap(vertices: np.ndarray, faces: np.ndarray, labels: np.ndarray) -> bool | None:
+    """Whether closed components (``labels`` [F]: component of each face) share volume: the volume of their union
+    (manifold3d) is below the sum of their volumes by more than 10⁻⁶ of it. ``None`` when a component is not a
+    closed manifold (no volume to compare)."""
+    import manifold3d as m3d
+
+    solids, total = [], 0.0
+    for k in range(int(labels.max()) + 1):
+        sub = faces[labels == k]
+        used, local = np.unique(sub, return_inverse=True)
+        tri = local.reshape(-1, 3).astype(np.uint32)
+        verts = np.asarray(vertices[used], dtype=np.float32)
+        solid = m3d.Manifold(m3d.Mesh(vert_properties=verts, tri_verts=tri))
+        if solid.status() != m3d.Error.NoError:
+            return None
+        if solid.volume() < 0:  # an inside-out component: the union needs outward faces
+            solid = m3d.Manifold(m3d.Mesh(vert_properties=verts, tri_verts=np.ascontiguousarray(tri[:, ::-1])))
+        solids.append(solid)
+        total += abs(solid.volume())
+    union = m3d.Manifold.batch_boolean(solids, m3d.OpType.Add).volume()
+    return bool(union < total * (1.0 - 1e-6))
 
 
 def part_axes(asset: ObjectAsset) -> tuple[np.ndarray, np.ndarray]:

@@ -21,7 +21,7 @@ import manifold3d as m3d
 import numpy as np
 
 from adfg_warp.errors import AssetError
-from adfg_warp.objects.asset import ObjectAsset, PartLabel
+from adfg_warp.objects.asset import ObjectAsset, PartLabel, procedural_name
 from adfg_warp.objects.categories import CATEGORIES, load_category
 from adfg_warp.objects.frame import apply_transform, canonical_transform, mesh_report
 from adfg_warp.objects.shapes import (
@@ -79,7 +79,8 @@ def _cylinder_x(radius_low: float, radius_high: float, length: float, x0: float,
     return transformed(cyl, rotation_matrix(Y, math.pi / 2), (x0, y, z))
 
 
-def _section(draw: _Draw, prefix: str, depth: tuple[float, float], width: tuple[float, float]) -> tuple[float, float, float]:
+def _section(draw: _Draw, prefix: str, depth: tuple[float, float],
+             width: tuple[float, float]) -> tuple[float, float, float]:
     """Bottle cross-section: (half depth along x, half width along y, superellipse exponent)."""
     kind = draw.choice(f"{prefix}_section", ("round", "oval", "flat"), (0.45, 0.3, 0.25))
     if kind == "round":
@@ -101,12 +102,14 @@ def _bottle_body(draw: _Draw, prefix: str, a: float, b: float, n: float, height:
         w = draw.uniform(f"{prefix}_waist_scale", 0.84, 0.95)
         zw = draw.uniform(f"{prefix}_waist_height", 0.35, 0.6) * height
         lower = loft(base + [(ring(w, w), zw)])
-        upper = loft([(ring(0.99 * w, 0.99 * w), zw - 2e-3), (ring(1, 1), zw + 0.45 * (height - zw)), (ring(1, 1), height)])
+        upper = loft([(ring(0.99 * w, 0.99 * w), zw - 2e-3), (ring(1, 1), zw + 0.45 * (height - zw)),
+                      (ring(1, 1), height)])
         return [lower, upper]
     return [loft(base + [(ring(1, 1), height)])]
 
 
-def _shoulder(a: float, b: float, n: float, z0: float, rise: float, neck_radius: float, roundness: float) -> m3d.Manifold:
+def _shoulder(a: float, b: float, n: float, z0: float, rise: float, neck_radius: float,
+              roundness: float) -> m3d.Manifold:
     """Convex shoulder from the body section at ``z0`` up to a circle of ``neck_radius`` at ``z0 + rise``."""
     sections = [(superellipse(0.99 * a, 0.99 * b, n, _SEG), z0 - 2e-3)]
     for t in (0.35, 0.7):
@@ -124,7 +127,8 @@ def _drill(draw: _Draw) -> list[Part]:
     n_body = draw.uniform("body_exponent", 2.0, 3.6)
     rear_bevel = draw.uniform("body_rear_bevel", 0.008, 0.022)
     sec = lambda s: superellipse(half_width * s, radius * s, n_body, _SEG)  # noqa: E731
-    body = loft([(sec(0.55), -length / 2), (sec(0.9), -length / 2 + 0.4 * rear_bevel), (sec(1.0), -length / 2 + rear_bevel),
+    body = loft([(sec(0.55), -length / 2), (sec(0.9), -length / 2 + 0.4 * rear_bevel),
+                 (sec(1.0), -length / 2 + rear_bevel),
                  (sec(draw.uniform("body_mid_ratio", 0.95, 1.05)), 0.0), (sec(front), length / 2 - 0.008),
                  (sec(front * 0.85), length / 2)], axis="x")
     parts = [Part("body", body)]
@@ -132,7 +136,8 @@ def _drill(draw: _Draw) -> list[Part]:
     if draw.flag("chuck", 0.92):
         rc = radius * front * draw.uniform("chuck_radius_ratio", 0.4, 0.6)
         lc = draw.uniform("chuck_length", 0.025, 0.055)
-        parts.append(Part("chuck", _cylinder_x(rc, rc * draw.uniform("chuck_taper", 0.6, 0.9), lc, length / 2 - 0.004, 0, 0)))
+        parts.append(Part("chuck", _cylinder_x(rc, rc * draw.uniform("chuck_taper", 0.6, 0.9), lc,
+                                               length / 2 - 0.004, 0, 0)))
         if draw.flag("bit", 0.35):
             parts.append(Part("bit", _cylinder_x(0.003, 0.003, draw.uniform("bit_length", 0.02, 0.05),
                                                  length / 2 + lc - 0.003, 0, 0, segments=12)))
@@ -154,7 +159,8 @@ def _drill(draw: _Draw) -> list[Part]:
         r_groove = draw.uniform("groove_radius", 0.007, 0.01)
         for z in (-0.5, -0.68, -0.86):
             cut = transformed(m3d.Manifold.cylinder(4 * hw, r_groove, r_groove, 24, center=True),
-                              rotation_matrix(np.array([1.0, 0, 0]), math.pi / 2), (hd * swell + 0.6 * r_groove, 0, z * handle_len))
+                              rotation_matrix(np.array([1.0, 0, 0]), math.pi / 2),
+                              (hd * swell + 0.6 * r_groove, 0, z * handle_len))
             handle_local = handle_local - cut
     parts.append(Part("handle", transformed(handle_local, rot, origin), PartLabel.GRASP))
     # Trigger: on the handle front, just below the body; the finger pulls its front face backwards.
@@ -166,7 +172,8 @@ def _drill(draw: _Draw) -> list[Part]:
     n_trig = draw.uniform("trigger_exponent", 2.5, 5.0)
     z_top = -0.25 * radius - gap
     trig_local = loft([(superellipse(tp / 2 + 0.004, tw / 2, n_trig, 32) + [hd + tp / 2 - 0.004, 0], z_top),
-                       (superellipse(0.9 * (tp / 2 + 0.004), 0.9 * tw / 2, n_trig, 32) + [hd + tp / 2 - 0.004 + curve, 0], z_top - th)])
+                       (superellipse(0.9 * (tp / 2 + 0.004), 0.9 * tw / 2, n_trig, 32)
+                        + [hd + tp / 2 - 0.004 + curve, 0], z_top - th)])
     parts.append(Part("trigger", transformed(trig_local, rot, origin), PartLabel.FUNCTIONAL,
                       press_dir=rot @ np.array([1.0, 0, 0]), press_cos=0.5))
     # Forward/reverse switch through the body above the trigger.
@@ -195,13 +202,14 @@ def _flashlight(draw: _Draw) -> list[Part]:
     shape = draw.choice("body_section", ("round", "hexagon", "octagon"), (0.6, 0.2, 0.2))
     segments = {"round": _SEG, "hexagon": 6, "octagon": 8}[shape]
     r_poly = r / math.cos(math.pi / segments) if segments < _SEG else r  # keep the inscribed radius r
-    parts = [Part("body", m3d.Manifold.cylinder(lb, r_poly, r_poly, segments).translate((0, 0, -lb / 2)), PartLabel.GRASP)]
+    parts = [Part("body", m3d.Manifold.cylinder(lb, r_poly, r_poly, segments).translate((0, 0, -lb / 2)),
+                  PartLabel.GRASP)]
     if draw.flag("grip_rings", 0.35):
         count = int(draw.rng.integers(2, 6))
         draw.values["grip_ring_count"] = count
         for z in np.linspace(-0.35 * lb, 0.1 * lb, count):
-            parts.append(Part("body", m3d.Manifold.cylinder(0.003, r * 1.05, r * 1.05, _SEG).translate((0, 0, float(z))),
-                              PartLabel.GRASP))
+            grip = m3d.Manifold.cylinder(0.003, r * 1.05, r * 1.05, _SEG).translate((0, 0, float(z)))
+            parts.append(Part("body", grip, PartLabel.GRASP))
     # Head: cone out to the bezel, optional lens recess.
     rh = r * draw.uniform("head_ratio", 1.0, 1.7)
     cone = draw.uniform("head_cone_length", 0.005, 0.03)
@@ -212,7 +220,8 @@ def _flashlight(draw: _Draw) -> list[Part]:
     head = m3d.Manifold.revolve(m3d.CrossSection([profile[:, [0, 1]]]), _SEG)
     if draw.flag("lens_recess", 0.7):
         depth = draw.uniform("lens_depth", 0.001, 0.003)
-        head = head - m3d.Manifold.cylinder(depth + 0.001, rh * 0.8, rh * 0.8, _SEG).translate((0, 0, z0 + cone + bezel - depth))
+        recess = m3d.Manifold.cylinder(depth + 0.001, rh * 0.8, rh * 0.8, _SEG)
+        head = head - recess.translate((0, 0, z0 + cone + bezel - depth))
     parts.append(Part("head", head))
     # Tail cap.
     rt = r * draw.uniform("tail_ratio", 1.0, 1.12)
@@ -234,8 +243,9 @@ def _flashlight(draw: _Draw) -> list[Part]:
     if draw.flag("clip", 0.4):
         lc = draw.uniform("clip_length", 0.035, 0.06)
         z1 = -lb / 2 + 0.004
-        clip = capsule_hull(np.array([[-r - 0.0018, -0.003, z1], [-r - 0.0018, 0.003, z1], [-r - 0.0026, -0.003, z1 + lc],
-                                      [-r - 0.0026, 0.003, z1 + lc]]), 0.0012, segments=12)
+        clip = capsule_hull(np.array([[-r - 0.0018, -0.003, z1], [-r - 0.0018, 0.003, z1],
+                                      [-r - 0.0026, -0.003, z1 + lc], [-r - 0.0026, 0.003, z1 + lc]]),
+                            0.0012, segments=12)
         mount = rounded_box((0.006, 0.008, 0.008), 0.001).translate((-r - 0.0005, 0, z1))
         parts.extend([Part("clip", clip), Part("clip", mount)])
     return parts
@@ -314,7 +324,8 @@ def _spray_bottle(draw: _Draw) -> list[Part]:
     lean = draw.uniform("shroud_lean", 0.008, 0.025)
     grow = draw.uniform("shroud_top_growth", 1.1, 1.5)
     n_s = draw.uniform("shroud_exponent", 2.2, 4.0)
-    shroud = loft([(superellipse(sa, sb, n_s, _SEG), z), (superellipse(sa * (1 + grow) / 2, sb, n_s, _SEG) + [lean / 2, 0], z + 0.6 * hs),
+    shroud = loft([(superellipse(sa, sb, n_s, _SEG), z),
+                   (superellipse(sa * (1 + grow) / 2, sb, n_s, _SEG) + [lean / 2, 0], z + 0.6 * hs),
                    (superellipse(sa * grow, sb * 0.95, n_s, _SEG) + [lean, 0], z + hs - 0.004),
                    (superellipse(sa * grow - 0.004, sb * 0.95 - 0.004, n_s, _SEG) + [lean, 0], z + hs)])
     parts.append(Part(grasp, shroud, PartLabel.GRASP))
@@ -323,7 +334,8 @@ def _spray_bottle(draw: _Draw) -> list[Part]:
     z_noz = z + hs - rz - draw.uniform("nozzle_drop", 0.002, 0.008)
     x_front = lean + sa * grow
     ln = draw.uniform("nozzle_length", 0.012, 0.025)
-    parts.append(Part("nozzle", _cylinder_x(rz, rz * draw.uniform("nozzle_taper", 0.75, 1.0), ln + 0.006, x_front - 0.006, 0, z_noz)))
+    parts.append(Part("nozzle", _cylinder_x(rz, rz * draw.uniform("nozzle_taper", 0.75, 1.0), ln + 0.006,
+                                            x_front - 0.006, 0, z_noz)))
     if draw.flag("nozzle_cap", 0.5):
         cap = rounded_box((0.008, 2.6 * rz, 2.6 * rz), 0.0015)
         parts.append(Part("nozzle", cap.translate((x_front + ln, 0, z_noz))))
@@ -372,7 +384,8 @@ def _lotion_bottle(draw: _Draw) -> list[Part]:
     head = loft([(superellipse(rh, ry, n_h, _SEG), z), (superellipse(rh, ry, n_h, _SEG), z + hh - dome - 0.001),
                  (superellipse(rh * 0.9, ry * 0.9, n_h, _SEG), z + hh - 0.4 * dome),
                  (superellipse(rh * 0.6, ry * 0.6, n_h, _SEG), z + hh)])
-    parts.append(Part("pump_head", head, PartLabel.FUNCTIONAL, press_dir=np.array([0, 0, 1.0]), press_cos=math.cos(math.radians(50))))
+    parts.append(Part("pump_head", head, PartLabel.FUNCTIONAL, press_dir=np.array([0, 0, 1.0]),
+                      press_cos=math.cos(math.radians(50))))
     # Spout to +x, tilted down a little.
     rsp = draw.uniform("spout_radius", 0.0025, 0.0045)
     lsp = draw.uniform("spout_length", 0.015, 0.035)
@@ -383,7 +396,8 @@ def _lotion_bottle(draw: _Draw) -> list[Part]:
     parts.append(Part("spout", spout))
     if draw.flag("spout_tip", 0.4):
         tip = (rh * 0.5 + (lsp + rh * 0.5) * math.cos(droop), zsp - (lsp + rh * 0.5) * math.sin(droop))
-        parts.append(Part("spout", m3d.Manifold.cylinder(0.008, rsp, rsp, 24).translate((tip[0] - rsp * 0.5, 0, tip[1] - 0.008))))
+        spout_tip = m3d.Manifold.cylinder(0.008, rsp, rsp, 24).translate((tip[0] - rsp * 0.5, 0, tip[1] - 0.008))
+        parts.append(Part("spout", spout_tip))
     return parts
 
 
@@ -410,7 +424,8 @@ def generate(category: str, seed: int) -> ObjectAsset:
     parts = _BUILDERS[category](draw)
     unknown = {p.name for p in parts} - set(spec.part_names)
     if unknown:
-        raise AssetError(f"generator {category!r} made parts {sorted(unknown)} missing from configs/categories/{category}.yaml")
+        raise AssetError(f"generator {category!r} made parts {sorted(unknown)} missing from "
+                         f"configs/categories/{category}.yaml")
     vertices, faces, labels, face_part = assemble(parts, refine_faces=_REFINE_FACES)
     to_canonical = canonical_transform(vertices, faces)
     vertices = apply_transform(vertices, to_canonical)
@@ -420,7 +435,8 @@ def generate(category: str, seed: int) -> ObjectAsset:
     vertices = vertices * factor
     face_low, face_high = spec.generate_face_count
     if not face_low <= len(faces) <= face_high:
-        raise AssetError(f"{category} seed {seed}: {len(faces)} faces outside generate.face_count {spec.generate_face_count}")
+        raise AssetError(f"{category} seed {seed}: {len(faces)} faces outside generate.face_count "
+                         f"{spec.generate_face_count}")
     names = [p.name for p in parts]
     part_faces: dict[str, int] = {}
     for index, name in enumerate(names):
@@ -437,5 +453,5 @@ def generate(category: str, seed: int) -> ObjectAsset:
         "label_face_count": {label.name: int(np.sum(labels == label)) for label in PartLabel},
         "mesh": mesh_report(vertices, faces),
     }
-    return ObjectAsset(name=f"{category}_{int(seed):06d}", category=category, vertices=vertices, faces=faces,
+    return ObjectAsset(name=procedural_name(category, seed), category=category, vertices=vertices, faces=faces,
                        face_labels=labels, source="procedural", seed=int(seed), meta=meta)

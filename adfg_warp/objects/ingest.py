@@ -2,28 +2,34 @@
 
 Pipeline of :func:`ingest_mesh` (every rejection raises :class:`AssetError` naming the file and the reason):
 
-1. file checks: exists, known extension, not 0 bytes, size within ``filters.file_size_mb`` (MB = 10⁶ bytes);
+1. file checks: exists, known extension, not 0 bytes, size within ``filters.file_size_mb`` when that window is set
+   (MB = 10⁶ bytes; off by default);
 2. load with trimesh (scenes are flattened with their node transforms); unreadable files are rejected;
 3. geometry checks: at least one triangle, every vertex finite (NaN/Inf are rejected: a file that carries them was
    exported wrongly and should be fixed at the source, not silently patched);
 4. cleaning: duplicate vertices merged, degenerate (zero-area) and duplicate faces dropped, unreferenced vertices
-   removed; then ``keep="largest"`` keeps the connected component with the largest area, ``keep="all"`` keeps all;
+   removed; then ``keep="all"`` (the default) keeps every connected component, ``keep="largest"`` only the one
+   with the largest area, with an :class:`IngestWarning` naming the dropped area;
 5. filters: face count within ``filters.face_count``, not flat (smallest / largest OBB extent ≥
-   ``filters.min_thickness_ratio``), optionally watertight;
+   ``filters.min_thickness_ratio``), optionally watertight (closed, consistently wound, no overlapping components);
 6. unit: ``"m"``, ``"cm"``, ``"mm"``, ``"in"`` as given; ``"auto"`` picks the one of m / cm / mm that puts the OBB's
    largest extent within [S_low / 2, 2 · S_high] of the category, and refuses when none does; ``"normalized"``
    (for generator output of arbitrary scale) sets the extent to the geometric mean of S_low and S_high;
 7. orientation: winding made consistent where it was not, and a closed mesh with negative volume is inverted;
 8. canonical frame (:mod:`adfg_warp.objects.frame`).
 
-``meta`` records the file hash, unit and factor, every count of removed items, the component choice and the
-watertightness / winding report. Ingested assets carry ``face_labels=None``: the affordance stage labels them.
+``meta`` records the file hash, unit and factor, every count of removed items, the component choice, the mesh report
+(:func:`~adfg_warp.objects.frame.mesh_report`: closed, winding, components and their overlap) and
+``raw_to_canonical``: the 4×4 matrix that maps a point of the file (file units) onto the asset (canonical frame,
+metres), ``x_asset = A[:3, :3] @ x_file + A[:3, 3]`` (:attr:`ObjectAsset.raw_to_canonical`). Ingested assets carry
+``face_labels=None``: the affordance stage labels them.
 """
 
 from __future__ import annotations
 
 import hashlib
 import re
+import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -48,14 +54,15 @@ _AUTO_UNITS = ("m", "cm", "mm")
 class IngestFilters:
     """Acceptance windows of ingestion; ``None`` disables a window."""
 
-    file_size_mb: tuple[float, float] | None = (1.0, 10.0)
-    """File size window [MB] (ScaleADFG keeps generated meshes of 1-10 MB)."""
-    face_count: tuple[int, int] | None = (500, 2_000_000)
+    file_size_mb: tuple[float, float] | None = None
+    """File size window [MB]; off by default (ScaleADFG kept generated meshes of 1-10 MB: ``(1.0, 10.0)``)."""
+    face_count: tuple[int, int] | None = (4, 2_000_000)
     """Face count window after cleaning and component selection."""
     min_thickness_ratio: float = 1e-3
     """Smallest / largest OBB extent below which a mesh is rejected as flat."""
     require_watertight: bool = False
-    """Reject meshes with boundary or non-manifold edges (off by default: later stages use winding numbers)."""
+    """Reject meshes that are not watertight (open or non-manifold edges, inconsistent winding, overlapping
+    components); off by default: later stages use winding numbers."""
 
     @classmethod
     def for_category(cls, category: str, **overrides) -> IngestFilters:
@@ -63,6 +70,10 @@ class IngestFilters:
         spec = load_category(category)
         base = cls(file_size_mb=spec.ingest_file_size_mb, face_count=spec.ingest_face_count)
         return replace(base, **overrides)
+
+
+class IngestWarning(UserWarning):
+    """Ingestion changed what it was given beyond cleaning (e.g. dropped components); the message says how much."""
 
 
 @dataclass(frozen=True)
@@ -86,7 +97,8 @@ def _load(path: Path) -> tuple[np.ndarray, np.ndarray]:
         raise AssetError(f"{path.name}: not a readable {path.suffix.lower()[1:].upper()} mesh "
                          f"({type(exc).__name__}: {detail[:160]})") from None
     if not isinstance(loaded, trimesh.Trimesh):
-        raise AssetError(f"{path.name}: holds no triangle mesh (got {type(loaded).__name__}); export surfaces, not points")
+        raise AssetError(f"{path.name}: holds no triangle mesh (got {type(loaded).__name__}); "
+                         "export surfaces, not points")
     vertices = np.asarray(loaded.vertices, dtype=np.float64).reshape(-1, 3)
     faces = np.asarray(loaded.faces, dtype=np.int64).reshape(-1, 3)
     return vertices, faces
@@ -131,6 +143,14 @@ def _select_components(vertices: np.ndarray, faces: np.ndarray, keep: str, meta:
     return faces[labels == largest]
 
 
+def _warn_dropped(path: Path, meta: dict) -> None:
+    if meta["dropped_component_count"]:
+        warnings.warn(f"{path.name}: keep=largest dropped {meta['dropped_component_count']} of "
+                      f"{meta['component_count']} connected components, "
+                      f"{100.0 * meta['dropped_area_fraction']:.1f} % of the surface area "
+                      "(keep=all, the default, keeps them)", IngestWarning, stacklevel=3)
+
+
 def _unit_factor(path: Path, category: str, unit: str, extent: float, meta: dict) -> float:
     spec = load_category(category)
     if unit == "auto":
@@ -151,12 +171,13 @@ def _unit_factor(path: Path, category: str, unit: str, extent: float, meta: dict
     elif unit in UNIT_FACTORS:
         meta["unit_detected"] = False
     else:
-        raise AssetError(f"{path.name}: unit {unit!r} is unknown; use auto, normalized, or one of {', '.join(UNIT_FACTORS)}")
+        raise AssetError(f"{path.name}: unit {unit!r} is unknown; use auto, normalized, or one of "
+                         f"{', '.join(UNIT_FACTORS)}")
     meta["unit"] = unit
     return UNIT_FACTORS[unit]
 
 
-def ingest_mesh(path: str | Path, category: str, *, unit: str = "auto", keep: str = "largest",
+def ingest_mesh(path: str | Path, category: str, *, unit: str = "auto", keep: str = "all",
                 filters: IngestFilters | None = None, name: str | None = None) -> ObjectAsset:
     """One mesh file → an unlabelled :class:`ObjectAsset` in metres and the canonical frame (see module docstring).
 
@@ -167,7 +188,7 @@ def ingest_mesh(path: str | Path, category: str, *, unit: str = "auto", keep: st
     load_category(category)
     filters = IngestFilters.for_category(category) if filters is None else filters
     if keep not in ("largest", "all"):
-        raise AssetError(f"{path.name}: keep={keep!r} is unknown; use 'largest' or 'all'")
+        raise AssetError(f"{path.name}: keep={keep!r} is unknown; use 'all' or 'largest'")
     if not path.is_file():
         raise AssetError(f"{path}: file not found")
     if path.suffix.lower() not in MESH_SUFFIXES:
@@ -178,9 +199,9 @@ def ingest_mesh(path: str | Path, category: str, *, unit: str = "auto", keep: st
     if filters.file_size_mb is not None:
         low, high = filters.file_size_mb
         if not low <= size / 1e6 <= high:
-            raise AssetError(f"{path.name}: file size {size / 1e6:.3g} MB outside the filter window [{low:g}, {high:g}] MB "
-                             f"(filters.file_size_mb; widen it or pass None to disable)")
-    meta: dict = {"file_bytes": int(size), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+            raise AssetError(f"{path.name}: file size {size / 1e6:.3g} MB outside the filter window "
+                             f"[{low:g}, {high:g}] MB (filters.file_size_mb; widen it or pass None to disable)")
+    meta: dict = {"file_bytes": int(size), "file_hash": hashlib.sha256(path.read_bytes()).hexdigest()}  # sha256
     vertices, faces = _load(path)
     if len(faces) == 0 or len(vertices) == 0:
         raise AssetError(f"{path.name}: contains no triangle faces")
@@ -195,6 +216,7 @@ def ingest_mesh(path: str | Path, category: str, *, unit: str = "auto", keep: st
     if len(faces) == 0:
         raise AssetError(f"{path.name}: every face is degenerate (zero area)")
     faces = _select_components(vertices, faces, keep, meta)
+    _warn_dropped(path, meta)
     used = np.unique(faces)
     remap = np.full(len(vertices), -1, dtype=np.int64)
     remap[used] = np.arange(len(used))
@@ -215,6 +237,9 @@ def ingest_mesh(path: str | Path, category: str, *, unit: str = "auto", keep: st
     factor = _unit_factor(path, category, unit, float(box.max()), meta)
     meta["unit_factor"] = factor
     vertices = local * factor
+    raw_to_canonical = to_canonical.copy()
+    raw_to_canonical[:3, :] *= factor  # x_asset = factor · (R x_file + t): cleaning only drops or merges vertices
+    meta["raw_to_canonical"] = raw_to_canonical.tolist()
     report = mesh_report(vertices, faces)
     meta["winding_fixed"] = False
     meta["inverted_fixed"] = False
@@ -224,13 +249,15 @@ def ingest_mesh(path: str | Path, category: str, *, unit: str = "auto", keep: st
         faces = np.asarray(mesh.faces, dtype=np.int64)
         meta["winding_fixed"] = True
         report = mesh_report(vertices, faces)
-    if report["watertight"] and report["winding_consistent"] and report["volume"] < 0:
+    if report["closed"] and report["winding_consistent"] and report["volume"] < 0:
         faces = faces[:, ::-1].copy()
         meta["inverted_fixed"] = True
         report = mesh_report(vertices, faces)
     if filters.require_watertight and not report["watertight"]:
         raise AssetError(f"{path.name}: not watertight ({report['boundary_edge_count']} boundary, "
-                         f"{report['nonmanifold_edge_count']} non-manifold edges; filters.require_watertight)")
+                         f"{report['nonmanifold_edge_count']} non-manifold edges, winding "
+                         f"{'consistent' if report['winding_consistent'] else 'inconsistent'}, overlapping "
+                         f"components: {report['components_overlap']}; filters.require_watertight)")
     meta["mesh"] = report
     meta["keep"] = keep
     return ObjectAsset(name=name or _name_for(path, category), category=category, vertices=vertices, faces=faces,
@@ -248,7 +275,7 @@ def expand_paths(paths: list[str | Path]) -> list[Path]:
     return out
 
 
-def ingest_paths(paths: list[str | Path], category: str, *, unit: str = "auto", keep: str = "largest",
+def ingest_paths(paths: list[str | Path], category: str, *, unit: str = "auto", keep: str = "all",
                  filters: IngestFilters | None = None) -> tuple[list[ObjectAsset], list[Rejection]]:
     """Ingest many files (directories expand to their mesh files); every file ends up accepted or rejected.
 

@@ -73,11 +73,6 @@ class ObjectModel:
     watertight: list[bool] = field(default_factory=list)
     """Whether each mesh is closed and consistently oriented (decides the COM method)."""
 
-    @property
-    def sdf_cell_count(self) -> int:
-        """Values per object grid, ``sdf_res³``."""
-        return self.sdf_res**3
-
     @classmethod
     def build(
         cls,

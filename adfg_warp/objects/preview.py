@@ -22,7 +22,8 @@ _LIGHT = np.array([0.35, -0.55, 0.76]) / np.linalg.norm([0.35, -0.55, 0.76])
 
 
 def display_vertices(asset: ObjectAsset) -> np.ndarray:
-    """Vertices [V, 3] in the build frame (z up) when the asset records ``meta["build_to_canonical"]``, else as stored."""
+    """Vertices [V, 3] in the build frame (z up) when the asset records ``meta["build_to_canonical"]``, else as
+    stored."""
     transform = asset.meta.get("build_to_canonical")
     if transform is None:
         return asset.vertices

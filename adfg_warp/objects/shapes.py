@@ -60,7 +60,8 @@ def rounded_box(size: tuple[float, float, float], radius: float, *, segments: in
     if r <= 1e-6:
         return m3d.Manifold.cube(tuple(size), center=True)
     sphere = m3d.Manifold.sphere(r, segments)
-    corners = [sphere.translate(tuple(sx * (half - r))) for sx in np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).T.reshape(-1, 3)]
+    signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).T.reshape(-1, 3)
+    corners = [sphere.translate(tuple(sx * (half - r))) for sx in signs]
     return m3d.Manifold.batch_hull(corners)
 
 
@@ -68,13 +69,6 @@ def capsule_hull(points: np.ndarray, radius: float, *, segments: int = 16) -> m3
     """Convex hull of spheres of ``radius`` [m] centred at ``points`` [k, 3]."""
     sphere = m3d.Manifold.sphere(float(radius), segments)
     return m3d.Manifold.batch_hull([sphere.translate(tuple(map(float, p))) for p in np.asarray(points)])
-
-
-def revolve_profile(profile: np.ndarray, *, segments: int = 40) -> m3d.Manifold:
-    """Solid of revolution about z of a (radius, z) polyline ``profile`` [k, 2] running from the axis to the axis."""
-    profile = np.asarray(profile, dtype=np.float64)
-    cross = m3d.CrossSection([profile])
-    return m3d.Manifold.revolve(cross, segments)
 
 
 def rotation_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
@@ -223,7 +217,8 @@ class Part:
     """Cosine of the half-angle of the FUNCTIONAL cone around ``press_dir``."""
 
 
-def assemble(parts: list[Part], *, refine_faces: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def assemble(parts: list[Part], *,
+             refine_faces: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Union of ``parts``, optionally refined: edges longer than that of an equilateral triangle tiling the surface
     with ``refine_faces`` faces are split (small detail triangles stay as they are).
 

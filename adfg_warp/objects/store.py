@@ -3,7 +3,8 @@
 Layout of a directory written by :func:`save_assets` (documented in docs/objects.md)::
 
     DIR/assets.json          {"format": "adfg-warp-assets", "version": 1, "assets": [{"name", "category",
-                              "mesh", "labels", "face_count", "extent", "source", "seed"}, ...]}
+                              "mesh", "labels", "face_count", "extent", "source", "seed", "raw_to_canonical"},
+                              ...]}   (raw_to_canonical: 4×4 nested list, ObjectAsset.raw_to_canonical)
     DIR/<name>.ply           binary little-endian PLY, float64 vertices [m], int32 faces in asset order
     DIR/<name>.npz           face_labels int8 [F] (absent when unlabelled), vertices_sha / faces_sha (content
                              checks), meta_json (JSON of name, category, source, seed, meta)
@@ -14,6 +15,7 @@ its ``.npz`` is loaded as an unlabelled asset of the category given by the calle
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from pathlib import Path
@@ -74,11 +76,13 @@ def save_asset(asset: ObjectAsset, directory: str | Path) -> dict:
         arrays["face_labels"] = np.asarray(asset.face_labels, dtype=np.int8)
     np.savez_compressed(directory / f"{asset.name}.npz", **arrays)
     return {"name": asset.name, "category": asset.category, "mesh": mesh_path.name, "labels": f"{asset.name}.npz",
-            "face_count": int(len(faces)), "extent": asset.extent, "source": asset.source, "seed": asset.seed}
+            "face_count": int(len(faces)), "extent": asset.extent, "source": asset.source, "seed": asset.seed,
+            "raw_to_canonical": asset.raw_to_canonical.tolist()}
 
 
 def save_assets(assets: list[ObjectAsset], directory: str | Path) -> Path:
-    """Write every asset and (re)write the directory index, merging with entries already there; returns the index path."""
+    """Write every asset and (re)write the directory index, merging with entries already there; returns the index
+    path."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     index_path = directory / INDEX_FILE
@@ -88,7 +92,8 @@ def save_assets(assets: list[ObjectAsset], directory: str | Path) -> Path:
             entries[entry["name"]] = entry
     for asset in assets:
         entries[asset.name] = save_asset(asset, directory)
-    index = {"format": FORMAT_NAME, "version": FORMAT_VERSION, "assets": sorted(entries.values(), key=lambda e: e["name"])}
+    index = {"format": FORMAT_NAME, "version": FORMAT_VERSION,
+             "assets": sorted(entries.values(), key=lambda e: e["name"])}
     index_path.write_text(json.dumps(index, indent=1, sort_keys=True, default=_json_default))
     return index_path
 
@@ -97,11 +102,13 @@ def _read_index(index_path: Path) -> list[dict]:
     try:
         index = json.loads(index_path.read_text())
     except json.JSONDecodeError as exc:
-        raise AssetError(f"{index_path}: not valid JSON ({exc.msg} at line {exc.lineno}); delete it to rescan the directory") from None
+        raise AssetError(f"{index_path}: not valid JSON ({exc.msg} at line {exc.lineno}); delete it to rescan the "
+                         "directory") from None
     if not isinstance(index, dict) or index.get("format") != FORMAT_NAME:
         raise AssetError(f"{index_path}: not an adfg-warp asset index (field 'format' must be {FORMAT_NAME!r})")
     if index.get("version") != FORMAT_VERSION:
-        raise AssetError(f"{index_path}: format version {index.get('version')!r}, this adfg-warp reads {FORMAT_VERSION}")
+        raise AssetError(f"{index_path}: format version {index.get('version')!r}, this adfg-warp reads "
+                         f"{FORMAT_VERSION}")
     return list(index.get("assets", []))
 
 
@@ -113,7 +120,8 @@ def load_asset(mesh_path: str | Path, *, category: str | None = None) -> ObjectA
     try:
         mesh = trimesh.load(str(mesh_path), force="mesh", process=False)
     except Exception as exc:
-        raise AssetError(f"{mesh_path}: unreadable PLY ({type(exc).__name__}); re-run the command that wrote it") from None
+        raise AssetError(f"{mesh_path}: unreadable PLY ({type(exc).__name__}); re-run the command that "
+                         "wrote it") from None
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces, dtype=np.int64)
     labels_path = mesh_path.with_suffix(".npz")
@@ -126,7 +134,8 @@ def load_asset(mesh_path: str | Path, *, category: str | None = None) -> ObjectA
         header = json.loads(str(data["meta_json"]))
         labels = data["face_labels"].astype(np.int8) if "face_labels" in data.files else None
         if str(data["faces_sha"]) != _digest(faces) or str(data["vertices_sha"]) != _digest(vertices):
-            raise AssetError(f"{mesh_path}: mesh does not match {labels_path.name} (edited or mixed up); regenerate both")
+            raise AssetError(f"{mesh_path}: mesh does not match {labels_path.name} (edited or mixed up); "
+                             "regenerate both")
     if labels is not None and len(labels) != len(faces):
         raise AssetError(f"{labels_path}: {len(labels)} labels for {len(faces)} faces")
     return ObjectAsset(name=header["name"], category=header["category"], vertices=vertices, faces=faces,
@@ -143,6 +152,28 @@ def list_asset_files(directory: str | Path) -> list[Path]:
     if index_path.is_file():
         return sorted((directory / entry["mesh"] for entry in _read_index(index_path)), key=lambda p: p.stem)
     return sorted(directory.glob("*.ply"), key=lambda p: p.stem)
+
+
+@functools.lru_cache(maxsize=8)
+def _index_categories(index_path: Path, mtime_ns: int) -> dict[str, str]:
+    """Mesh file name → category of an index (cached per file version: ``mtime_ns`` is part of the key)."""
+    return {e["mesh"]: str(e["category"]) for e in _read_index(index_path) if e.get("mesh") and e.get("category")}
+
+
+def stored_category(mesh_path: str | Path) -> str | None:
+    """The category recorded for a stored asset's ``.ply``: its ``assets.json`` entry, else its ``.npz`` header;
+    ``None`` for a bare PLY."""
+    mesh_path = Path(mesh_path)
+    index_path = mesh_path.parent / INDEX_FILE
+    if index_path.is_file():
+        category = _index_categories(index_path, index_path.stat().st_mtime_ns).get(mesh_path.name)
+        if category:
+            return category
+    labels_path = mesh_path.with_suffix(".npz")
+    if labels_path.is_file():
+        with np.load(labels_path, allow_pickle=False) as data:
+            return str(json.loads(str(data["meta_json"]))["category"])
+    return None
 
 
 def load_asset_dir(directory: str | Path, *, category: str | None = None) -> list[ObjectAsset]:

@@ -13,6 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+from adfg_warp.errors import AssetError, ConfigError
+from adfg_warp.objects.asset import procedural_name
+from adfg_warp.objects.store import stored_category
+
 
 @dataclass(frozen=True)
 class ObjectSource:
@@ -91,15 +95,34 @@ class SynthPlan:
 
 
 def procedural_objects(categories: list[str], count: int, seed: int) -> tuple[ObjectSource, ...]:
-    """``count`` procedural objects per category; object ``k`` uses generator seed ``seed · 100000 + k``."""
+    """``count`` procedural objects per category; object ``k`` uses generator seed ``seed · 100000 + k`` and is
+    named as ``adfg-warp assets generate`` names that seed's object (:func:`procedural_name`)."""
     out = []
     for category in categories:
         for k in range(count):
             s = seed * 100_000 + k
-            out.append(ObjectSource(name=f"{category}_{s:07d}", category=category, seed=s))
+            out.append(ObjectSource(name=procedural_name(category, s), category=category, seed=s))
     return tuple(out)
 
 
-def file_objects(paths: list[Path], category_of) -> tuple[ObjectSource, ...]:
-    """Ingested assets (sorted by path for a stable order)."""
-    return tuple(ObjectSource(name=Path(p).stem, category=category_of(p), path=str(p)) for p in sorted(paths))
+def file_objects(paths: list[Path], categories: tuple[str, ...]) -> tuple[ObjectSource, ...]:
+    """Stored assets (sorted by path for a stable order), each with the category recorded when it was ingested or
+    generated (``assets.json`` / its ``.npz``); only those of ``categories`` are kept. A bare PLY (no recorded
+    category) takes the one category given; raises :class:`ConfigError` when several are given for it, and
+    :class:`AssetError` when no asset is of ``categories``."""
+    out, found = [], set()
+    for path in sorted(Path(p) for p in paths):
+        category = stored_category(path)
+        if category is None:
+            if len(categories) != 1:
+                raise ConfigError(f"{path}: no category recorded for this mesh (no assets.json entry, no .npz); pass "
+                                  "exactly one --category for it, or store it with `adfg-warp assets ingest`")
+            category = categories[0]
+        found.add(category)
+        if category in categories:
+            out.append(ObjectSource(name=path.stem, category=category, path=str(path)))
+    if not out:
+        where = Path(paths[0]).parent if paths else "the asset directory"
+        raise AssetError(f"{where}: no asset of category {', '.join(categories)} (its assets are "
+                         f"{', '.join(sorted(found)) or 'none'}); choose --category from those")
+    return tuple(out)

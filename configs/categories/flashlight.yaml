@@ -17,8 +17,8 @@ functional_finger_reason: >-
 axes:
   gf: "area-weighted centroid of GRASP faces -> area-weighted centroid of FUNCTIONAL faces, normalised"
   fa: "area-weighted mean of the inward normals (-n) of FUNCTIONAL faces, normalised: the direction the finger pushes"
-ingest:
-  file_size_mb: [1.0, 10.0]
-  face_count: [500, 2000000]
+ingest:                     # defaults of `adfg-warp assets ingest` (docs/objects.md)
+  file_size_mb: null        # off: a mesh of any size is kept (the paper's window: --file-size-mb 1:10)
+  face_count: [4, 2000000]  # after cleaning; 4 = a tetrahedron
 generate:
   face_count: [2000, 20000]

@@ -106,12 +106,13 @@ def test_generate_is_deterministic(category):
     np.testing.assert_array_equal(a.vertices, b.vertices)
     np.testing.assert_array_equal(a.faces, b.faces)
     np.testing.assert_array_equal(a.face_labels, b.face_labels)
-    assert a.name == f"{category}_000007" and a.seed == 7 and a.source == "procedural"
+    assert a.name == f"{category}_0000007" and a.seed == 7 and a.source == "procedural"
 
 
 def test_categories_draw_independent_streams():
     # Same seed, different category: different parameter streams (not the same numbers reused).
-    assert generate("spray_bottle", 3).meta["params"]["body_height"] != generate("lotion_bottle", 3).meta["params"]["body_height"]
+    spray, lotion = generate("spray_bottle", 3), generate("lotion_bottle", 3)
+    assert spray.meta["params"]["body_height"] != lotion.meta["params"]["body_height"]
 
 
 @pytest.mark.parametrize("category, seed", [("kettle", 0), ("drill", -1), ("drill", 1.5), ("drill", True)])

@@ -1,15 +1,19 @@
-"""Ingestion: units, holes, NaNs, empty and non-mesh files, filters, components, canonical frame, batches."""
+"""Ingestion: units, holes, NaNs, empty and non-mesh files, filters, components (kept whole by default, overlap
+reported), held-out-style assemblies, the raw → canonical transform, canonical frame, batches."""
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 import pytest
 import trimesh
+from scipy.spatial import cKDTree
 
 from adfg_warp.errors import AssetError
-from adfg_warp.objects.frame import apply_transform, canonical_transform
+from adfg_warp.objects.frame import apply_transform, canonical_transform, mesh_report
 from adfg_warp.objects.generators import generate
-from adfg_warp.objects.ingest import IngestFilters, ingest_mesh, ingest_paths
+from adfg_warp.objects.ingest import IngestFilters, IngestWarning, ingest_mesh, ingest_paths
 
 NO_SIZE = IngestFilters(file_size_mb=None, face_count=(10, 1_000_000))
 
@@ -85,10 +89,12 @@ def test_zero_byte_empty_and_non_mesh_files(tmp_path):
         ingest_mesh(tmp_path / "missing.obj", "drill", filters=off)
 
 
-def test_default_filters_reject_small_files_and_face_counts(tmp_path):
-    path = _export(_drill_mesh(), tmp_path / "small.ply")  # ~0.2-0.4 MB, below the 1 MB default
+def test_default_filters_keep_small_files_and_windows_apply_when_asked(tmp_path):
+    path = _export(_drill_mesh(), tmp_path / "small.ply")  # ~0.2-0.4 MB: the paper's 1-10 MB window would refuse it
+    assert IngestFilters().file_size_mb is None and IngestFilters.for_category("drill").file_size_mb is None
+    assert len(ingest_mesh(path, "drill").faces) == len(_drill_mesh().faces)
     with pytest.raises(AssetError, match=r"small.ply: file size .* MB outside the filter window \[1, 10\] MB"):
-        ingest_mesh(path, "drill")
+        ingest_mesh(path, "drill", filters=IngestFilters(file_size_mb=(1.0, 10.0)))
     with pytest.raises(AssetError, match="small.ply: .* faces after cleaning, outside the filter window"):
         ingest_mesh(path, "drill", filters=IngestFilters(file_size_mb=None, face_count=(10, 100)))
 
@@ -96,26 +102,110 @@ def test_default_filters_reject_small_files_and_face_counts(tmp_path):
 def test_flat_and_degenerate_geometry(tmp_path):
     flat = trimesh.Trimesh([[0, 0, 0], [0.2, 0, 0], [0, 0.1, 0], [0.2, 0.1, 0]], [[0, 1, 2], [1, 3, 2]])
     with pytest.raises(AssetError, match="flat.obj: (flat geometry|degenerate geometry)"):
-        ingest_mesh(_export(flat, tmp_path / "flat.obj"), "drill", filters=IngestFilters(file_size_mb=None, face_count=None))
+        ingest_mesh(_export(flat, tmp_path / "flat.obj"), "drill",
+                    filters=IngestFilters(file_size_mb=None, face_count=None))
     path = tmp_path / "zero_area.obj"
     path.write_text("v 0 0 0\nv 0.1 0 0\nv 0.2 0 0\nf 1 2 3\n")
     with pytest.raises(AssetError, match="zero_area.obj: every face is degenerate"):
         ingest_mesh(path, "drill", filters=IngestFilters(file_size_mb=None, face_count=None))
 
 
-def test_components_largest_or_all_and_cleaning(tmp_path):
+def test_components_all_by_default_largest_warns_and_cleaning(tmp_path):
     main = _drill_mesh()
     speck = trimesh.creation.icosphere(subdivisions=1, radius=0.005)
     speck.apply_translation([0.3, 0.3, 0.3])
     doubled = trimesh.Trimesh(np.vstack([main.vertices, speck.vertices]),
                               np.vstack([main.faces, speck.faces + len(main.vertices), main.faces[:5]]), process=False)
     path = _export(doubled, tmp_path / "two_parts.obj")
-    largest = ingest_mesh(path, "drill", filters=NO_SIZE)
-    assert largest.meta["component_count"] == 2 and largest.meta["dropped_component_count"] == 1
-    assert largest.meta["duplicate_face_count"] == 5
-    assert len(largest.faces) == len(main.faces)
-    both = ingest_mesh(path, "drill", keep="all", filters=NO_SIZE)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # keeping everything warns about nothing
+        both = ingest_mesh(path, "drill", filters=NO_SIZE)
     assert len(both.faces) == len(main.faces) + len(speck.faces)
+    assert both.meta["keep"] == "all" and both.meta["dropped_component_count"] == 0
+    assert both.meta["duplicate_face_count"] == 5
+    share = 100.0 * speck.area / (main.area + speck.area)
+    with pytest.warns(IngestWarning, match=rf"two_parts.obj: keep=largest dropped 1 of 2 connected components, "
+                                           rf"{share:.1f} % of the surface area"):
+        largest = ingest_mesh(path, "drill", keep="largest", filters=NO_SIZE)
+    assert largest.meta["component_count"] == 2 and largest.meta["dropped_component_count"] == 1
+    assert largest.meta["dropped_area_fraction"] == pytest.approx(share / 100.0, rel=1e-4)  # OBJ: ~6 digits
+    assert len(largest.faces) == len(main.faces)
+
+
+def _assembly(seed: int, kind: str) -> trimesh.Trimesh:
+    """A held-out-style mesh in millimetres: primitives concatenated as they are (overlapping, never unioned)."""
+    rng = np.random.default_rng(seed)
+    body = trimesh.creation.box((200.0, 60.0, 40.0))
+    handle = trimesh.creation.cylinder(radius=18.0, height=120.0, sections=16 if kind == "small" else 48)
+    handle.apply_translation((-40.0, 0.0, -70.0))  # overlaps the body
+    trigger = trimesh.creation.box((14.0, 10.0, 30.0))
+    trigger.apply_translation((-15.0, 0.0, -30.0))  # crosses the body's underside
+    parts = [body, handle, trigger]
+    if kind == "large":
+        for k in range(2):  # buttons sunk halfway into the body
+            button = trimesh.creation.icosphere(subdivisions=3, radius=9.0)
+            button.apply_translation((-60.0 + 50.0 * k, 0.0, 20.0))
+            parts.append(button)
+    mesh = trimesh.util.concatenate(parts)
+    mesh.apply_transform(trimesh.transformations.rotation_matrix(rng.uniform(0, np.pi), rng.normal(size=3)))
+    return mesh
+
+
+@pytest.mark.parametrize("kind", ["small", "large"])
+def test_held_out_style_assemblies_ingest_whole_with_default_flags(tmp_path, kind):
+    mesh = _assembly(3, kind)
+    path = tmp_path / f"{kind}.stl"
+    mesh.export(str(path))
+    size = path.stat().st_size
+    assert (4_000 < size < 5_000) if kind == "small" else (100_000 < size < 150_000), size
+    asset = ingest_mesh(path, "drill")  # every default: no size window, all components, unit detected
+    assert len(asset.faces) == len(mesh.faces) and asset.meta["dropped_component_count"] == 0
+    assert asset.meta["unit"] == "mm"
+    np.testing.assert_allclose(asset.meta["mesh"]["area"], mesh.area * 1e-6, rtol=1e-6)  # STL: float32
+    report = asset.meta["mesh"]
+    assert report["closed"] and report["component_count"] == len(mesh.split(only_watertight=False))
+    assert report["components_overlap"] is True and report["watertight"] is False  # honest: not one solid
+    with pytest.raises(AssetError, match=f"{kind}.stl: not watertight .*overlapping components: True"):
+        ingest_mesh(path, "drill", filters=IngestFilters(require_watertight=True))
+
+
+def test_overlap_report_separates_touching_nested_and_open_components():
+    a = trimesh.creation.box((1.0, 1.0, 1.0))
+    apart, touching, overlapping = a.copy(), a.copy(), a.copy()
+    apart.apply_translation((2.0, 0.0, 0.0))
+    touching.apply_translation((1.0, 0.0, 0.0))
+    overlapping.apply_translation((0.5, 0.0, 0.0))
+    inner = trimesh.creation.box((0.5, 0.5, 0.5))
+    for other, overlap in ((apart, False), (touching, False), (overlapping, True), (inner, True)):
+        mesh = trimesh.util.concatenate([a, other])
+        report = mesh_report(mesh.vertices, mesh.faces)
+        assert report["component_count"] == 2 and report["components_overlap"] is overlap
+        assert report["watertight"] is (not overlap) and report["closed"]
+    holed = trimesh.Trimesh(overlapping.vertices, overlapping.faces[1:])
+    mesh = trimesh.util.concatenate([a, holed])
+    report = mesh_report(mesh.vertices, mesh.faces)
+    assert report["components_overlap"] is None and not report["watertight"] and not report["closed"]
+
+
+def test_raw_to_canonical_maps_the_file_onto_the_asset(tmp_path):
+    mesh = _assembly(5, "large")
+    path = tmp_path / "posed.stl"
+    mesh.export(str(path))
+    asset = ingest_mesh(path, "drill")
+    matrix = asset.raw_to_canonical
+    assert matrix.shape == (4, 4) and matrix.dtype == np.float64
+    np.testing.assert_allclose(matrix[3], [0, 0, 0, 1])
+    rotation = matrix[:3, :3] / asset.meta["unit_factor"]
+    np.testing.assert_allclose(rotation @ rotation.T, np.eye(3), atol=1e-12)
+    assert np.linalg.det(rotation) == pytest.approx(1.0)
+    raw = trimesh.load(str(path), force="mesh", process=False)
+    mapped = apply_transform(np.asarray(raw.vertices, np.float64), matrix)
+    distance, _ = cKDTree(mapped).query(asset.vertices)
+    assert distance.max() < 1e-12 and cKDTree(asset.vertices).query(mapped)[0].max() < 1e-12
+    scaled = asset.scaled(0.25)
+    distance, _ = cKDTree(apply_transform(np.asarray(raw.vertices), scaled.raw_to_canonical)).query(scaled.vertices)
+    assert distance.max() < 1e-12
+    assert np.array_equal(generate("drill", 2).raw_to_canonical, np.eye(4))  # procedural: made in its frame
 
 
 def test_inverted_mesh_is_turned_outward(tmp_path):

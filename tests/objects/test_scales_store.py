@@ -46,11 +46,12 @@ def test_category_configs_load(category):
     spec = load_category(category)
     assert spec.name == category and spec.functional_finger in FINGERS
     assert 0.05 <= spec.scale_low < spec.scale_high <= 0.5
-    assert spec.ingest_file_size_mb == (1.0, 10.0)
+    assert spec.ingest_file_size_mb is None and spec.ingest_face_count == (4, 2_000_000)  # keep what is given
 
 
 def test_malformed_category_config_is_reported():
-    good = {"name": "x", "scale_range": [0.1, 0.2], "parts": {"functional": "a", "grasp": "b"}, "functional_finger": "index"}
+    good = {"name": "x", "scale_range": [0.1, 0.2], "parts": {"functional": "a", "grasp": "b"},
+            "functional_finger": "index"}
     assert spec_from_dict(good, source="x.yaml").scale_high == 0.2
     with pytest.raises(ConfigError, match="x.yaml: field 'scale_range'"):
         spec_from_dict({**good, "scale_range": [0.3, 0.2]}, source="x.yaml")
@@ -67,9 +68,9 @@ def test_store_round_trip_is_exact(tmp_path):
     save_assets(assets[:1], tmp_path)
     save_assets(assets[1:], tmp_path)  # merges into the existing index
     index = json.loads((tmp_path / "assets.json").read_text())
-    assert [e["name"] for e in index["assets"]] == ["lotion_bottle_000000", "lotion_bottle_000001"]
+    assert [e["name"] for e in index["assets"]] == ["lotion_bottle_0000000", "lotion_bottle_0000001"]
     loaded = load_asset_dir(tmp_path)
-    assert [p.name for p in list_asset_files(tmp_path)] == ["lotion_bottle_000000.ply", "lotion_bottle_000001.ply"]
+    assert [p.name for p in list_asset_files(tmp_path)] == ["lotion_bottle_0000000.ply", "lotion_bottle_0000001.ply"]
     for a, b in zip(assets, loaded):
         assert (a.name, a.category, a.seed, a.source) == (b.name, b.category, b.seed, b.source)
         np.testing.assert_array_equal(a.vertices, b.vertices)
@@ -81,9 +82,9 @@ def test_store_round_trip_is_exact(tmp_path):
 def test_store_detects_mismatch_and_unlabelled_meshes(tmp_path):
     a, b = generate("drill", 0), generate("drill", 1)
     save_assets([a, b], tmp_path)
-    (tmp_path / "drill_000001.ply").replace(tmp_path / "drill_000000.ply")
-    with pytest.raises(AssetError, match="drill_000000.ply: mesh does not match drill_000000.npz"):
-        load_asset(tmp_path / "drill_000000.ply")
+    (tmp_path / "drill_0000001.ply").replace(tmp_path / "drill_0000000.ply")
+    with pytest.raises(AssetError, match="drill_0000000.ply: mesh does not match drill_0000000.npz"):
+        load_asset(tmp_path / "drill_0000000.ply")
     bare = tmp_path / "bare"
     bare.mkdir()
     write_ply(bare / "thing.ply", a.vertices, a.faces)
