@@ -154,8 +154,8 @@ def test_allegro_runs_with_its_config_section():
 
 
 def test_cli_preview_of_an_empty_dataset_is_skipped_not_an_error(tmp_path, capsys):
-    """No grasp accepted (a d_G threshold of 1 nm, which nothing meets) and none kept: synth still succeeds, says why there is no
-    picture, and writes no PNG."""
+    """No grasp accepted (a d_G threshold of 1 nm, which nothing meets) and none kept: synth still succeeds, says
+    why there is no picture, and writes no PNG."""
     out, png = tmp_path / "e.h5", tmp_path / "e.png"
     args = ["synth", "--out", str(out), "--category", "spray_bottle", "--scale-subset", "14", "--grasps", "2",
             "--steps", "2", "--set", "filter.d_g=1.0e-9", "--no-progress", "--json", "--preview", str(png)]
@@ -169,3 +169,21 @@ def test_cli_preview_of_an_empty_dataset_is_skipped_not_an_error(tmp_path, capsy
 
     with pytest.raises(DatasetError, match="dataset is empty"):
         render_preview(out, png)
+
+
+def test_run_synth_leaves_the_request_alone(tmp_path):
+    """The hand's config section is merged into a local copy: the request's config is not rewritten (the merged one
+    is what the dataset records)."""
+    import copy
+
+    from adfg_warp.synthesis.pipeline import SynthRequest, run_synth
+
+    config = load_synth_config(None, ["optimize.steps=2"])
+    req = SynthRequest(out=tmp_path / "a.h5", config=config, device="cpu", hand="allegro", categories=("drill",),
+                       scale_subset=(14,), grasps=1, progress=False)
+    before = copy.deepcopy(req.config)
+    allegro_flex = before["hand_overrides"]["allegro"]["init"]["axes_flex"]
+    assert before["init"]["axes_flex"] != allegro_flex
+    run_synth(req)
+    assert req.config == before
+    assert GraspStore.open(req.out).attrs()["config"]["init"]["axes_flex"] == allegro_flex
