@@ -14,9 +14,14 @@ point) in its body frame, ``point1`` the closest object surface point in the obj
 −margin1 · normal``, each in its body frame. A slot is a contact when the surface separation ``signed distance −
 margin0 − margin1`` is at most ``shape_gap[a] + shape_gap[b]`` (Newton's gap test).
 
-Rows are fixed per world (world ``w`` owns rows ``w·C … w·C + C − 1``, its active slots in slot order, unused rows
-marked with shape −1), so the result does not depend on thread order or on the other worlds, and a world with more
-than ``C`` active slots sets its overflow flag instead of dropping contacts silently.
+A primitive keeps at most ``CONTACTS_PER_SHAPE`` = 16 contacts. With more active samples it keeps ``PICKS`` = 9 of
+them, its deepest active sample and the ones farthest along the eight diagonals ``(±1, ±1, ±1)`` of its shape frame
+(a box face pressed flat on a surface keeps its four corners, a capsule lying along one keeps both ends of the
+touching stretch), first in slot order on ties, and fills its other rows with every ``stride``-th of the remaining
+active samples in slot order (MuJoCo's soft contacts act in parallel, so the contact count sets a grip's stiffness:
+keeping only the nine picks made a grasp that the mesh test holds slip). Rows are fixed: hand shape ``h`` of world
+``w`` owns rows ``(w·H + h)·16 …`` (unused rows carry shape −1), so the result does not depend on thread order or on
+the other worlds, and no buffer can overflow.
 """
 
 from __future__ import annotations
@@ -24,6 +29,13 @@ from __future__ import annotations
 import warp as wp
 
 SQRT3 = wp.constant(1.7320508)
+FACE_NORMAL_BELOW = wp.constant(1.0e-4)
+"""Closer to the surface than this [m], the normal is the closest face's: ``(p − closest) / distance`` would carry
+the float32 rounding of the closest point divided by a tiny distance."""
+CONTACTS_PER_SHAPE = wp.constant(16)
+"""Contact rows of one hand primitive."""
+PICKS = wp.constant(9)
+"""Samples a reduced primitive always keeps: its deepest and the extremes along the eight diagonals."""
 
 
 @wp.func
@@ -71,7 +83,8 @@ def grid_cull_distance(
 @wp.func
 def mesh_closest_signed(mesh: wp.uint64, p: wp.vec3, max_dist: float):
     """Closest surface point of a mesh to ``p`` within ``max_dist`` [m], the signed distance (winding-number sign,
-    negative inside) and the outward unit normal at the closest point; ``found`` is False when no face is that close.
+    negative inside) and the outward unit normal at the closest point (the direction from it to ``p``, or the face
+    normal within ``FACE_NORMAL_BELOW`` of the surface); ``found`` is False when no face is that close.
     Returns ``(found, closest, signed_distance, normal)``."""
     q = wp.mesh_query_point_sign_winding_number(mesh, p, max_dist)
     closest = wp.vec3(0.0)
@@ -85,7 +98,7 @@ def mesh_closest_signed(mesh: wp.uint64, p: wp.vec3, max_dist: float):
         if q.sign < 0.0:
             sign = -1.0
         sd = sign * dist
-        if dist > 1.0e-7:
+        if dist > FACE_NORMAL_BELOW:
             normal = diff * (sign / dist)
         else:
             normal = wp.mesh_eval_face_normal(mesh, q.face)
@@ -119,13 +132,15 @@ def sdf_slot_contacts_kernel(
     normal_out: wp.array2d(dtype=wp.vec3),
     margin0_out: wp.array2d(dtype=float),
     margin1_out: wp.array2d(dtype=float),
+    separation_out: wp.array2d(dtype=float),
 ):
     """Test every contact slot: dim ``[S, W]`` (slot-major, so neighbouring threads are neighbouring worlds).
 
     ``slot_shape [S]`` is the hand shape of each slot (index within a world), ``slot_point [S]`` its sample point in
     that shape's frame and ``slot_radius [S]`` its radius [m]; ``object_shape`` is the object's shape index within a
     world, whose mesh is ``shape_source_ptr``; ``world_grid [W]`` picks the coarse grid of each world's object.
-    Writes ``active_out [S, W]`` (1 = contact) and the contact fields of active slots (module docstring)."""
+    Writes ``active_out [S, W]`` (1 = contact), the contact fields of active slots (module docstring) and their
+    surface separation ``separation_out`` [m] (negative: penetration)."""
     k, w = wp.tid()
     a = w * shapes_per_world + slot_shape[k]
     b = w * shapes_per_world + object_shape
@@ -152,7 +167,8 @@ def sdf_slot_contacts_kernel(
     found, closest, sd, n_obj = mesh_closest_signed(shape_source_ptr[b], p_obj, max_dist)
     if not found:
         return
-    if sd - m0 - m1 > shape_gap[a] + shape_gap[b]:
+    sep = sd - m0 - m1
+    if sep > shape_gap[a] + shape_gap[b]:
         return
     normal = -wp.transform_vector(X_ws, n_obj)  # from the hand primitive (shape 0) to the object (shape 1)
     active_out[k, w] = 1
@@ -161,16 +177,24 @@ def sdf_slot_contacts_kernel(
     normal_out[k, w] = normal
     margin0_out[k, w] = m0
     margin1_out[k, w] = m1
+    separation_out[k, w] = sep
+
+
+@wp.func
+def diagonal(d: int) -> wp.vec3:
+    """Diagonal ``d`` (0…7) of a shape frame, ``(±1, ±1, ±1)``: bit 0, 1, 2 of ``d`` set → x, y, z negative."""
+    return wp.vec3(float(1 - 2 * (d & 1)), float(1 - 2 * ((d >> 1) & 1)), float(1 - 2 * ((d >> 2) & 1)))
 
 
 @wp.kernel(enable_backward=False)
-def sdf_compact_contacts_kernel(
+def sdf_reduce_contacts_kernel(
     # Model:
     shape_body: wp.array(dtype=int),
     shapes_per_world: int,
     object_shape: int,
-    slot_shape: wp.array(dtype=int),
-    rows_per_world: int,
+    hand_shape: wp.array(dtype=int),
+    shape_slot_start: wp.array(dtype=int),
+    slot_point: wp.array(dtype=wp.vec3),
     # Data in:
     body_q_in: wp.array(dtype=wp.transform),
     active_in: wp.array2d(dtype=int),
@@ -179,6 +203,7 @@ def sdf_compact_contacts_kernel(
     normal_in: wp.array2d(dtype=wp.vec3),
     margin0_in: wp.array2d(dtype=float),
     margin1_in: wp.array2d(dtype=float),
+    separation_in: wp.array2d(dtype=float),
     # Data out:
     shape0_out: wp.array(dtype=wp.int32),
     shape1_out: wp.array(dtype=wp.int32),
@@ -190,24 +215,60 @@ def sdf_compact_contacts_kernel(
     margin0_out: wp.array(dtype=wp.float32),
     margin1_out: wp.array(dtype=wp.float32),
     tids_out: wp.array(dtype=wp.int32),
-    world_active_out: wp.array(dtype=int),
-    world_overflow_out: wp.array(dtype=int),
+    shape_active_out: wp.array2d(dtype=int),
 ):
-    """Write each world's active slots, in slot order, into its ``rows_per_world`` rows of Newton's contact arrays
-    (unused rows: shape −1); dim ``W``. ``world_active_out [W]`` gets the world's active slot count and
-    ``world_overflow_out [W]`` is set to 1 (sticky) when that count exceeds ``rows_per_world``."""
-    w = wp.tid()
-    row = w * rows_per_world
-    end = row + rows_per_world
-    b = w * shapes_per_world + object_shape
-    R_b_inv = wp.quat_inverse(wp.transform_get_rotation(body_q_in[shape_body[b]]))
+    """Reduce the active slots of one hand shape in one world to at most ``CONTACTS_PER_SHAPE`` contacts (module
+    docstring) and write them, in slot order, into its fixed rows of Newton's contact arrays; dim ``[H, W]``.
+
+    ``hand_shape [H]`` are the hand shapes (index within a world), whose slots are ``shape_slot_start[h] …
+    shape_slot_start[h + 1] − 1``. ``shape_active_out [H, W]`` gets the number of active slots before reduction."""
+    h, w = wp.tid()
+    start = shape_slot_start[h]
+    end = shape_slot_start[h + 1]
+    pick = wp.vector(length=9, dtype=int)
+    score = wp.vector(length=9, dtype=float)
+    for j in range(PICKS):
+        pick[j] = -1
     count = int(0)
-    for k in range(active_in.shape[0]):
+    for k in range(start, end):
         if active_in[k, w] != 0:
             count += 1
-            if row < end:
-                a = w * shapes_per_world + slot_shape[k]
-                R_a_inv = wp.quat_inverse(wp.transform_get_rotation(body_q_in[shape_body[a]]))
+            s = -separation_in[k, w]
+            if pick[0] < 0 or s > score[0]:
+                pick[0] = k
+                score[0] = s
+            for d in range(8):
+                s = wp.dot(slot_point[k], diagonal(d))
+                if pick[d + 1] < 0 or s > score[d + 1]:
+                    pick[d + 1] = k
+                    score[d + 1] = s
+    shape_active_out[h, w] = count
+    a = w * shapes_per_world + hand_shape[h]
+    b = w * shapes_per_world + object_shape
+    R_a_inv = wp.quat_inverse(wp.transform_get_rotation(body_q_in[shape_body[a]]))
+    R_b_inv = wp.quat_inverse(wp.transform_get_rotation(body_q_in[shape_body[b]]))
+    row = (w * hand_shape.shape[0] + h) * CONTACTS_PER_SHAPE
+    end_row = row + CONTACTS_PER_SHAPE
+    # Up to CONTACTS_PER_SHAPE active samples: all of them, or the picks plus every stride-th other one.
+    stride = int(1)
+    if count > CONTACTS_PER_SHAPE:
+        stride = (count - PICKS + CONTACTS_PER_SHAPE - PICKS - 1) // (CONTACTS_PER_SHAPE - PICKS)
+    if count > 0:
+        other = int(0)
+        for k in range(start, end):
+            chosen = int(0)
+            if active_in[k, w] != 0:
+                if count <= CONTACTS_PER_SHAPE:
+                    chosen = 1
+                else:
+                    for j in range(PICKS):
+                        if pick[j] == k:
+                            chosen = 1
+                    if chosen == 0:
+                        if other % stride == 0:
+                            chosen = 1
+                        other += 1
+            if chosen != 0 and row < end_row:
                 n = normal_in[k, w]
                 m0 = margin0_in[k, w]
                 m1 = margin1_in[k, w]
@@ -222,13 +283,10 @@ def sdf_compact_contacts_kernel(
                 margin1_out[row] = m1
                 tids_out[row] = 0
                 row += 1
-    while row < end:
+    while row < end_row:
         shape0_out[row] = -1
         shape1_out[row] = -1
         row += 1
-    world_active_out[w] = count
-    if count > rows_per_world:
-        world_overflow_out[w] = 1
 
 
 @wp.kernel(enable_backward=False)

@@ -22,8 +22,10 @@ from adfg_warp.kernels.contacts import note_contact_overflow_kernel
 if TYPE_CHECKING:
     from adfg_warp.validation.config import SixAxisConfig
 
-COLLIDERS = ("mesh",)
-"""Allowed values of ``six_axis.collider``."""
+COLLIDERS = ("mesh", "sdf")
+"""Allowed values of ``six_axis.collider``: ``mesh`` (:class:`MeshCollider`, the reference) and ``sdf``
+(:class:`~adfg_warp.validation.sdf_collider.SdfCollider`: sample points of the hand primitives against the object's
+signed distance, a handful of contacts per primitive)."""
 
 
 class MeshCollider:
@@ -82,9 +84,13 @@ class MeshCollider:
                 "contacts": int(self.contacts.rigid_contact_count.numpy()[0])}
 
 
-def make_collider(cfg: SixAxisConfig, model, worlds: int) -> MeshCollider:
+def make_collider(cfg: SixAxisConfig, model, worlds: int):
     """The collider ``cfg.collider`` names, for ``model`` of ``worlds`` worlds."""
     if cfg.collider == "mesh":
         return MeshCollider(cfg, model, worlds)
+    if cfg.collider == "sdf":
+        from adfg_warp.validation.sdf_collider import SdfCollider
+
+        return SdfCollider(cfg, model, worlds)
     raise ConfigError(f"validation config six_axis.collider = {cfg.collider!r}: allowed values are "
                       f"{', '.join(COLLIDERS)}")

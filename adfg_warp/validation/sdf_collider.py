@@ -4,10 +4,10 @@ The mesh collider stages every (hand shape, object triangle) pair in reach, ~7,0
 hundreds of triangle contacts. This collider tests a fixed set of sample points per hand primitive instead
 (:func:`primitive_samples`): far samples are culled with a coarse SDF grid of the object, the rest get the exact
 closest point and winding-number sign from the object's mesh BVH (``kernels/sdf_contacts.py``), so a contact's
-depth, normal and points are those of the triangle mesh itself and concave parts stay concave. Each world owns
-``nconmax`` contact rows, filled in slot order: deterministic by construction, whatever the batch or the thread
-order, and a world with more active samples than rows raises its overflow flag instead of dropping contacts
-silently. docs/validation.md ("The sdf collider") has the design and the measured A/B against ``mesh``.
+depth, normal and points are those of the triangle mesh itself and concave parts stay concave. Each primitive keeps
+at most 16 contacts (always its deepest sample and the extremes of its contact patch), in fixed rows: deterministic
+by construction, whatever the batch or the thread order, and no buffer can overflow. docs/validation.md ("The sdf
+collider") has the design and the measured A/B against ``mesh``.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import warp as wp
 
-from adfg_warp.errors import SimulationError
+from adfg_warp.errors import ConfigError, SimulationError
 from adfg_warp.kernels import sdf as sdf_kernels
 from adfg_warp.kernels import sdf_contacts as kern
 
@@ -102,24 +102,33 @@ class SdfCollider:
         if np.any(np.abs(scale[obj::spw] - 1.0) > 1e-6):
             raise SimulationError("sdf collider: object meshes must have unit shape scale (the object USD authors "
                                   "metres and scale 1)")
-        points, radius, owner = [], [], []
+        points, radius, counts = [], [], []
         for s in hand_shapes:
             p, r = primitive_samples(int(shape_type[s]), scale[s], spacing)
             points.append(p)
             radius.append(r)
-            owner.append(np.full(len(p), s))
-        self.slot_shape_np = np.concatenate(owner).astype(np.int32) if owner else np.zeros(0, np.int32)
-        """Hand shape (index within a world) of each contact slot, [S]."""
-        S = len(self.slot_shape_np)
-        self.rows_per_world = int(cfg.nconmax)
+            counts.append(len(p))
+        H = len(hand_shapes)
+        S = int(sum(counts))
+        self.rows_per_world = H * kern.CONTACTS_PER_SHAPE
+        """Contact rows of one world: ``CONTACTS_PER_SHAPE`` per hand shape."""
+        if cfg.nconmax < self.rows_per_world:
+            raise ConfigError(f"validation config six_axis.nconmax = {cfg.nconmax}: the sdf collider gives every "
+                              f"world {self.rows_per_world} contact rows ({kern.CONTACTS_PER_SHAPE} per hand shape, "
+                              f"{H} shapes) and the solver must take them all; set nconmax >= {self.rows_per_world}")
         self.worlds, self.slots, self.shapes_per_world, self.object_shape = W, S, spw, obj
         dev = self.device
-        self.slot_shape = wp.array(self.slot_shape_np, dtype=int, device=dev)
+        self.hand_shape = wp.array(hand_shapes.astype(np.int32), dtype=int, device=dev)
+        """Hand shapes paired with the object (index within a world), [H]."""
+        self.shape_slot_start = wp.array(np.concatenate([[0], np.cumsum(counts)]).astype(np.int32), dtype=int,
+                                         device=dev)
+        """Slots of hand shape ``h``: ``shape_slot_start[h] … shape_slot_start[h + 1] − 1``, [H + 1]."""
+        self.slot_shape = wp.array(np.repeat(hand_shapes, counts).astype(np.int32), dtype=int, device=dev)
         self.slot_point = wp.array(np.concatenate(points).astype(np.float32), dtype=wp.vec3, device=dev)
         self.slot_radius = wp.array(np.concatenate(radius).astype(np.float32), dtype=float, device=dev)
         self._build_grids(model, grid_res)
         self.contacts = newton.Contacts(W * self.rows_per_world, 0, device=dev)
-        """The contact buffer the solver reads: ``nconmax`` rows per world, world ``w`` first at ``w · nconmax``."""
+        """The contact buffer the solver reads: ``rows_per_world`` fixed rows per world (unused ones: shape −1)."""
         shape2d = (max(S, 1), W)
         self.active = wp.zeros(shape2d, dtype=int, device=dev)
         self.point0 = wp.zeros(shape2d, dtype=wp.vec3, device=dev)
@@ -127,10 +136,9 @@ class SdfCollider:
         self.normal = wp.zeros(shape2d, dtype=wp.vec3, device=dev)
         self.margin0 = wp.zeros(shape2d, dtype=float, device=dev)
         self.margin1 = wp.zeros(shape2d, dtype=float, device=dev)
-        self.world_active = wp.zeros(W, dtype=int, device=dev)
-        """Active samples of each world in the last step (rows used, or wanted when over ``nconmax``), [W]."""
-        self.world_overflow = wp.zeros(W, dtype=int, device=dev)
-        """Sticky per-world flag: 1 once a step found more active samples than the world's rows."""
+        self.separation = wp.zeros(shape2d, dtype=float, device=dev)
+        self.shape_active = wp.zeros((max(H, 1), W), dtype=int, device=dev)
+        """Active samples of each hand shape and world in the last step, before reduction, [H, W]."""
         self.model = model
 
     def _build_grids(self, model, res: int) -> None:
@@ -173,33 +181,31 @@ class SdfCollider:
                               self.shapes_per_world, self.object_shape, self.slot_shape, self.slot_point,
                               self.slot_radius, self.world_grid, self.grid_values, self.grid_origin, self.grid_cell,
                               self.grid_res, state.body_q],
-                      outputs=[self.active, self.point0, self.point1, self.normal, self.margin0, self.margin1],
+                      outputs=[self.active, self.point0, self.point1, self.normal, self.margin0, self.margin1,
+                               self.separation],
                       device=self.device)
-        else:
-            self.active.zero_()
-        wp.launch(kern.sdf_compact_contacts_kernel, dim=W,
-                  inputs=[m.shape_body, self.shapes_per_world, self.object_shape, self.slot_shape,
-                          self.rows_per_world, state.body_q, self.active, self.point0, self.point1, self.normal,
-                          self.margin0, self.margin1],
-                  outputs=[c.rigid_contact_shape0, c.rigid_contact_shape1, c.rigid_contact_point0,
-                           c.rigid_contact_point1, c.rigid_contact_offset0, c.rigid_contact_offset1,
-                           c.rigid_contact_normal, c.rigid_contact_margin0, c.rigid_contact_margin1,
-                           c.rigid_contact_tids, self.world_active, self.world_overflow],
-                  device=self.device)
+            wp.launch(kern.sdf_reduce_contacts_kernel, dim=(self.hand_shape.shape[0], W),
+                      inputs=[m.shape_body, self.shapes_per_world, self.object_shape, self.hand_shape,
+                              self.shape_slot_start, self.slot_point, state.body_q, self.active, self.point0,
+                              self.point1, self.normal, self.margin0, self.margin1, self.separation],
+                      outputs=[c.rigid_contact_shape0, c.rigid_contact_shape1, c.rigid_contact_point0,
+                               c.rigid_contact_point1, c.rigid_contact_offset0, c.rigid_contact_offset1,
+                               c.rigid_contact_normal, c.rigid_contact_margin0, c.rigid_contact_margin1,
+                               c.rigid_contact_tids, self.shape_active],
+                      device=self.device)
         wp.launch(kern.set_contact_count_kernel, dim=1, inputs=[W * self.rows_per_world],
                   outputs=[c.rigid_contact_count], device=self.device)
 
     def dropped(self) -> bool:
-        """Whether any world of any step so far had more active samples than rows (host sync)."""
-        return bool(self.world_overflow.numpy().any())
-
-    def dropped_per_world(self) -> np.ndarray:
-        """The same per world, [W] bool (host sync)."""
-        return self.world_overflow.numpy().astype(bool)
+        """Always False: every hand shape has fixed rows for all the contacts it can make (``nconmax`` is checked
+        against them when the collider is built)."""
+        return False
 
     def load(self) -> dict[str, int]:
-        """Collision load of the last step (host sync): ``slots`` (samples tested per world), ``contacts`` (active
-        samples in all worlds) and ``max_world_contacts`` (the most in one world; ``nconmax`` rows are available)."""
-        per_world = self.world_active.numpy()
-        return {"slots": self.slots, "contacts": int(per_world.sum()), "max_world_contacts": int(per_world.max()),
+        """Collision load of the last step (host sync): ``slots`` (samples tested per world), ``active_samples``
+        (samples within reach, all worlds), ``contacts`` (rows used after reduction, all worlds),
+        ``max_world_contacts`` (the most in one world) and ``rows_per_world``."""
+        live = (self.contacts.rigid_contact_shape0.numpy() >= 0).reshape(self.worlds, self.rows_per_world)
+        return {"slots": self.slots, "active_samples": int(self.shape_active.numpy().sum()),
+                "contacts": int(live.sum()), "max_world_contacts": int(live.sum(axis=1).max()),
                 "rows_per_world": self.rows_per_world}

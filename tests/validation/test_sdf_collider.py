@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from adfg_warp.errors import SimulationError
+from adfg_warp.errors import ConfigError, SimulationError
 from adfg_warp.validation.config import SixAxisConfig
 from adfg_warp.validation.sdf_collider import SdfCollider, primitive_samples
 
@@ -134,7 +134,7 @@ def _run(prim, obj, poses, rows=None, object_poses=None):
     out["count"] = int(c.rigid_contact_count.numpy()[0])
     pts, rad = primitive_samples(int(model.shape_type.numpy()[0]), model.shape_scale.numpy()[0])
     world = np.stack([pose[:3] + pts @ _quat_matrix(pose[3:]).T for pose in poses])
-    return col, out, world, rad
+    return col, out, world, rad, pts
 
 
 def _poses(prim, obj):
@@ -160,7 +160,7 @@ def _poses(prim, obj):
 @pytest.mark.parametrize("prim", ["sphere", "capsule", "box"])
 def test_contacts_match_analytic_sdf(prim, obj):
     poses = _poses(prim, obj)
-    col, c, world_pts, rad = _run(prim, obj, poses)
+    col, c, world_pts, rad, local = _run(prim, obj, poses)
     sdf, tol, point_tol = OBJECTS[obj][1:]
     rows = col.rows_per_world
     assert c["count"] == rows * len(poses)
@@ -172,13 +172,21 @@ def test_contacts_match_analytic_sdf(prim, obj):
         R = _quat_matrix(pose[3:])
         block = slice(w * rows, (w + 1) * rows)
         live = c["shape0"][block] >= 0
-        # Each active sample once, in sample order; ambiguous ones (at the reach limit) are not counted.
+        # Rows are active samples, each once, in sample order (ambiguous ones: at the reach limit); at most 16,
+        # holding the deepest active sample and the extremes of the active ones along the eight diagonals.
         expect = sep <= 2 * GAP
         clear = np.abs(sep - 2 * GAP) > 10 * tol + 1e-6
         got_pts = c["point0"][block][live] @ R.T + pose[:3]
         got_idx = [int(np.argmin(np.linalg.norm(world_pts[w] - p, axis=1))) for p in got_pts]
-        np.testing.assert_array_equal(np.sort(got_idx), got_idx)
-        np.testing.assert_array_equal(np.isin(np.arange(len(sep)), got_idx)[clear], expect[clear])
+        np.testing.assert_array_equal(np.unique(got_idx), got_idx)
+        assert np.all(expect[got_idx] | ~clear[got_idx]) and len(got_idx) <= 16
+        sure = expect & clear
+        assert sure.any() == live.any() or not sure.any()
+        if sure.any():
+            assert np.min(sep[got_idx]) <= np.min(sep[sure]) + tol + 1e-6
+            for diag in np.array(np.meshgrid([1, -1], [1, -1], [1, -1])).reshape(3, -1).T:
+                score = local @ diag
+                assert np.max(score[got_idx]) >= np.max(score[sure]) - 1e-6
         assert w != 3 or not live.any(), "out-of-reach pose made contacts"
         if not live.any():
             continue
@@ -204,7 +212,7 @@ def test_contacts_match_analytic_sdf(prim, obj):
 def test_concave_slot_is_not_hulled():
     """A ball down in the slot, 1.5 cm inside the block's convex hull, touches only the slot floor."""
     poses = np.array([[0.0, 0.0, 0.0135, 0, 0, 0, 1]])
-    _, c, _, _ = _run("sphere", "slot", poses)
+    _, c, _, _, _ = _run("sphere", "slot", poses)
     live = c["shape0"] >= 0
     assert live.sum() == 1
     np.testing.assert_allclose(c["normal"][live], [[0.0, 0.0, -1.0]], atol=1e-6)
@@ -214,12 +222,12 @@ def test_concave_slot_is_not_hulled():
 def test_moved_object_frames():
     """Object and primitive both moved and rotated: contacts equal the unmoved case mapped by the same motion."""
     poses = _poses("capsule", "box")[:3]
-    _, ref, _, _ = _run("capsule", "box", poses)
+    _, ref, _, _, _ = _run("capsule", "box", poses)
     q = _axis_quat([0.3, -1.0, 0.5], 1.1)
     R = _quat_matrix(q)
     t = np.array([0.1, -0.2, 0.05])
     moved = np.array([np.concatenate([t + R @ p[:3], _qmul(q, p[3:])]) for p in poses])
-    _, got, _, _ = _run("capsule", "box", moved, object_poses=np.tile(np.concatenate([t, q]), (3, 1)))
+    _, got, _, _, _ = _run("capsule", "box", moved, object_poses=np.tile(np.concatenate([t, q]), (3, 1)))
     np.testing.assert_array_equal(got["shape0"], ref["shape0"])
     live = ref["shape0"] >= 0
     np.testing.assert_allclose(got["normal"][live], ref["normal"][live] @ R.T, atol=2e-5)
@@ -236,10 +244,10 @@ def _qmul(a, b):
 
 def test_same_world_alone_and_in_a_batch_is_bit_identical():
     poses = _poses("box", "slot")
-    _, batch, _, _ = _run("box", "slot", poses)
-    rows = ROWS
+    col, batch, _, _, _ = _run("box", "slot", poses)
+    rows = col.rows_per_world
     for w in range(len(poses)):
-        _, alone, _, _ = _run("box", "slot", poses[w:w + 1])
+        _, alone, _, _, _ = _run("box", "slot", poses[w:w + 1])
         for key in ("shape0", "point0", "point1", "normal", "offset0", "offset1", "margin0"):
             got = batch[key][w * rows:(w + 1) * rows]
             ref = alone[key][:rows]
@@ -250,7 +258,7 @@ def test_same_world_alone_and_in_a_batch_is_bit_identical():
 
 def test_repeat_collide_is_deterministic():
     poses = _poses("box", "sphere")
-    col, c1, _, _ = _run("box", "sphere", poses)
+    col, c1, _, _, _ = _run("box", "sphere", poses)
     model = col.model
     state = model.state()
     bq = state.body_q.numpy()
@@ -262,17 +270,24 @@ def test_repeat_collide_is_deterministic():
     np.testing.assert_array_equal(col.contacts.rigid_contact_point1.numpy(), c1["point1"])
 
 
-def test_overflow_is_flagged_per_world():
-    """A box pressed onto the plane activates all its bottom-face samples: with fewer rows the world's flag is set,
-    the rows hold the first samples, and the other world is untouched."""
-    poses = np.array([[0.0, 0.0, 0.0035, 0, 0, 0, 1], [0.0, 0.0, 0.05, 0, 0, 0, 1]])
-    col, c, _, _ = _run("box", "plane", poses, rows=4)
-    np.testing.assert_array_equal(col.dropped_per_world(), [True, False])
-    assert col.dropped()
-    assert np.all(c["shape0"][:4] == 0) and np.all(c["shape0"][4:] == -1)
-    assert col.load()["max_world_contacts"] > 4
-    col2, _, _, _ = _run("box", "plane", poses, rows=64)
-    assert not col2.dropped()
+def test_box_flat_on_a_plane_keeps_its_corners():
+    """A box pressed 0.5 mm into the plane activates its whole bottom face (15 samples): the reduction keeps the four
+    bottom corners, within the 16 rows of the shape."""
+    poses = np.array([[0.0, 0.0, 0.0035, 0, 0, 0, 1]])
+    col, c, world_pts, _, _ = _run("box", "plane", poses)
+    live = c["shape0"] >= 0
+    assert col.rows_per_world == 16 and 4 <= live.sum() <= 16
+    assert col.load()["active_samples"] > 16 and not col.dropped()  # so the reduction runs
+    got = np.round(c["point0"][live], 6)
+    for corner in np.array(np.meshgrid([-0.01, 0.01], [-0.006, 0.006], [-0.004])).reshape(3, -1).T:
+        assert np.isclose(got, corner, atol=1e-6).all(axis=1).any(), corner
+    # float32: the closest point on a 20 cm triangle is rounded to ~1e-8 m, over a 0.5 mm distance
+    np.testing.assert_allclose(c["normal"][live], np.tile([0.0, 0.0, -1.0], (live.sum(), 1)), atol=1e-4)
+
+
+def test_too_few_solver_contacts_is_a_config_error():
+    with pytest.raises(ConfigError, match="nconmax = 8.*nconmax >= 16"):
+        _run("box", "plane", np.array([[0.0, 0.0, 0.0035, 0, 0, 0, 1]]), rows=8)
 
 
 def test_primitive_samples():
