@@ -96,8 +96,8 @@ def load_stage_config(stage: str, user_file: str | Path | None = None,
 
 _RULE_KEYS = frozenset({"min", "max", "gt", "lt", "choices", "type"})
 _SECTION_KEYS = frozenset({"checked_by", "overlay"})
-_TYPES: dict[str, type] = {"int": int, "float": float, "str": str, "bool": bool}
-_TYPE_WORDS = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
+_TYPES: dict[str, type] = {"int": int, "float": float, "str": str, "bool": bool, "list": list}
+_TYPE_WORDS = {bool: "true or false", int: "an integer", float: "a number", str: "a string", list: "a list"}
 
 
 @functools.cache
@@ -166,7 +166,7 @@ def _kind_of(default: Any, rule: dict[str, Any], where: str) -> type | None:
         return _TYPES[rule["type"]]
     if default is None:
         return None  # no default to derive the type from, and the schema names none: anything goes
-    for kind in (bool, int, float, str):
+    for kind in (bool, int, float, str, list):
         if isinstance(default, kind):
             return kind
     raise ConfigError(f"{where}: default {default!r} has no schema type; give the key a 'type' in configs/schema.yaml")

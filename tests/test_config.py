@@ -13,6 +13,7 @@ from adfg_warp.cli import main
 from adfg_warp.config import (
     _RULE_KEYS,
     _SECTION_KEYS,
+    check_config,
     check_value,
     config_arg,
     config_path,
@@ -53,6 +54,24 @@ def test_schema_matches_the_defaults_and_the_defaults_pass(stage):
     for where, rule, default in rules:
         kind = type(default)
         assert check_value(default, kind, rule) == default, where
+
+
+def test_sections_checked_elsewhere_name_a_real_checker():
+    import importlib
+
+    for stage in STAGES:
+        for section, entry in SCHEMA[stage].items():
+            if isinstance(entry, dict) and "checked_by" in entry:
+                module, name = entry["checked_by"].rsplit(".", 1)
+                assert hasattr(getattr(importlib.import_module(module), name), "from_dict"), (stage, section)
+
+
+def test_list_defaults_take_lists():
+    defaults = {"section": {"pair": [1, 2]}}
+    given = {"section": {"pair": [3, 4]}}
+    assert check_config("x", given, defaults, origin="t") == given
+    with pytest.raises(ConfigError, match=r"x config section.pair = 3 \(from t\): must be a list"):
+        check_config("x", {"section": {"pair": 3}}, defaults, origin="t")
 
 
 def test_flag_rules_have_types():
