@@ -45,16 +45,16 @@ def fk_link_transforms(
     chain_scale: wp.array2d(dtype=float),
     chain_offset: wp.array2d(dtype=float),
     # Data in:
-    q_rows: wp.array3d(dtype=float),
+    q_rows_in: wp.array3d(dtype=float),
     # Data out:
     link_q_out: wp.array2d(dtype=wp.transform),
 ):
     """One thread per (grasp, link): compose the joints on the root→link chain.
 
-    ``q_rows [B, L, 9 + dof]`` is ``q`` seen once per link: a stride-0 view of ``q [B, 9 + dof]``
-    (``adfg_warp.hands.fk.per_link_rows``) for the forward, so thread (g, l) reads row ``q[g]``. Launched as an adjoint
-    with a real ``[B, L, 9 + dof]`` buffer as the adjoint of ``q_rows``, each thread writes its gradient to its own row
-    (no contention) and :func:`fk_q_adjoint_sum` reduces the rows in link order.
+    ``q_rows_in [B, L, 9 + dof]`` is ``q`` seen once per link: a stride-0 view of ``q [B, 9 + dof]``
+    (``adfg_warp.hands.fk.per_link_rows``) for the forward, so thread (g, l) reads row ``q[g]``. Launched as an
+    adjoint with a real ``[B, L, 9 + dof]`` buffer as the adjoint of ``q_rows_in``, each thread writes its gradient to
+    its own row (no contention) and :func:`fk_q_adjoint_sum` reduces the rows in link order.
 
     ``chain_*`` have shape ``[link_count, D]`` with ``D <= FK_CHAIN_MAX`` (the hand's deepest chain); step ``k`` of
     link ``l`` is the k-th joint below the root on the path to ``l`` (``chain_X`` = joint origin in its parent link
@@ -63,26 +63,31 @@ def fk_link_transforms(
     no dynamic-loop state; masked steps cost one comparison).
     """
     g, l = wp.tid()
-    X = root_transform(q_rows, g, l)
+    X = root_transform(q_rows_in, g, l)
     steps = chain_dof.shape[1]
     for k in range(wp.static(FK_CHAIN_MAX)):
         if k < steps:
             dof = chain_dof[l, k]
             column = Q_JOINT_START + wp.max(dof, 0)
-            angle = chain_scale[l, k] * q_rows[g, l, column] + chain_offset[l, k]
+            angle = chain_scale[l, k] * q_rows_in[g, l, column] + chain_offset[l, k]
             motion = joint_motion(chain_type[l, k], chain_axis[l, k], angle)
             X = wp.transform_multiply(X, wp.transform_multiply(chain_X[l, k], motion))
     link_q_out[g, l] = X
 
 
 @wp.kernel(enable_backward=False)
-def fk_q_adjoint_sum(adj_q_rows: wp.array3d(dtype=float), adj_q: wp.array2d(dtype=float)):
+def fk_q_adjoint_sum(
+    # Data in:
+    adj_q_rows_in: wp.array3d(dtype=float),
+    # Data out (accumulated):
+    adj_q_out: wp.array2d(dtype=float),
+):
     """``adj_q[g, c] += Σ_l adj_q_rows[g, l, c]``, links in order; one thread per (grasp, column)."""
     g, c = wp.tid()
     total = float(0.0)
-    for l in range(adj_q_rows.shape[1]):
-        total += adj_q_rows[g, l, c]
-    adj_q[g, c] = adj_q[g, c] + total
+    for l in range(adj_q_rows_in.shape[1]):
+        total += adj_q_rows_in[g, l, c]
+    adj_q_out[g, c] = adj_q_out[g, c] + total
 
 
 @wp.kernel
@@ -91,13 +96,13 @@ def fk_points(
     point_link: wp.array(dtype=int),
     point_local: wp.array(dtype=wp.vec3),
     # Data in:
-    link_q: wp.array2d(dtype=wp.transform),
+    link_q_in: wp.array2d(dtype=wp.transform),
     # Data out:
     points_out: wp.array2d(dtype=wp.vec3),
 ):
     """World positions ``[grasp_count, P]`` of link-attached points (``point_local`` in the link frame [m])."""
     g, i = wp.tid()
-    X = link_q[g, point_link[i]]
+    X = link_q_in[g, point_link[i]]
     points_out[g, i] = wp.transform_point(X, point_local[i])
 
 
@@ -108,14 +113,14 @@ def fk_points_normals(
     point_local: wp.array(dtype=wp.vec3),
     point_normal: wp.array(dtype=wp.vec3),
     # Data in:
-    link_q: wp.array2d(dtype=wp.transform),
+    link_q_in: wp.array2d(dtype=wp.transform),
     # Data out:
     points_out: wp.array2d(dtype=wp.vec3),
     normals_out: wp.array2d(dtype=wp.vec3),
 ):
     """World positions and rotated unit normals ``[grasp_count, P]`` of link-attached points."""
     g, i = wp.tid()
-    X = link_q[g, point_link[i]]
+    X = link_q_in[g, point_link[i]]
     points_out[g, i] = wp.transform_point(X, point_local[i])
     normals_out[g, i] = wp.transform_vector(X, point_normal[i])
 
@@ -128,19 +133,22 @@ def fk_points_adjoint(
     point_local: wp.array(dtype=wp.vec3),
     point_normal: wp.array(dtype=wp.vec3),
     # Data in:
-    link_q: wp.array2d(dtype=wp.transform),
-    adj_points: wp.array2d(dtype=wp.vec3),
-    adj_normals: wp.array2d(dtype=wp.vec3),
+    link_q_in: wp.array2d(dtype=wp.transform),
+    adj_points_in: wp.array2d(dtype=wp.vec3),
+    adj_normals_in: wp.array2d(dtype=wp.vec3),
+    # In:
     with_normals: int,
     # Data out (accumulated):
-    adj_link_q: wp.array2d(dtype=wp.transform),
+    adj_link_q_out: wp.array2d(dtype=wp.transform),
 ):
     """Adjoint of :func:`fk_points` (``with_normals = 0``) or :func:`fk_points_normals` (``1``), one thread per
-    (grasp, link), no atomics: ``adj_link_q[g, l] +=`` the gradient of ``E = Σ_i a_i·(R x_i + t) + b_i·(R n_i)`` over the
-    link's points ``i`` (``point_order[link_start[l]:link_start[l + 1]]``), with ``a``/``b`` the point/normal adjoints.
+    (grasp, link), no atomics: ``adj_link_q_out[g, l] +=`` the gradient of ``E = Σ_i a_i·(R x_i + t) + b_i·(R n_i)``
+    over the link's points ``i`` (``point_order[link_start[l]:link_start[l + 1]]``), with ``a``/``b`` the point/normal
+    adjoints.
 
     Warp rotates by a quaternion ``(v, w)`` as ``R x = (2w² − 1) x + 2w v × x + 2 v (v·x)``, so with
-    ``S = Σ a·x``, ``C = Σ x × a`` and ``M = Σ a xᵀ`` (normals added alike) ``E = (2w² − 1) S + 2w v·C + 2 vᵀMv + t·Σa``:
+    ``S = Σ a·x``, ``C = Σ x × a`` and ``M = Σ a xᵀ`` (normals added alike)
+    ``E = (2w² − 1) S + 2w v·C + 2 vᵀMv + t·Σa``:
     ``∂E/∂t = Σa``, ``∂E/∂v = 2w C + 2 (M + Mᵀ) v``, ``∂E/∂w = 4w S + 2 v·C`` — the exact derivative of the forward
     formula (unit or not), matching the generated adjoint up to rounding.
     """
@@ -151,26 +159,26 @@ def fk_points_adjoint(
     M = wp.mat33(0.0)
     for k in range(link_start[l], link_start[l + 1]):
         i = point_order[k]
-        a = adj_points[g, i]
+        a = adj_points_in[g, i]
         x = point_local[i]
         sum_a += a
         S += wp.dot(a, x)
         C += wp.cross(x, a)
         M += wp.outer(a, x)
         if with_normals:
-            b = adj_normals[g, i]
+            b = adj_normals_in[g, i]
             n = point_normal[i]
             S += wp.dot(b, n)
             C += wp.cross(n, b)
             M += wp.outer(b, n)
-    X = link_q[g, l]
+    X = link_q_in[g, l]
     r = wp.transform_get_rotation(X)
     v = wp.vec3(r[0], r[1], r[2])
     w = r[3]
     dv = 2.0 * w * C + 2.0 * ((M + wp.transpose(M)) * v)
     dw = 4.0 * w * S + 2.0 * wp.dot(v, C)
-    old = adj_link_q[g, l]
+    old = adj_link_q_out[g, l]
     p_old = wp.transform_get_translation(old)
     r_old = wp.transform_get_rotation(old)
-    adj_link_q[g, l] = wp.transform(p_old + sum_a, wp.quat(r_old[0] + dv[0], r_old[1] + dv[1], r_old[2] + dv[2],
+    adj_link_q_out[g, l] = wp.transform(p_old + sum_a, wp.quat(r_old[0] + dv[0], r_old[1] + dv[1], r_old[2] + dv[2],
                                                           r_old[3] + dw))

@@ -105,15 +105,16 @@ def prim_sdf_points_kernel(
     prim_X_link: wp.array(dtype=wp.transform),
     prim_size: wp.array(dtype=wp.vec3),
     # Data in:
-    link_X_world: wp.array2d(dtype=wp.transform),
-    points: wp.array2d(dtype=wp.vec3),
+    link_X_world_in: wp.array2d(dtype=wp.transform),
+    points_in: wp.array2d(dtype=wp.vec3),
     # Data out:
     sdf_out: wp.array3d(dtype=float),
 ):
     """SDF [m] of every primitive at every point, ``sdf_out[b, n, c]``: dim ``[B, N, C]`` (testing / inspection)."""
     b, n, c = wp.tid()
-    X = link_X_world[b, prim_link[c]] * prim_X_link[c]
-    sdf_out[b, n, c] = prim_sdf(prim_type[c], prim_size[c], wp.transform_point(wp.transform_inverse(X), points[b, n]))
+    X = link_X_world_in[b, prim_link[c]] * prim_X_link[c]
+    p = wp.transform_point(wp.transform_inverse(X), points_in[b, n])
+    sdf_out[b, n, c] = prim_sdf(prim_type[c], prim_size[c], p)
 
 
 @wp.kernel(enable_backward=False)
@@ -122,7 +123,7 @@ def link_point_bounds_kernel(
     link_point_offsets: wp.array(dtype=wp.int32),
     link_point_index: wp.array(dtype=wp.int32),
     # Data in:
-    surface_points: wp.array2d(dtype=wp.vec3),
+    surface_points_in: wp.array2d(dtype=wp.vec3),
     # Data out:
     center_out: wp.array2d(dtype=wp.vec3),
     radius_out: wp.array2d(dtype=float),
@@ -138,13 +139,13 @@ def link_point_bounds_kernel(
     t1 = link_point_offsets[link + 1]
     center = wp.vec3(0.0, 0.0, 0.0)
     for t in range(t0, t1):
-        center += surface_points[b, link_point_index[t]]
+        center += surface_points_in[b, link_point_index[t]]
     radius = float(-1.0)
     if t1 > t0:
         center = center / float(t1 - t0)
         r2 = float(0.0)
         for t in range(t0, t1):
-            e = surface_points[b, link_point_index[t]] - center
+            e = surface_points_in[b, link_point_index[t]] - center
             r2 = wp.max(r2, wp.dot(e, e))
         # a relative margin covers the rounding of the mean and of the distances
         radius = wp.sqrt(r2) * 1.0001 + 1.0e-7
@@ -163,10 +164,10 @@ def self_penetration_scan_kernel(
     link_point_offsets: wp.array(dtype=wp.int32),
     link_point_index: wp.array(dtype=wp.int32),
     # Data in:
-    link_X_world: wp.array2d(dtype=wp.transform),
-    surface_points: wp.array2d(dtype=wp.vec3),
-    link_center: wp.array2d(dtype=wp.vec3),
-    link_radius: wp.array2d(dtype=float),
+    link_X_world_in: wp.array2d(dtype=wp.transform),
+    surface_points_in: wp.array2d(dtype=wp.vec3),
+    link_center_in: wp.array2d(dtype=wp.vec3),
+    link_radius_in: wp.array2d(dtype=float),
     # Data out:
     active_out: wp.array2d(dtype=wp.int32),
 ):
@@ -181,16 +182,16 @@ def self_penetration_scan_kernel(
     pair = sp_pair[s]
     c = pair[0]
     link = pair[1]
-    X = link_X_world[b, prim_link[c]] * prim_X_link[c]
+    X = link_X_world_in[b, prim_link[c]] * prim_X_link[c]
     ptype = prim_type[c]
     size = prim_size[c]
-    reach = link_radius[b, link] + prim_bound_radius(ptype, size)
+    reach = link_radius_in[b, link] + prim_bound_radius(ptype, size)
     active = int(0)
-    if link_radius[b, link] >= 0.0 and wp.length(link_center[b, link] - wp.transform_get_translation(X)) <= reach:
+    if link_radius_in[b, link] >= 0.0 and wp.length(link_center_in[b, link] - wp.transform_get_translation(X)) <= reach:
         X_inv = wp.transform_inverse(X)
         for t in range(link_point_offsets[link], link_point_offsets[link + 1]):
             if active == 0:
-                if prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points[b, link_point_index[t]])) < 0.0:
+                if prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points_in[b, link_point_index[t]])) < 0.0:
                     active = 1
     active_out[b, s] = active
 
@@ -206,10 +207,10 @@ def self_penetration_active_kernel(
     link_point_offsets: wp.array(dtype=wp.int32),
     link_point_index: wp.array(dtype=wp.int32),
     # Data in:
-    link_X_world: wp.array2d(dtype=wp.transform),
-    surface_points: wp.array2d(dtype=wp.vec3),
-    surface_points_scan: wp.array2d(dtype=wp.vec3),
-    pair_active: wp.array2d(dtype=wp.int32),
+    link_X_world_in: wp.array2d(dtype=wp.transform),
+    surface_points_in: wp.array2d(dtype=wp.vec3),
+    surface_points_scan_in: wp.array2d(dtype=wp.vec3),
+    pair_active_in: wp.array2d(dtype=wp.int32),
     # Data out:
     partial_out: wp.array2d(dtype=float),
     depth_out: wp.array2d(dtype=float),
@@ -218,18 +219,18 @@ def self_penetration_active_kernel(
     :func:`self_penetration_scan_kernel`.
 
     Unflagged pairs write 0 and do no work in the forward or the adjoint (their true value is 0: no point inside);
-    flagged pairs run the unculled loop (``tests/kernels/reference_kernels.py``), so values and depths are identical. Most
-    pairs of a grasp are unflagged, which is what makes the adjoint cheap (it replays the point loop of every pair
+    flagged pairs run the unculled loop (``tests/kernels/reference_kernels.py``), so values and depths are identical.
+    Most pairs of a grasp are unflagged, which is what makes the adjoint cheap (it replays the point loop of every pair
     it enters). Dim ``[B, S]``.
     """
     b, s = wp.tid()
     acc = float(0.0)
     depth = float(0.0)
-    if pair_active[b, s] != 0:
+    if pair_active_in[b, s] != 0:
         pair = sp_pair[s]
         c = pair[0]
         link = pair[1]
-        X = link_X_world[b, prim_link[c]] * prim_X_link[c]
+        X = link_X_world_in[b, prim_link[c]] * prim_X_link[c]
         X_inv = wp.transform_inverse(X)
         ptype = prim_type[c]
         size = prim_size[c]
@@ -237,15 +238,15 @@ def self_penetration_active_kernel(
         deepest_d = float(0.0)
         for t in range(link_point_offsets[link], link_point_offsets[link + 1]):
             n = link_point_index[t]
-            d_scan = prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points_scan[b, n]))
+            d_scan = prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points_scan_in[b, n]))
             if d_scan < 0.0:
-                d = prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points[b, n]))
+                d = prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points_in[b, n]))
                 acc += -d
                 if d < deepest_d:
                     deepest_d = d
                     deepest = n
         if deepest >= 0:
-            depth = -prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points[b, deepest]))
+            depth = -prim_sdf(ptype, size, wp.transform_point(X_inv, surface_points_in[b, deepest]))
     partial_out[b, s] = acc
     depth_out[b, s] = depth
 
@@ -265,16 +266,16 @@ def hand_part_penetration_scan_kernel(
     prim_X_link: wp.array(dtype=wp.transform),
     prim_size: wp.array(dtype=wp.vec3),
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    link_X_world: wp.array2d(dtype=wp.transform),
+    grasp_object_in: wp.array(dtype=wp.int32),
+    link_X_world_in: wp.array2d(dtype=wp.transform),
     # Data out:
     active_out: wp.array2d(dtype=wp.int32),
 ):
     """1 where some object surface point lies inside primitive ``c`` of grasp ``b``, else 0: ``active_out [B, C]``;
     dim ``[B, C]``. Same cell culling and SDF as the active kernel. Launch *unrecorded*."""
     b, c = wp.tid()
-    o = grasp_object[b]
-    X = link_X_world[b, prim_link[c]] * prim_X_link[c]
+    o = grasp_object_in[b]
+    X = link_X_world_in[b, prim_link[c]] * prim_X_link[c]
     X_inv = wp.transform_inverse(X)
     ptype = prim_type[c]
     size = prim_size[c]
@@ -308,9 +309,9 @@ def hand_part_penetration_active_kernel(
     prim_X_link: wp.array(dtype=wp.transform),
     prim_size: wp.array(dtype=wp.vec3),
     # Data in:
-    grasp_object: wp.array(dtype=wp.int32),
-    link_X_world: wp.array2d(dtype=wp.transform),
-    prim_active: wp.array2d(dtype=wp.int32),
+    grasp_object_in: wp.array(dtype=wp.int32),
+    link_X_world_in: wp.array2d(dtype=wp.transform),
+    prim_active_in: wp.array2d(dtype=wp.int32),
     # Data out:
     partial_out: wp.array2d(dtype=float),
     depth_out: wp.array2d(dtype=float),
@@ -322,9 +323,9 @@ def hand_part_penetration_active_kernel(
     b, c = wp.tid()
     acc = float(0.0)
     depth = float(0.0)
-    if prim_active[b, c] != 0:
-        o = grasp_object[b]
-        X = link_X_world[b, prim_link[c]] * prim_X_link[c]
+    if prim_active_in[b, c] != 0:
+        o = grasp_object_in[b]
+        X = link_X_world_in[b, prim_link[c]] * prim_X_link[c]
         X_inv = wp.transform_inverse(X)
         ptype = prim_type[c]
         size = prim_size[c]

@@ -42,14 +42,14 @@ def reference_fk(spec: HandSpec, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     out_p = np.zeros((q.shape[0], len(names), 3))
     out_r = np.zeros((q.shape[0], len(names), 3, 3))
     for b in range(q.shape[0]):
-        frames = {spec.root: (q[b, 0:3], layout.rot6d_to_matrix(q[b, 3:9]))}
+        frames = {spec.root: (layout.translation(q[b]), layout.rot6d_to_matrix(layout.rotation6d(q[b])))}
         for joint in spec.joints:
             p, r = frames[joint.parent]
             p = p + r @ np.asarray(joint.xyz)
             r = r @ quat_to_matrix(joint.quat)
             if joint.movable:
                 src = joint.mimic.joint if joint.mimic else joint.name
-                angle = q[b, 9 + dof[src]]
+                angle = layout.joints(q[b])[dof[src]]
                 if joint.mimic:
                     angle = joint.mimic.scale * angle + joint.mimic.offset
                 axis = np.asarray(joint.axis)

@@ -27,7 +27,8 @@ def test_show_builtin_and_path(capsys):
     out = capsys.readouterr().out
     assert "FFJ3" in out and "revolute" in out and "+90.0] deg" in out
     summary = json.loads(out.strip().splitlines()[-1])
-    assert summary["dof"] == 22 and summary["contact"] > 0 and summary["functional"] == ["index", "middle", "thumb"]
+    assert summary["dof"] == 22 and summary["functional"] == ["index", "middle", "thumb"]
+    assert summary["contact"] == len(load_hand_spec("shadow").contacts)
     assert main(["hands", "show", str(config_path("hands", "allegro.yaml")), "--device", "cpu", "--json"]) == 0
     assert _summary(capsys)["dof"] == 16
 

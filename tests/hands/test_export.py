@@ -9,6 +9,7 @@ from hands_helpers import mujoco_frames, random_q, reference_fk
 from test_fk import _toy_spec
 
 from adfg_warp.errors import HandSpecError
+from adfg_warp.hands import layout
 from adfg_warp.hands.export import export_hand, to_mjcf, to_urdf
 
 
@@ -22,9 +23,9 @@ def _all_joint_values(spec, q):
             if not j.movable:
                 continue
             if j.mimic is None:
-                values[j.name] = float(row[9 + dof[j.name]])
+                values[j.name] = float(layout.joints(row)[dof[j.name]])
             else:
-                values[j.name] = j.mimic.scale * float(row[9 + dof[j.mimic.joint]]) + j.mimic.offset
+                values[j.name] = j.mimic.scale * float(layout.joints(row)[dof[j.mimic.joint]]) + j.mimic.offset
         out.append(values)
     return out
 
@@ -80,7 +81,7 @@ def test_newton_loads_exports_with_same_fk(tmp_path, shadow_spec):
         joint_q = model.joint_q.numpy()
         starts = model.joint_q_start.numpy()
         for i, name in enumerate(shadow_spec.dof_names):
-            joint_q[starts[joint_names.index(name)]] = q[0, 9 + i]
+            joint_q[starts[joint_names.index(name)]] = layout.joints(q[0])[i]
         state = model.state()
         newton.eval_fk(model, wp.array(joint_q, dtype=float, device="cpu"), model.joint_qd, state)
         body_q = state.body_q.numpy()

@@ -127,8 +127,13 @@ def test_handfk_reuses_buffers(shadow_spec):
     pts, _ = fk.points("anchor_func")
     assert fk.forward(q) is first and fk.points("anchor_func")[0] is pts
     assert pts.shape == (4, model.point_count("anchor_func"))
-    fk.forward(wp.array(random_q(shadow_spec, 2, seed=1), device="cpu"))
+    q2 = random_q(shadow_spec, 2, seed=2)
+    fk.forward(wp.array(q2, device="cpu"))  # fewer grasps: the buffers are resized, the values are q2's
     assert fk.link_q.shape == (2, model.link_count)
+    pos, rot = reference_fk(shadow_spec, q2.astype(np.float64))
+    link, local = model.host["anchor_func_link"], model.host["anchor_func_local"].astype(np.float64)
+    want = pos[:, link] + np.einsum("blij,lj->bli", rot[:, link], local)
+    np.testing.assert_allclose(fk.points("anchor_func")[0].numpy(), want, atol=2e-6)
 
 
 def test_bad_q_is_rejected(shadow_spec):

@@ -11,6 +11,7 @@ from hands_helpers import SHARED_VENDOR, gym_hand_dir, random_q, reference_fk, s
 
 from adfg_warp.config import config_path
 from adfg_warp.errors import HandSpecError
+from adfg_warp.hands import layout
 from adfg_warp.hands.export import to_mjcf, to_urdf
 from adfg_warp.hands.importer import fit_capsule, import_hand
 from adfg_warp.hands.model import HandModel
@@ -23,9 +24,9 @@ ANCHORS = config_path("hands", "shadow_gym_anchors.yaml")
 def _same_fk(spec_a, spec_b, rename, seed):
     """Reference FK of two specs at the same joint angles (``rename`` maps spec_a dof names to spec_b's)."""
     q_a = random_q(spec_a, 8, seed=seed)
-    q_b = q_a[:, : 9 + spec_b.dof_count].copy()
+    q_b = q_a[:, :layout.q_width(spec_b.dof_count)].copy()
     for i, name in enumerate(spec_a.dof_names):
-        q_b[:, 9 + spec_b.dof_names.index(rename(name))] = q_a[:, 9 + i]
+        layout.joints(q_b)[:, spec_b.dof_names.index(rename(name))] = layout.joints(q_a)[:, i]
     pa, ra = reference_fk(spec_a, q_a)
     pb, rb = reference_fk(spec_b, q_b)
     order = [spec_b.link_names.index(n) for n in spec_a.link_names]

@@ -10,6 +10,7 @@ mujoco = pytest.importorskip("mujoco")
 
 from hands_helpers import SHARED_VENDOR, gym_hand_dir, mujoco_frames, random_q, shadow_gym_joint  # noqa: E402
 
+from adfg_warp.hands import layout  # noqa: E402
 from adfg_warp.hands.fk import link_q_to_numpy, link_transforms  # noqa: E402
 from adfg_warp.hands.model import HandModel  # noqa: E402
 
@@ -29,7 +30,7 @@ def test_shadow_matches_gymnasium_robotics(shadow_spec):
     bodies = [f"robot0:{name}" for name in shadow_spec.link_names]
     worst_p = worst_r = 0.0
     for b in range(CONFIGS):
-        qpos = {shadow_gym_joint(n): float(q[b, 9 + i]) for i, n in enumerate(shadow_spec.dof_names)}
+        qpos = {shadow_gym_joint(n): float(layout.joints(q[b])[i]) for i, n in enumerate(shadow_spec.dof_names)}
         ref_p, ref_r = mujoco_frames(mj_model, mj_data, qpos, bodies, "robot0:palm")
         worst_p = max(worst_p, float(np.abs(ref_p - pos[b]).max()))
         worst_r = max(worst_r, float(np.abs(ref_r - rot[b]).max()))
@@ -50,7 +51,7 @@ def test_allegro_matches_menagerie(allegro_spec):
     pos, rot = _ours(allegro_spec, q)
     worst_p = worst_r = 0.0
     for b in range(CONFIGS):
-        qpos = {n: float(q[b, 9 + i]) for i, n in enumerate(allegro_spec.dof_names)}
+        qpos = {n: float(layout.joints(q[b])[i]) for i, n in enumerate(allegro_spec.dof_names)}
         ref_p, ref_r = mujoco_frames(mj_model, mj_data, qpos, allegro_spec.link_names, "palm")
         worst_p = max(worst_p, float(np.abs(ref_p - pos[b]).max()))
         worst_r = max(worst_r, float(np.abs(ref_r - rot[b]).max()))

@@ -13,6 +13,7 @@ import warp as wp
 from adfg_warp.kernels.enums import PrimType
 from pxr import Usd, UsdPhysics
 
+from adfg_warp.hands import layout
 from adfg_warp.hands.fk import link_transforms
 from adfg_warp.hands.model import HandModel
 from adfg_warp.hands.spec import load_hand_spec
@@ -30,10 +31,7 @@ def _project_fk(spec, dof_q: np.ndarray) -> np.ndarray:
     """Link transforms [G, L, 7] from the project's FK kernel, wrist at the identity."""
     model = HandModel.from_spec(spec, "cpu", point_count=1)
     G = dof_q.shape[0]
-    q = np.zeros((G, 9 + spec.dof_count), dtype=np.float32)
-    q[:, 3] = 1.0  # a = x axis
-    q[:, 7] = 1.0  # b = y axis
-    q[:, 9:] = dof_q
+    q = layout.make_q(np.zeros((G, 3)), np.tile(np.eye(3), (G, 1, 1)), dof_q)  # wrist at the identity
     out = link_transforms(model, wp.array(q, dtype=float, device="cpu"))
     return out.numpy().reshape(G, model.link_count, 7)
 

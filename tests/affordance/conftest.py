@@ -1,6 +1,0 @@
-"""Make the affordance tests' helper module (affordance_shapes.py) importable."""
-
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
