@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import warp as wp
 
+from adfg_warp.device import init_warp
 from adfg_warp.errors import AssetError
 from adfg_warp.kernels import sdf as sdf_kernels
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
@@ -114,7 +115,7 @@ class ObjectModel:
             raise AssetError(f"ObjectModel.build: point_count={point_count}; use ≥ 1")
         if cell_res < 1:
             raise AssetError(f"ObjectModel.build: cell_res={cell_res}; use ≥ 1")
-        wp.init()
+        init_warp()
         meshes, pts, nrm, lab, coms, exts, origins, cells, tight = [], [], [], [], [], [], [], [], []
         if bases is not None and len(bases) != len(assets):
             raise AssetError(f"ObjectModel.build: {len(bases)} bases for {len(assets)} assets; one per asset")
