@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 import trimesh
+from scipy.spatial import cKDTree
 
 from adfg_warp.cli import main
 from adfg_warp.dataset.store import GraspStore
@@ -40,7 +41,12 @@ def test_synth_on_an_ingested_unlabelled_mesh(tmp_path, capsys):
     assert store.grasp_count() == 2
     objects = store.read_objects()
     assert list(objects["name"]) == ["spray_bottle_bottle"] and objects["seed"][0] == -1  # ingest names it
-    _, _, labels = store.object_mesh(0)
+    vertices, _, labels = store.object_mesh(0)
+    # /objects/raw_to_canonical maps the user's file (mm, posed) onto the stored mesh.
+    matrix = objects["raw_to_canonical"][0]
+    raw_vertices = np.asarray(trimesh.load(str(raw), force="mesh", process=False).vertices, np.float64)
+    mapped = raw_vertices @ matrix[:3, :3].T + matrix[:3, 3]
+    assert cKDTree(mapped).query(vertices)[0].max() < 1e-7  # stored float32
     # The transferred labels: both parts present, the functional part small.
     assert np.any(labels == PartLabel.FUNCTIONAL) and np.any(labels == PartLabel.GRASP)
     assert np.count_nonzero(labels == PartLabel.FUNCTIONAL) < np.count_nonzero(labels == PartLabel.GRASP)
