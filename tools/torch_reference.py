@@ -315,7 +315,7 @@ def exact_penetration_depth(objects: TorchObjects, grasp_object, points) -> torc
 
 
 def energy_terms(objects: TorchObjects, hand: dict, batch: dict, *, eps: float = 1e-6) -> dict[str, torch.Tensor]:
-    """Unweighted per-grasp terms ``{name: [B]}`` with the names of ``adfg_warp.losses.TERM_NAMES``.
+    """Unweighted per-grasp terms ``{name: [B]}`` with the names of ``adfg_warp.energy.TERM_NAMES``.
 
     ``hand``: prim_link, prim_type, prim_X_link, prim_size, prim_pair, surface_link, anchor_func_offsets (tensors).
     ``batch``: grasp_object, surface_points, link_X_world, anchor_func, anchor_grasp, contact_points, grasp_finger.

@@ -58,16 +58,17 @@ class _PackagedDefaults:
 
 @dataclass(frozen=True)
 class LossWeights(_PackagedDefaults):
-    """Weight of each energy term (``weights`` in configs/synth.yaml); a zero weight skips the term's kernels."""
+    """Weight of each energy term (``weights`` in configs/synth.yaml); a zero weight skips the term's kernels.
+    A field left ``None`` takes the packaged value."""
 
     _section = WEIGHTS_SECTION
-    lambda_f: float = None
-    lambda_g: float = None
-    lambda_fc: float = None
-    lambda_contact: float = None
-    lambda_ip: float = None
-    lambda_pen: float = None
-    lambda_sp: float = None
+    lambda_f: float | None = None
+    lambda_g: float | None = None
+    lambda_fc: float | None = None
+    lambda_contact: float | None = None
+    lambda_ip: float | None = None
+    lambda_pen: float | None = None
+    lambda_sp: float | None = None
 
     def of(self, term: str) -> float:
         """The weight of term ``term`` (a :data:`TERM_NAMES` entry)."""
@@ -82,15 +83,15 @@ class LossWeights(_PackagedDefaults):
 @dataclass(frozen=True)
 class LossOptions(_PackagedDefaults):
     """Numerical options of the energy (``loss_options`` in configs/synth.yaml; meaning and units in
-    docs/synthesis.md)."""
+    docs/synthesis.md). A field left ``None`` takes the packaged value."""
 
     _section = OPTIONS_SECTION
-    fc_eps: float = None
-    contact_max_dist: float = None
-    contact_query: str = None
-    contact_grid_fd_cells: float = None
-    contact_grid_max_depth_cells: float = None
-    exact_max_dist_scale: float = None
+    fc_eps: float | None = None
+    contact_max_dist: float | None = None
+    contact_query: str | None = None
+    contact_grid_fd_cells: float | None = None
+    contact_grid_max_depth_cells: float | None = None
+    exact_max_dist_scale: float | None = None
 
 
 @dataclass(frozen=True)
@@ -121,12 +122,12 @@ def _section(kind, config: dict[str, Any], name: str, source: str):
                           f"expected {', '.join(known)}")
     values = {}
     for key, type_name in known.items():
-        value = section[key]
-        if type_name == "str" and not isinstance(value, str):
+        value, text = section[key], str(type_name).startswith("str")
+        if text and not isinstance(value, str):
             raise ConfigError(f"{source}: {name}.{key}={value!r}; expected a string")
-        if type_name != "str" and (isinstance(value, bool) or not isinstance(value, (int, float))):
+        if not text and (isinstance(value, bool) or not isinstance(value, (int, float))):
             raise ConfigError(f"{source}: {name}.{key}={value!r}; expected a number")
-        values[key] = value if type_name == "str" else float(value)
+        values[key] = value if text else float(value)
     return kind(**values)
 
 

@@ -1,6 +1,8 @@
-"""d_IP with grid culling equals d_IP from exact queries at every point."""
+"""d_IP with grid culling equals d_IP from exact queries at every point, and the brute-force torch reference."""
 
 import numpy as np
+import torch
+import torch_reference as tr
 import warp as wp
 
 from adfg_warp.energy import exact_penetration_depth
@@ -29,3 +31,12 @@ def test_culled_depth_equals_exact(device):
     exact = exact_penetration_depth(objects, grasp_object, points, cull_cells=None)
     assert (exact > 0.002).all()  # the test has real penetration in every grasp
     np.testing.assert_array_equal(culled, exact)
+    np.testing.assert_array_equal(exact_penetration_depth(objects, grasp_object, points), culled)  # deterministic
+    # against the brute-force torch reference (closest point over all triangles, winding-number sign), on 60 near
+    # points per grasp (the reference is O(points × triangles))
+    near = pts[:, 20:80]
+    got = exact_penetration_depth(objects, grasp_object, wp.array(near, dtype=wp.vec3, device=device))
+    ref = tr.exact_penetration_depth(tr.TorchObjects.from_model(objects, dtype=torch.float64),
+                                     torch.as_tensor(obj), torch.as_tensor(near, dtype=torch.float64)).numpy()
+    assert (ref > 0.001).all()
+    np.testing.assert_allclose(got, ref, atol=2e-6)
