@@ -22,6 +22,7 @@ import warp as wp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import torch_reference as tr  # noqa: E402
+from adfg_warp.kernels.enums import PrimType  # noqa: E402
 
 from adfg_warp.energy import TERM_NAMES, GraspEnergy, HandBatch, HandGeometry, LossWeights  # noqa: E402
 from adfg_warp.objects.asset import ObjectAsset, PartLabel  # noqa: E402
@@ -44,7 +45,7 @@ def make_hand(args, device):
     X[:, 6] = 1.0
     pairs = [(i, j) for i in range(L) for j in range(i + 2, L)]
     return HandGeometry.from_arrays(
-        link_count=L, prim_link=np.arange(L), prim_type=np.ones(L, np.int32), prim_X_link=X,
+        link_count=L, prim_link=np.arange(L), prim_type=np.full(L, PrimType.CAPSULE, np.int32), prim_X_link=X,
         prim_size=np.tile([0.009, 0.015, 0.0], (L, 1)) * rng.uniform(0.8, 1.2, size=(L, 1)),
         prim_pair=np.array(pairs), surface_link=np.arange(args.surface) % L,
         anchor_func_offsets=np.arange(0, 2 * args.func_anchors + 1, args.func_anchors),

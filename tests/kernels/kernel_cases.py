@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 import warp as wp
+from adfg_warp.kernels.enums import PrimType
 
 from adfg_warp.energy import HandBatch, HandGeometry
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
@@ -53,7 +54,7 @@ def build_objects(device: str, *, point_count: int = 192, sdf_res: int = 24, see
 # ------------------------------------------------------------------------------------------------ a toy hand
 LINK_COUNT = 4
 PRIM_LINK = np.array([0, 1, 2, 3, 3])
-PRIM_TYPE = np.array([0, 1, 1, 2, 0])  # sphere, capsule, capsule, box, sphere
+PRIM_TYPE = np.array([PrimType.SPHERE, PrimType.CAPSULE, PrimType.CAPSULE, PrimType.BOX, PrimType.SPHERE])
 PRIM_SIZE = np.array([[0.02, 0, 0], [0.012, 0.02, 0], [0.01, 0.015, 0], [0.015, 0.01, 0.012], [0.01, 0, 0]])
 PRIM_PAIR = np.array([[0, 2], [0, 3], [1, 3], [1, 4], [2, 4]])
 SURFACE_PER_LINK = 12

@@ -8,6 +8,7 @@ import pytest
 import torch
 import torch_reference as tr
 import warp as wp
+from adfg_warp.kernels.enums import PrimType
 from scipy.spatial import cKDTree
 
 from adfg_warp.energy import GraspEnergy, HandBatch, HandGeometry, LossOptions, LossWeights
@@ -119,7 +120,8 @@ def test_force_closure_values_and_known_case(device, query):
     np.testing.assert_allclose(m["contact"], ref["contact"].numpy(), rtol=1e-4, atol=1e-7)
     # six contacts 1 cm outside the box faces, centred: normals cancel and torques vanish → L_FC = eps
     hand = HandGeometry.from_arrays(
-        link_count=1, prim_link=[0], prim_type=[0], prim_X_link=[[0, 0, 0, 0, 0, 0, 1]], prim_size=[[0.001, 0, 0]],
+        link_count=1, prim_link=[0], prim_type=[PrimType.SPHERE], prim_X_link=[[0, 0, 0, 0, 0, 0, 1]],
+        prim_size=[[0.001, 0, 0]],
         prim_pair=np.zeros((0, 2)), surface_link=[0], anchor_func_offsets=[0, 1], anchor_grasp_count=1,
         contact_count=6, device=device)
     h = kc.BOX_HALF + 0.01
@@ -157,7 +159,8 @@ def _contact_query(objs, contacts, query):
     """(closest [B, K, 3], inward normal [B, K, 3]) of ``contacts [O, K, 3]`` (row o on object o)."""
     O, K = contacts.shape[:2]
     hand = HandGeometry.from_arrays(
-        link_count=1, prim_link=[0], prim_type=[0], prim_X_link=[[0, 0, 0, 0, 0, 0, 1]], prim_size=[[0.001, 0, 0]],
+        link_count=1, prim_link=[0], prim_type=[PrimType.SPHERE], prim_X_link=[[0, 0, 0, 0, 0, 0, 1]],
+        prim_size=[[0.001, 0, 0]],
         prim_pair=np.zeros((0, 2)), surface_link=[0], anchor_func_offsets=[0, 1], anchor_grasp_count=1,
         contact_count=K, device=str(objs.device))
     d = objs.device
