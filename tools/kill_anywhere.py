@@ -30,9 +30,9 @@ SYNTH_ARGS = ["synth", "--device", "cpu", "--category", "drill", "--objects", "1
               "--set", "batch.unit_grasps_cpu=2"]
 """A tiny synthesis: 6 grasps in 3 work units (3 journal entries, 3 HDF5 appends, then the final check)."""
 
-VALIDATE_ARGS = ["validate", "--device", "cpu", "--all", "--set", "six_axis.settle_time=0.02",
-                 "--set", "six_axis.phase_time=0.01", "--set", "six_axis.worlds_per_batch=2"]
-"""A tiny validation of those 6 grasps: 3 batches, each one journalled update written into a copy of the file."""
+VALIDATE_ARGS = ["validate", "--device", "cpu", "--all", "--limit", "2", "--set", "six_axis.settle_time=0.02",
+                 "--set", "six_axis.phase_time=0.01", "--set", "six_axis.worlds_per_batch=1"]
+"""A tiny validation of 2 of those grasps: 2 batches, each one journalled update written into a copy of the file."""
 
 _UNSTABLE_ATTRS = {"created", "git_rev"}
 
@@ -87,7 +87,7 @@ def _kill_once(cmd: list[str], journal: Path, prefix: str, rng: random.Random, r
     t0 = time.monotonic()
     if rng.random() < 0.5:
         seen, target = _entries(journal, prefix), None
-        wanted = rng.randint(1, 3)  # the 1st, 2nd or 3rd write of this run
+        wanted = rng.randint(1, 2)  # the 1st or 2nd write of this run
         while child.poll() is None and time.monotonic() - t0 < 4 * run_s + 60:
             now = _entries(journal, prefix)
             if now - seen:
@@ -116,12 +116,12 @@ def _kill_once(cmd: list[str], journal: Path, prefix: str, rng: random.Random, r
 
 
 def _chain(cmd, path: Path, prefix: str, rng: random.Random, run_s: float, kills_left: int, log: dict) -> None:
-    """Kill runs of ``cmd`` up to 3 times in a row, checking after each kill that what is on disk can be recovered,
+    """Kill runs of ``cmd`` up to 5 times in a row, checking after each kill that what is on disk can be recovered,
     then let one run finish."""
     from adfg_warp.dataset.store import GraspStore
 
     journal = path.with_name(path.name + ".parts")
-    for _ in range(min(kills_left, rng.randint(1, 3))):
+    for _ in range(min(kills_left, rng.randint(1, 5))):
         outcome = _kill_once(cmd, journal, prefix, rng, run_s)
         if outcome == "finished":
             log["finished_before_kill"] += 1

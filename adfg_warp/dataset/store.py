@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
+import shutil
 import subprocess
 from collections.abc import Iterable
 from contextlib import contextmanager
@@ -160,7 +161,7 @@ class GraspStore:
                 self.close()
 
     def _recover(self) -> None:
-        if self._journal.done.exists() and not lock.held(self.path):
+        if self._journal.done.exists():  # a run killed while deleting its verified journal
             with self._writing():
                 self._journal.delete()
         if not self._journal.exists():
@@ -234,13 +235,19 @@ class GraspStore:
         the row is resolved when the unit is appended, so a rebuild from the journal gives the same rows.
         ``synthesized``: the reject masks of every grasp the unit made, stored or not (for ``dataset stats``)."""
         self._hold()
+        if not self._journal.has_header():
+            raise DatasetError(f"{self.path}: has no journal ({self.journal}: the file was completed, or the folder "
+                               "was removed); appending would put its committed units at risk: write to a new --out")
         packed = pack(grasps, objects or [], synth_counts(synthesized))
         with h5py.File(self.path, "a") as f:
             if unit_id in set(f["progress/unit_id"][:].tolist()):
                 raise DatasetError(f"{self.path}: unit {unit_id} is already in the dataset")
             attrs = dict(f.attrs)
             gfields, dims = schema_of(attrs)
-            rows = layout(unit_id, unpack(packed), gfields, dims, _state(f))  # bad input raises before any write
+            try:  # bad input raises before anything is written
+                rows = layout(unit_id, unpack(packed), gfields, dims, _state(f))
+            except DatasetError as exc:
+                raise DatasetError(f"{self.path}: {exc}") from None
             self._journal.write_unit(unit_id, packed)
             write_unit(f, rows)
             f.flush()
@@ -248,6 +255,14 @@ class GraspStore:
     def mark_complete(self) -> None:
         """Flag the dataset complete, check every unit against the journal, then delete the journal."""
         self._hold()
+        if not self._journal.has_header():  # nothing journals the file: never write into it in place
+            if not self.attrs().get("complete"):
+                tmp = self.path.with_name(self.path.name + ".tmp")
+                shutil.copyfile(self.path, tmp)
+                with h5py.File(tmp, "a") as f:
+                    f.attrs["complete"] = True
+                replace_durably(tmp, self.path)
+            return
         try:
             with h5py.File(self.path, "a") as f:
                 f.attrs["complete"] = True

@@ -255,3 +255,36 @@ def test_raw_to_canonical_is_stored_and_exported(tmp_path):
     with pytest.raises(DatasetError, match="raw_to_canonical has shape"):
         store.commit_unit(2, _grasps(2, 1, "c"), [dict(_obj("c"), raw_to_canonical=np.eye(3))])
     assert store.committed_units() == {0, 1} and not (store.journal / "unit_00000002.npz").exists()
+
+
+def test_no_in_place_write_without_a_journal(tmp_path):
+    store = _two_units(tmp_path / "d.h5", complete=True)
+    sha = _sha(store.path)
+    store.mark_complete()  # a re-run of a finished command: nothing to do, nothing written
+    assert _sha(store.path) == sha
+    with pytest.raises(DatasetError, match="has no journal"):
+        store.commit_unit(2, _grasps(2, 1, "a"), [])
+    assert _sha(store.path) == sha
+
+
+def test_file_from_before_checksums_reads_and_verifies_its_structure(tmp_path, capsys):
+    store = _two_units(tmp_path / "d.h5", complete=True)
+    before = store.read_grasps()
+    with h5py.File(store.path, "a") as f:  # the layout of e57eda8: no digests, counts or raw_to_canonical
+        p = f["progress"]
+        bounds = p["bounds"][:]
+        for name in ("bounds", "digest", "synthesized"):
+            del p[name]
+        for k, name in enumerate(("row_start", "row_stop", "object_start", "object_stop")):
+            p[name] = bounds[:, k]
+        del f["objects/raw_to_canonical"]
+    store = GraspStore.open(store.path)
+    after = store.read_grasps()
+    for k in before:
+        np.testing.assert_array_equal(before[k], after[k], err_msg=k)
+    np.testing.assert_array_equal(store.read_objects()["raw_to_canonical"], np.tile(np.eye(4), (2, 1, 1)))
+    report = store.verify()
+    assert report.intact and not report.checksums and report.units == [0, 1]
+    assert dataset_stats(store.path)["filter_basis"] == "stored rows"
+    assert main(["dataset", "verify", str(store.path)]) == 0
+    assert "structure only" in capsys.readouterr().out
