@@ -81,13 +81,13 @@ def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: b
 
 
 class _Ticks:
-    """``progress(grasps)`` for a worker process: sums the shares and sends them to ``queue`` at most every
+    """``progress(grasps, phase)`` for a worker process: sums the shares and sends them to ``queue`` at most every
     ``every`` seconds (a queue put per simulation step would cost more than the step on a GPU)."""
 
     def __init__(self, queue, every: float = 0.5):
         self.queue, self.every, self.share, self.last = queue, every, 0.0, time.perf_counter()
 
-    def __call__(self, grasps: float) -> None:
+    def __call__(self, grasps: float, phase: str = "") -> None:
         self.share += grasps
         if time.perf_counter() - self.last >= self.every:
             self.flush()
@@ -117,23 +117,32 @@ def _validate_batch(spec, assets, q, obj, finger, cfg, device, ticks=None):
 
 class _Progress:
     """The validate bar on stderr: moves after every simulation step (``step``, fractional grasps; tqdm redraws at
-    most every 0.1 s) and shows the grasps whose results are stored (``done``)."""
+    most every 0.1 s), shows the grasps whose results are stored (``done``) and, in one process, the simulation and
+    phase it is in (``batch 2/4: +y``)."""
 
-    def __init__(self, total: int, *, disable: bool, desc: str = "validate"):
+    def __init__(self, total: int, *, disable: bool, batches: int, desc: str = "validate"):
         from tqdm import tqdm
 
-        self.total, self.stored = total, 0
+        self.total, self.stored, self.batches, self.batch, self.phase = total, 0, batches, 0, ""
         self.bar = tqdm(total=total, desc=desc, disable=disable, file=sys.stderr,
                         bar_format="{desc}: {percentage:3.0f}%|{bar}| {postfix} [{elapsed}<{remaining}]")
-        self.bar.set_postfix_str(f"0/{total} grasps done", refresh=False)
+        self._postfix(refresh=False)
 
-    def step(self, grasps: float) -> None:
+    def _postfix(self, refresh: bool = True) -> None:
+        where = f", batch {self.batch}/{self.batches}: {self.phase}" if self.phase else ""
+        self.bar.set_postfix_str(f"{self.stored}/{self.total} grasps done{where}", refresh=refresh)
+
+    def step(self, grasps: float, phase: str = "") -> None:
+        if phase != self.phase:
+            self.batch += phase == "build"
+            self.phase = phase
+            self._postfix(refresh=phase == "build")  # a build is long and moves nothing: say so at once
         self.bar.update(min(grasps, self.total - self.bar.n))
 
     def done(self, count: int) -> None:
         self.stored += count
         self.bar.n = max(self.bar.n, self.stored)
-        self.bar.set_postfix_str(f"{self.stored}/{self.total} grasps done")
+        self._postfix()
 
     def close(self) -> None:
         self.bar.close()
@@ -193,7 +202,8 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
     # (CPU) N processes simulate batches side by side; a grasp's result does not depend on its batch, so the
     # results are the same as with one process.
     counts = {"success": 0, "func_success": 0, "overflow": 0}
-    bar = _Progress(len(shown.rows), disable=args.json, desc="record" if record_only else "validate")
+    bar = _Progress(len(shown.rows), disable=args.json, batches=len(batches),
+                    desc="record" if record_only else "validate")
 
     def write(idx, result) -> None:
         store.update_grasps(rows[idx], {

@@ -14,7 +14,7 @@ from adfg_warp.errors import SimulationError
 from adfg_warp.rotations import quat_to_matrix
 from adfg_warp.usd.convert import HandArrays
 from adfg_warp.validation.colliders import make_collider
-from adfg_warp.validation.config import AXES, SixAxisConfig
+from adfg_warp.validation.config import AXES, AXIS_NAMES, SixAxisConfig
 from adfg_warp.validation.readout import functional_force, grasp_func_force, phase_verdicts, quat_angle
 from adfg_warp.validation.world import ObjectInputs, WorldLayout, set_grasp_state, world_template
 
@@ -158,19 +158,24 @@ class Simulation:
 
 def simulate(hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_object: np.ndarray,
              func_links: list[list[int]], q: np.ndarray, finger: np.ndarray, cfg: SixAxisConfig, device: str,
-             recorder, times=None, progress: Callable[[float], None] | None = None) -> dict[str, np.ndarray]:
+             recorder, times=None, progress: Callable[[float, str], None] | None = None) -> dict[str, np.ndarray]:
     """Simulate ``W = len(q)`` worlds, world ``w`` holding ``objects[world_object[w]]`` (``world_object`` sorted);
     return the per-grasp result arrays (the fields of :class:`~adfg_warp.validation.config.SixAxisResult` but
-    ``func_success``). ``progress(grasps)``, when given, is called after every step with the fraction of the ``W``
-    grasps' test that the step completed (``W / cfg.test_steps``)."""
+    ``func_success``). ``progress(grasps, phase)``, when given, is called after every step with the fraction of the
+    ``W`` grasps' test that the step completed (``W / cfg.test_steps``) and the phase (``settle`` or an axis name of
+    :data:`~adfg_warp.validation.config.AXIS_NAMES`)."""
     from adfg_warp.timing import stage_of
 
     stage = stage_of(times)
     with stage("build"):
         sim = Simulation(hand, hand_usd, objects, world_object, func_links, q, cfg, device, recorder)
-    if progress is not None:
-        share = len(q) / cfg.test_steps
-        sim.on_step = lambda: progress(share)
+    share = len(q) / cfg.test_steps
+
+    def report(phase: str) -> None:
+        if progress is not None:
+            sim.on_step = lambda: progress(share, phase)
+
+    report("settle")
     with stage("settle"):
         com_start, _ = sim.object_pose()
         func = sim.advance(cfg.settle_steps, None, sample_func=True)
@@ -182,6 +187,7 @@ def simulate(hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_obje
     rot = np.zeros((W, 6))
     with stage("push"):
         for k, axis in enumerate(AXES):
+            report(AXIS_NAMES[k])
             if cfg.force_frame == "object":
                 force = cfg.force * np.einsum("wij,j->wi", R0, axis)
             else:

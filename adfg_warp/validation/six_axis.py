@@ -75,10 +75,11 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
             results batch by batch.
         times: Optional :class:`~adfg_warp.timing.StageTimes`; accumulates ``build`` (Newton model, solver and
             collision pipeline), ``settle`` and ``push`` (the six force phases) seconds.
-        progress: Optional callable ``progress(grasps)`` called after every simulation step with the grasps' worth
-            of the test that step did (``worlds / config.test_steps``; the calls of a run add up to ``B``), on the
-            host and without a device sync, e.g. to move a progress bar during a long batch.
-
+        progress: Optional callable ``progress(grasps, phase)``, called with ``(0.0, "build")`` before each
+            simulation's preparation (object stages, Newton model, solver, collider) and after every simulation
+            step with the grasps' worth of the test that step did (``worlds / config.test_steps``; the calls of a run
+            add up to ``B``) and its phase (``settle`` or an axis name of :data:`AXIS_NAMES`); on the host and
+            without a device sync, e.g. to move a progress bar during a long batch.
     Returns:
         :class:`SixAxisResult`.
     """
@@ -112,6 +113,8 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
     func_links = functional_links(hand_spec, hand)
     inputs: dict[int, ObjectInputs] = {}
     for k, chunk in enumerate(simulation_batches(obj, cfg, device)):
+        if progress is not None:
+            progress(0.0, "build")
         used = np.unique(obj[chunk])
         for o in list(inputs):
             if o < used[0]:

@@ -219,20 +219,28 @@ def test_failed_graph_capture_falls_back_to_eager_steps(spec, batch, monkeypatch
 
 def test_on_batch_reports_each_simulation_with_final_rows(spec, batch):
     """``on_batch(indices, result)`` runs once per simulation, and the rows it reports are already final (the CLI
-    stores them batch by batch); ``progress(grasps)`` runs after every step, its shares adding up to the grasps."""
+    stores them batch by batch); ``progress(grasps, phase)`` runs before each simulation's build and after every
+    step, its shares adding up to the grasps."""
+    import itertools
     from dataclasses import replace
 
+    from adfg_warp.validation.six_axis import AXIS_NAMES
+
     q = np.stack([ENCLOSE, OPEN, PINCH, ENCLOSE])
-    seen, shares = [], []
+    seen, calls = [], []
     out = validate_grasps(spec, [_box("far"), _box("near")], q, np.array([0, 0, 0, 1]),
                           replace(CFG, worlds_per_batch=2), "cpu",
-                          on_batch=lambda idx, result: seen.append((idx.copy(), result.take(idx), len(shares))),
-                          progress=shares.append)
+                          on_batch=lambda idx, result: seen.append((idx.copy(), result.take(idx), len(calls))),
+                          progress=lambda grasps, phase: calls.append((grasps, phase)))
     assert CFG.test_steps == CFG.settle_steps + 6 * CFG.phase_steps == 700
-    assert len(shares) == 2 * CFG.test_steps  # two simulations of 700 steps, one call per step
+    one = [("build", 1), ("settle", CFG.settle_steps)] + [(name, CFG.phase_steps) for name in AXIS_NAMES]
+    runs = [(phase, len(list(group))) for phase, group in itertools.groupby(phase for _, phase in calls)]
+    assert runs == one + one  # two simulations: a build call, then one call per step of each phase
+    shares = np.array([grasps for grasps, phase in calls if phase != "build"])
+    assert np.all([grasps == 0.0 for grasps, phase in calls if phase == "build"])
     np.testing.assert_allclose(shares, 2 / CFG.test_steps)  # two worlds each
-    assert [calls for _, _, calls in seen] == [CFG.test_steps, 2 * CFG.test_steps]  # progress comes before on_batch
-    np.testing.assert_allclose(sum(shares), len(q))
+    np.testing.assert_allclose(shares.sum(), len(q))
+    assert [n for _, _, n in seen] == [1 + CFG.test_steps, 2 + 2 * CFG.test_steps]  # progress comes before on_batch
     seen = [(idx, part) for idx, part, _ in seen]
     assert len(seen) == 2
     assert sorted(np.concatenate([idx for idx, _ in seen]).tolist()) == [0, 1, 2, 3]

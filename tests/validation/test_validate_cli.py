@@ -133,7 +133,7 @@ def test_compare_validation_tool(tmp_path, capsys):
 
 def test_validate_bar_moves_within_a_batch_on_stderr(tmp_path, capsys):
     """Without --json the bar (stderr) moves during the one 2-grasp batch, not only when it ends, and shows the
-    grasps done; stdout holds the one-line human summary."""
+    grasps done and the batch's phase; stdout holds the one-line human summary."""
     data = tmp_path / "data.h5"
     _store(data)
     assert main(["validate", str(data), "--device", "cpu", "--set", "six_axis.settle_time=0.2",
@@ -144,6 +144,7 @@ def test_validate_bar_moves_within_a_batch_on_stderr(tmp_path, capsys):
     assert shown[0] == 0 and shown[-1] == 100
     assert len({p for p in shown if 0 < p < 100}) >= 3, captured.err  # intermediate states inside one batch
     assert "0/2 grasps done" in captured.err and "2/2 grasps done" in captured.err
+    assert "batch 1/1: build" in captured.err and re.search(r"batch 1/1: (settle|[+-][xyz])", captured.err)
 
 
 def test_record_of_validated_grasps_records_without_changing_results(tmp_path, capsys):
