@@ -81,11 +81,12 @@ def _entries(journal: Path, prefix: str) -> set[str]:
 
 def _kill_once(cmd: list[str], journal: Path, prefix: str, rng: random.Random, run_s: float) -> str:
     """Start ``cmd``; kill it at a random instant (half the time 0–60 ms after a new journal entry appears, i.e.
-    inside the HDF5 write that follows). Returns 'killed' or 'finished' (it ended before the kill)."""
+    inside the HDF5 write that follows). Returns ('killed' or 'finished' (it ended first), 'write' or 'uniform')."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     child = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     t0 = time.monotonic()
-    if rng.random() < 0.5:
+    mode = "write" if rng.random() < 0.5 else "uniform"
+    if mode == "write":
         seen, target = _entries(journal, prefix), None
         wanted = rng.randint(1, 2)  # the 1st or 2nd write of this run
         while child.poll() is None and time.monotonic() - t0 < 4 * run_s + 60:
@@ -108,11 +109,11 @@ def _kill_once(cmd: list[str], journal: Path, prefix: str, rng: random.Random, r
         child.stderr.close()
         if child.returncode != 0:
             raise RuntimeError(f"{cmd[3]} exited {child.returncode} before the kill: {err.strip()[-500:]}")
-        return "finished"
+        return "finished", mode
     os.kill(child.pid, signal.SIGKILL)
     child.wait()
     child.stderr.close()
-    return "killed"
+    return "killed", mode
 
 
 def _chain(cmd, path: Path, prefix: str, rng: random.Random, run_s: float, kills_left: int, log: dict) -> None:
@@ -122,11 +123,12 @@ def _chain(cmd, path: Path, prefix: str, rng: random.Random, run_s: float, kills
 
     journal = path.with_name(path.name + ".parts")
     for _ in range(min(kills_left, rng.randint(1, 5))):
-        outcome = _kill_once(cmd, journal, prefix, rng, run_s)
+        outcome, mode = _kill_once(cmd, journal, prefix, rng, run_s)
         if outcome == "finished":
             log["finished_before_kill"] += 1
             break
         log["kills"] += 1
+        log[f"kills_{mode}"] += 1
         if path.exists() or journal.exists():
             report = GraspStore(path).verify()
             log["damaged_after_kill"] += int(not report.intact)
@@ -154,7 +156,8 @@ def run(synth_kills: int, validate_kills: int, workdir: Path, seed: int = 0) -> 
     validate_s = time.monotonic() - t0
     result = {}
     for stage, kills, prefix in (("synth", synth_kills, "unit_"), ("validate", validate_kills, "update_")):
-        log = {"kills": 0, "chains": 0, "finished_before_kill": 0, "damaged_after_kill": 0, "differences": [],
+        log = {"kills": 0, "kills_write": 0, "kills_uniform": 0, "chains": 0, "finished_before_kill": 0,
+               "damaged_after_kill": 0, "differences": [],
                "unrecoverable": [], "failed_reruns": [], "leftovers": []}
         start = time.monotonic()
         while log["kills"] < kills:
