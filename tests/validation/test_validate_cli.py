@@ -86,14 +86,18 @@ def test_validate_resumes_and_redo_revalidates(tmp_path, capsys):
 
 
 def test_validate_workers_give_the_same_results(tmp_path, capsys):
-    """--workers 2 (two spawned processes, one batch each) writes exactly what one process writes."""
+    """--workers 2 (two spawned processes, one batch each) writes exactly what one process writes; the bar moves
+    with the workers' progress, not only when a batch ends (50 %, 100 %)."""
     fast = ["--set", "six_axis.settle_time=0.1", "--set", "six_axis.phase_time=0.1",
-            "--set", "six_axis.worlds_per_batch=1", "--json"]
+            "--set", "six_axis.worlds_per_batch=1"]
     one, two = tmp_path / "one.h5", tmp_path / "two.h5"
     _store(one)
     _store(two)
-    assert main(["validate", str(one), "--device", "cpu", *fast]) == 0
+    assert main(["validate", str(one), "--device", "cpu", "--json", *fast]) == 0
+    capsys.readouterr()
     assert main(["validate", str(two), "--device", "cpu", "--workers", "2", *fast]) == 0
+    shown = {int(p) for p in re.findall(r"(\d+)%\|", capsys.readouterr().err)}
+    assert shown - {0, 50, 100}, shown
     fields = ["valid_success", "valid_displacement", "valid_rotation", "valid_func_force", "validated"]
     a, b = GraspStore.open(one).read_grasps(fields), GraspStore.open(two).read_grasps(fields)
     for name in fields:
