@@ -124,6 +124,15 @@ def quat_from_axis_angle(axis, angle: float) -> np.ndarray:
     return np.array([axis[0] * s, axis[1] * s, axis[2] * s, np.cos(0.5 * angle)])
 
 
+def matrix_from_axis_angle(axis, angle: float) -> np.ndarray:
+    """Rotation matrix [3, 3] by ``angle`` [rad] about ``axis`` [3] (normalized first; Rodrigues,
+    ``I + sin θ K + (1 − cos θ) K²``)."""
+    axis = np.asarray(axis, dtype=np.float64)
+    axis = axis / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
+
+
 def quat_between(u, v) -> np.ndarray:
     """Shortest-arc quaternion [4] rotating vector ``u`` [3] onto vector ``v`` [3] (both normalized first)."""
     u = np.asarray(u, dtype=np.float64) / np.linalg.norm(u)

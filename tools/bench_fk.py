@@ -50,12 +50,14 @@ def main() -> None:
     model = HandModel.from_spec(spec, args.device, seed=args.seed)
     rng = np.random.default_rng(args.seed)
     joints = rng.uniform(model.host["joint_lower"], model.host["joint_upper"], size=(args.grasps, model.dof_count))
-    q_np = layout.make_q(rng.normal(scale=0.1, size=(args.grasps, 3)), layout.random_rotations(args.grasps, args.seed), joints)
+    q_np = layout.make_q(rng.normal(scale=0.1, size=(args.grasps, 3)), layout.random_rotations(args.grasps, args.seed),
+                         joints)
     q = wp.array(q_np, device=args.device, requires_grad=True)
     fk = HandFK(model, args.grasps)
     point_count = model.point_count(args.points)
     seed_grad = wp.ones((args.grasps, point_count), dtype=wp.vec3, device=args.device)
-    sync = lambda: wp.synchronize_device(args.device)
+    def sync():
+        wp.synchronize_device(args.device)
 
     def forward():
         fk.forward(q)

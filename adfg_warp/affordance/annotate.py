@@ -106,7 +106,8 @@ def parse_regions(data: dict, *, source: str = "regions") -> tuple[list[Region],
         raise AssetError(f"{source}: expected a mapping with a 'regions' list, got {type(data).__name__}")
     unknown = set(data) - {"regions", "default", "template", "category"}
     if unknown:
-        raise AssetError(f"{source}: unknown top-level key(s) {sorted(unknown)}; allowed: regions, default, template, category")
+        raise AssetError(f"{source}: unknown top-level key(s) {sorted(unknown)}; "
+                         "allowed: regions, default, template, category")
     items = data.get("regions")
     if not isinstance(items, list) or not items:
         raise AssetError(f"{source}: 'regions' must be a non-empty list of primitives (box, sphere, capsule)")
@@ -187,7 +188,8 @@ def annotate_from_regions(asset_or_mesh_path: ObjectAsset | str | Path, regions_
         :class:`PartLabel` per face, shape [F] int8.
     """
     if isinstance(asset_or_mesh_path, ObjectAsset):
-        vertices, faces = check_mesh(asset_or_mesh_path.vertices, asset_or_mesh_path.faces, name=asset_or_mesh_path.name)
+        asset = asset_or_mesh_path
+        vertices, faces = check_mesh(asset.vertices, asset.faces, name=asset.name)
     else:
         vertices, faces = load_mesh(asset_or_mesh_path)
     if isinstance(regions_yaml, dict):

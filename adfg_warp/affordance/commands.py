@@ -23,14 +23,16 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     annotate.add_argument("--from-regions", required=True, metavar="REGIONS.yaml",
                           help="YAML of labelled boxes/spheres/capsules in the template's frame (docs/affordance.md)")
     annotate.add_argument("--out", required=True,
-                          help="labels .npz (face_labels), or a directory: the template is stored there as a labelled asset")
+                          help="labels .npz (face_labels), or a directory: the template is stored there as a "
+                               "labelled asset")
     annotate.add_argument("--category", default=None, help="category of the template (when --out is a directory)")
     annotate.set_defaults(handler=run_annotate)
 
     transfer = sub.add_parser("transfer", parents=[common], help="label every asset of a directory from a template")
     transfer.add_argument("directory", help="asset directory (adfg-warp objects store: <name>.ply + <name>.npz)")
     transfer.add_argument("--template", required=True,
-                          help="labelled template: a stored asset .ply, or a mesh with --template-labels/--from-regions")
+                          help="labelled template: a stored asset .ply, or a mesh with "
+                               "--template-labels/--from-regions")
     transfer.add_argument("--template-labels", default=None, metavar="LABELS.npz", help="face labels of --template")
     transfer.add_argument("--from-regions", default=None, metavar="REGIONS.yaml", help="label --template from regions")
     transfer.add_argument("--category", default=None, help="category of unlabelled PLYs without an .npz")
@@ -114,7 +116,8 @@ def _load_template(args, cfg: dict):
     else:
         asset = store.load_asset(path, category=args.category)
         vertices, faces, labels = asset.vertices, asset.faces, labels_from_asset(asset)
-    samples = sample_surface(vertices, faces, int(cfg["sample"]["template_point_count"]), seed=args.seed, name=str(path))
+    samples = sample_surface(vertices, faces, int(cfg["sample"]["template_point_count"]), seed=args.seed,
+                             name=str(path))
     return samples.points, samples.normals, labels[samples.face_index]
 
 

@@ -16,6 +16,7 @@ import torch
 
 from adfg_warp.affordance import geometry as geo
 from adfg_warp.errors import AssetError, ConfigError
+from adfg_warp.rotations import matrix_from_axis_angle
 
 ALIGNMENTS = ("none", "moments", "flips", "icp")
 """How an instance is brought into the template's frame:
@@ -94,7 +95,8 @@ class GeometricConfig:
 
     def __post_init__(self) -> None:
         if self.alignment not in ALIGNMENTS:
-            raise ConfigError(f"affordance.features.alignment: {self.alignment!r} is not one of {', '.join(ALIGNMENTS)}")
+            raise ConfigError(f"affordance.features.alignment: {self.alignment!r} is not one of "
+                              f"{', '.join(ALIGNMENTS)}")
         if self.hypotheses not in ("dense", "all", "flips"):
             raise ConfigError(f"affordance.features.hypotheses: {self.hypotheses!r} must be dense, all or flips")
         for name in ("align_points", "neighbour_count"):
@@ -164,7 +166,8 @@ def local_descriptors(points: torch.Tensor, normals: torch.Tensor, neighbours: t
     return curvature, fpfh
 
 
-def heat_kernel_signature(points: np.ndarray, neighbours: np.ndarray, *, eigen_count: int, time_count: int) -> np.ndarray:
+def heat_kernel_signature(points: np.ndarray, neighbours: np.ndarray, *, eigen_count: int,
+                          time_count: int) -> np.ndarray:
     """Heat-kernel signature [N, time_count] on the symmetric k-NN graph of points [N, 3] (neighbours [N, k]).
 
     Gaussian edge weights (σ = median edge length), normalised Laplacian, ``eigen_count`` smallest eigenpairs;
@@ -386,7 +389,8 @@ class GeometricFeatures:
         aligned = local @ lin + shift[:, None]
         aligned_n = torch.nn.functional.normalize(local_n @ torch.linalg.inv(lin.transpose(1, 2)), dim=-1)
         self.last_alignment = {"hypothesis": best.tolist(),
-                               "chamfer": (cost.reshape(batch, hcount)[torch.arange(batch), best] / ref.extent ** 2).tolist()}
+                               "chamfer": (cost.reshape(batch, hcount)[torch.arange(batch), best]
+                                           / ref.extent ** 2).tolist()}
         if self._symmetry_axis is not None and cfg.alignment == "icp" and cfg.symmetry_fine_deg > 0:
             aligned, aligned_n = self._resolve_spin(aligned, aligned_n, pick)
         if cfg.nonrigid_iterations > 0:
@@ -402,7 +406,7 @@ class GeometricFeatures:
         ref, cfg = self._require(), self.config
         axis = np.eye(3)[self._symmetry_axis]
         angles = np.deg2rad(np.arange(0.0, 360.0 - 1e-6, cfg.symmetry_fine_deg))
-        spins = torch.as_tensor(np.stack([geo.rotation_about(axis, a).T for a in angles]), dtype=aligned.dtype,
+        spins = torch.as_tensor(np.stack([matrix_from_axis_angle(axis, a).T for a in angles]), dtype=aligned.dtype,
                                 device=aligned.device)  # row-vector form, [K, 3, 3]
         sub = aligned[:, pick]  # [B, S, 3]
         costs = []
@@ -412,7 +416,8 @@ class GeometricFeatures:
             moved_sub = (sub.unsqueeze(1) @ rot.unsqueeze(0)).reshape(-1, sub.shape[1], 3)
             moved_all = (aligned.unsqueeze(1) @ rot.unsqueeze(0)).reshape(-1, aligned.shape[1], 3)
             tmpl_sub = ref.align_points.unsqueeze(0).expand(moved_all.shape[0], -1, -1)
-            cost = geo.knn(moved_sub, ref.points, 1)[0].mean(dim=(1, 2)) + geo.knn(tmpl_sub, moved_all, 1)[0].mean(dim=(1, 2))
+            cost = (geo.knn(moved_sub, ref.points, 1)[0].mean(dim=(1, 2))
+                    + geo.knn(tmpl_sub, moved_all, 1)[0].mean(dim=(1, 2)))
             costs.append(cost.reshape(-1, k))
         best = torch.cat(costs, dim=1).argmin(dim=1)  # [B]
         rot = spins[best]

@@ -195,16 +195,9 @@ def nonrigid_refine(points: torch.Tensor, target: torch.Tensor, neighbours: torc
     return x
 
 
-def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rotation matrix [3, 3] (column-vector convention) by ``angle`` [rad] about unit ``axis``."""
-    axis = np.asarray(axis, dtype=np.float64)
-    axis = axis / np.linalg.norm(axis)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
-
-
 def kabsch(source: torch.Tensor, target: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """Best rigid map (row-vector form ``y = x @ R + t``) of paired points [B, P, 3] → [B, P, 3]: (R [B, 3, 3], t [B, 3])."""
+    """Best rigid map (row-vector form ``y = x @ R + t``) of paired points [B, P, 3] → [B, P, 3]:
+    (R [B, 3, 3], t [B, 3])."""
     sc, tc = source.mean(dim=1, keepdim=True), target.mean(dim=1, keepdim=True)
     h = (source - sc).transpose(1, 2) @ (target - tc)  # [B, 3, 3]
     u, _, vt = torch.linalg.svd(h.double())

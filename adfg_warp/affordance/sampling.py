@@ -56,7 +56,8 @@ def face_areas_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndar
     return 0.5 * norm, normals
 
 
-def sample_surface(vertices: np.ndarray, faces: np.ndarray, count: int, *, seed: int, name: str = "mesh") -> SurfaceSamples:
+def sample_surface(vertices: np.ndarray, faces: np.ndarray, count: int, *, seed: int,
+                   name: str = "mesh") -> SurfaceSamples:
     """Draw ``count`` points uniformly by area on the mesh surface.
 
     Args:

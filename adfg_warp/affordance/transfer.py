@@ -16,6 +16,7 @@ from adfg_warp.affordance.features import FeatureExtractor, GeometricFeatures, c
 from adfg_warp.affordance.sampling import check_mesh
 from adfg_warp.errors import AssetError, ConfigError
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
+from adfg_warp.rotations import matrix_from_axis_angle
 
 LABEL_COUNT = len(PartLabel)
 
@@ -212,13 +213,14 @@ class AffordanceTransfer:
             pivot = np.zeros(3)
             angles = np.deg2rad(np.arange(0.0, 360.0 - 1e-6, cfg.part_spin_deg))
             # Spins about the axis, each also end-over-end (the two ends of a symmetric shape can look alike).
-            flip = geo.rotation_about(np.eye(3)[(ext.symmetry_axis + 1) % 3], np.pi)
-            turns = [f @ geo.rotation_about(axis, a) for f in (np.eye(3), flip) for a in angles]
-            moves = [axis * step for step in np.linspace(-cfg.part_shift, cfg.part_shift, cfg.part_shift_steps) * extent]
+            flip = matrix_from_axis_angle(np.eye(3)[(ext.symmetry_axis + 1) % 3], np.pi)
+            turns = [f @ matrix_from_axis_angle(axis, a) for f in (np.eye(3), flip) for a in angles]
+            steps = np.linspace(-cfg.part_shift, cfg.part_shift, cfg.part_shift_steps) * extent
+            moves = [axis * step for step in steps]
         else:
             pivot = centre.cpu().numpy().astype(np.float64)
             tilt = np.deg2rad(cfg.part_tilt_deg)
-            turns = [np.eye(3)] + [geo.rotation_about(np.eye(3)[a], s * tilt) for a in range(3) for s in (1, -1)]
+            turns = [np.eye(3)] + [matrix_from_axis_angle(np.eye(3)[a], s * tilt) for a in range(3) for s in (1, -1)]
             steps = np.linspace(-cfg.part_shift, cfg.part_shift, cfg.part_shift_steps) * extent
             moves = [np.zeros(3)] + [np.eye(3)[a] * step for a in range(3) for step in steps if step != 0.0]
         # Row-vector form about the pivot c, then a move m: x' = (x - c) @ R^T + c + m.
@@ -229,7 +231,8 @@ class AffordanceTransfer:
         weight = cfg.part_normal_weight * extent ** 2
         # Coarse: every start with a subsample of the patch (functional points first); fine: the best start.
         order = torch.argsort((patch_labels != int(PartLabel.FUNCTIONAL)).to(torch.int64) * 2
-                              + torch.rand(len(patch_labels), generator=torch.Generator().manual_seed(0)).to(patch.device),
+                              + torch.rand(len(patch_labels),
+                                           generator=torch.Generator().manual_seed(0)).to(patch.device),
                               stable=True)
         few = order[:cfg.part_coarse_points]
         rot, shift, _ = geo.patch_icp(patch[few], patch_n[few], aligned, aligned_n, rot, shift,
@@ -255,7 +258,8 @@ class AffordanceTransfer:
         n = torch.as_tensor(normals, device=self.device)[None]
         if features is None and not isinstance(self.extractor, GeometricFeatures):
             features = self.extractor.features(points, normals)
-        f = None if features is None else torch.as_tensor(np.asarray(features, dtype=np.float32), device=self.device)[None]
+        f = (None if features is None
+             else torch.as_tensor(np.asarray(features, dtype=np.float32), device=self.device)[None])
         labels = self.transfer_batch(p, n, f)[0].cpu().numpy().astype(np.int8)
         face_labels = None
         if vertices is not None and faces is not None:

@@ -67,7 +67,8 @@ def _import(args: argparse.Namespace) -> dict:
     spec = import_hand(args.file, args.anchors, seed=args.seed)
     path = save_hand_spec(spec, args.out)
     print(f"wrote {path}: {spec.name}, {len(spec.links)} links, dof {spec.dof_count}")
-    return {"command": "hands import", "hand": spec.name, "dof": spec.dof_count, "links": len(spec.links), "out": str(path)}
+    return {"command": "hands import", "hand": spec.name, "dof": spec.dof_count, "links": len(spec.links),
+            "out": str(path)}
 
 
 def register(subparsers, common: argparse.ArgumentParser) -> None:
@@ -90,7 +91,8 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p.add_argument("--free-root", action="store_true", help="MJCF: add a free joint on the root body")
     p.set_defaults(handler=_export)
 
-    p = sub.add_parser("import", parents=[common], help="build a hand spec YAML from a URDF/MJCF file and an anchor YAML")
+    p = sub.add_parser("import", parents=[common],
+                       help="build a hand spec YAML from a URDF/MJCF file and an anchor YAML")
     p.add_argument("file", metavar="HAND.urdf|HAND.xml")
     p.add_argument("--anchors", required=True, metavar="ANCHORS.yaml")
     p.add_argument("--out", required=True, metavar="SPEC.yaml")

@@ -100,7 +100,8 @@ def to_urdf(spec: HandSpec, *, density: float = DENSITY) -> str:
             ET.SubElement(el, "axis", xyz=_fmt(j.axis))
             ET.SubElement(el, "limit", lower=_fmt([j.lower]), upper=_fmt([j.upper]), effort="10", velocity="5")
         if j.mimic is not None:
-            ET.SubElement(el, "mimic", joint=j.mimic.joint, multiplier=_fmt([j.mimic.scale]), offset=_fmt([j.mimic.offset]))
+            ET.SubElement(el, "mimic", joint=j.mimic.joint, multiplier=_fmt([j.mimic.scale]),
+                          offset=_fmt([j.mimic.offset]))
     ET.indent(robot)
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"
 

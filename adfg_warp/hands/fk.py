@@ -20,6 +20,7 @@ import numpy as np
 import warp as wp
 
 from adfg_warp.errors import KernelInputError
+from adfg_warp.hands import layout
 from adfg_warp.hands.model import POINT_SETS, HandModel
 from adfg_warp.kernels import fk as fk_kernels
 from adfg_warp.rotations import quat_to_matrix
@@ -27,7 +28,8 @@ from adfg_warp.rotations import quat_to_matrix
 try:
     from warp._src import context as _warp_context
 except ImportError as exc:  # pragma: no cover - guarded by the warp-lang pin in pyproject.toml
-    raise ImportError("adfg_warp.hands.fk needs warp-lang 1.19 (the active wp.Tape lives in warp._src.context)") from exc
+    raise ImportError("adfg_warp.hands.fk needs warp-lang 1.19 "
+                      "(the active wp.Tape lives in warp._src.context)") from exc
 
 
 def _check_q(model: HandModel, q: wp.array) -> None:
@@ -35,10 +37,12 @@ def _check_q(model: HandModel, q: wp.array) -> None:
         raise KernelInputError(f"q: expected a 2-D float32 wp.array [grasp_count, {model.q_width}], got "
                                f"{getattr(q, 'dtype', type(q))} with shape {getattr(q, 'shape', None)}")
     if q.shape[1] != model.q_width:
-        raise KernelInputError(f"q: hand {model.spec.name!r} needs {model.q_width} columns (9 + {model.dof_count} joints), "
+        raise KernelInputError(f"q: hand {model.spec.name!r} needs {model.q_width} columns "
+                               f"({layout.JOINT_START} + {model.dof_count} joints), "
                                f"got {q.shape[1]}")
     if str(q.device) != str(wp.get_device(model.device)):
-        raise KernelInputError(f"q: on device {q.device}, the hand model is on {model.device}; copy q with wp.clone(q, device=...)")
+        raise KernelInputError(f"q: on device {q.device}, the hand model is on {model.device}; "
+                               "copy q with wp.clone(q, device=...)")
 
 
 def per_link_rows(q: wp.array, link_count: int) -> wp.array:
@@ -86,7 +90,8 @@ def link_transforms(model: HandModel, q: wp.array, link_q_out: wp.array | None =
     return link_q_out
 
 
-def transform_points(link_q: wp.array, point_link: wp.array, point_local: wp.array, point_normal: wp.array | None = None,
+def transform_points(link_q: wp.array, point_link: wp.array, point_local: wp.array,
+                     point_normal: wp.array | None = None,
                      *, points_out: wp.array | None = None, normals_out: wp.array | None = None,
                      by_link: tuple[wp.array, wp.array] | None = None):
     """World positions ``[B, P]`` (and rotated normals) of link-attached points given link transforms ``[B, L]``.
@@ -126,7 +131,8 @@ def transform_points(link_q: wp.array, point_link: wp.array, point_local: wp.arr
                                   int(with_normals)],
                           outputs=[link_q.grad], device=device)
 
-            tape.record_func(backward, [a for a in (points_out, normals_out if with_normals else None, link_q) if a is not None])
+            recorded = (points_out, normals_out if with_normals else None, link_q)
+            tape.record_func(backward, [a for a in recorded if a is not None])
     return points_out if point_normal is None else (points_out, normals_out)
 
 
@@ -173,8 +179,9 @@ class HandFK:
         link, local, normal = self.model.point_set(name)
         if name not in self._sets:
             count = link.shape[0]
-            make = lambda: wp.zeros((self.grasp_count, count), dtype=wp.vec3, device=self.model.device,
-                                    requires_grad=self.requires_grad)
+            def make(count=count):
+                return wp.zeros((self.grasp_count, count), dtype=wp.vec3, device=self.model.device,
+                                requires_grad=self.requires_grad)
             self._sets[name] = (make(), make() if normal is not None else None)
         points_out, normals_out = self._sets[name]
         transform_points(self.link_q, link, local, normal, points_out=points_out, normals_out=normals_out,

@@ -96,7 +96,8 @@ class _Links:
     def add_primitive(self, link: str, kind: str, size, xyz, quat):
         n = {"sphere": 1, "capsule": 2, "box": 3}[kind]
         self.links[link].setdefault("collision", []).append(
-            {"type": kind, "size": [float(s) for s in size[:n]], "xyz": [float(c) for c in xyz], "quat": [float(c) for c in quat]})
+            {"type": kind, "size": [float(s) for s in size[:n]], "xyz": [float(c) for c in xyz],
+             "quat": [float(c) for c in quat]})
 
     def add_mesh_primitive(self, link: str, verts: np.ndarray, mode: str, where: str):
         if mode == "skip":
@@ -161,12 +162,18 @@ def _finish(links: _Links, root: str, data: dict, source: str, name: str, seed: 
     return spec_from_dict(spec_data, source=source)
 
 
+def _prefix_stripper(prefix: str):
+    """``name → name`` without the leading ``prefix`` (the importer's ``strip_prefix`` option)."""
+    def strip(name: str) -> str:
+        return name[len(prefix):] if prefix and name.startswith(prefix) else name
+    return strip
+
+
 def _import_mjcf(path: Path, data: dict, anchor_source: str, seed: int) -> HandSpec:
     import mujoco
 
     options = data.get("importer", {}) or {}
-    prefix = options.get("strip_prefix", "")
-    strip = lambda n: n[len(prefix):] if prefix and n.startswith(prefix) else n
+    strip = _prefix_stripper(options.get("strip_prefix", ""))
     try:
         m = mujoco.MjModel.from_xml_path(str(path))
     except Exception as exc:  # MuJoCo raises ValueError naming the missing mesh/file
@@ -193,8 +200,8 @@ def _import_mjcf(path: Path, data: dict, anchor_source: str, seed: int) -> HandS
         if b != root_id:  # the root's own joints (wrist, free joint) are replaced by the grasp's wrist pose
             parent = names[m.body_parentid[b]]
             if len(jids) > 1:
-                raise HandSpecError(f"{path}: body {link!r} has {len(jids)} joints; the importer needs one joint per body "
-                                    "(split the body in the MJCF)")
+                raise HandSpecError(f"{path}: body {link!r} has {len(jids)} joints; the importer needs one joint "
+                                    "per body (split the body in the MJCF)")
             body_rot = quat_to_matrix(np.roll(m.body_quat[b], -1))
             pos = m.body_pos[b] - out.shift.get(parent, np.zeros(3))
             joint: dict[str, Any] = {"parent": parent, "child": link}
@@ -207,11 +214,13 @@ def _import_mjcf(path: Path, data: dict, anchor_source: str, seed: int) -> HandS
                 kinds = {int(mujoco.mjtJoint.mjJNT_HINGE): "revolute", int(mujoco.mjtJoint.mjJNT_SLIDE): "prismatic"}
                 if jtype not in kinds:
                     raise HandSpecError(f"{path}: joint {jname!r}: unsupported joint type "
-                                        f"{mujoco.mjtJoint(jtype).name}; hands need hinge or slide joints below the root")
+                                        f"{mujoco.mjtJoint(jtype).name}; hands need hinge or slide joints below the "
+                                        "root")
                 shift = np.asarray(m.jnt_pos[j], dtype=np.float64)
                 pos = pos + body_rot @ shift
                 lo, hi = (m.jnt_range[j] if m.jnt_limited[j] else (-math.pi, math.pi))
-                joint.update(name=jname, type=kinds[jtype], axis=[float(c) for c in m.jnt_axis[j]], limits=[float(lo), float(hi)])
+                joint.update(name=jname, type=kinds[jtype], axis=[float(c) for c in m.jnt_axis[j]],
+                             limits=[float(lo), float(hi)])
             joint.update(xyz=[float(c) for c in pos], quat=[float(c) for c in np.roll(m.body_quat[b], -1)])
             out.joints.append(joint)
         out.shift[link] = shift
@@ -227,7 +236,10 @@ def _import_mjcf(path: Path, data: dict, anchor_source: str, seed: int) -> HandS
                 f = m.mesh_face[m.mesh_faceadr[mid]: m.mesh_faceadr[mid] + m.mesh_facenum[mid]].astype(np.int64)
                 v_link = v @ quat_to_matrix(quat).T + xyz
                 out.meshes.setdefault(link, []).append((v_link, f))
-            collides = (m.geom_group[g] in groups) if groups is not None else (m.geom_contype[g] | m.geom_conaffinity[g]) != 0
+            if groups is not None:
+                collides = m.geom_group[g] in groups
+            else:
+                collides = (m.geom_contype[g] | m.geom_conaffinity[g]) != 0
             if not collides:
                 continue
             size = m.geom_size[g]
@@ -235,7 +247,8 @@ def _import_mjcf(path: Path, data: dict, anchor_source: str, seed: int) -> HandS
             if gtype == int(mujoco.mjtGeom.mjGEOM_SPHERE):
                 out.add_primitive(link, "sphere", size, xyz, quat)
             elif gtype in (int(mujoco.mjtGeom.mjGEOM_CAPSULE), int(mujoco.mjtGeom.mjGEOM_CYLINDER)):
-                out.add_primitive(link, "capsule", [size[0], max(size[1] - (size[0] if gtype == int(mujoco.mjtGeom.mjGEOM_CYLINDER) else 0), 0)], xyz, quat)
+                cap = size[0] if gtype == int(mujoco.mjtGeom.mjGEOM_CYLINDER) else 0
+                out.add_primitive(link, "capsule", [size[0], max(size[1] - cap, 0)], xyz, quat)
             elif gtype == int(mujoco.mjtGeom.mjGEOM_BOX):
                 out.add_primitive(link, "box", size, xyz, quat)
             elif gtype == int(mujoco.mjtGeom.mjGEOM_ELLIPSOID):
@@ -295,8 +308,7 @@ def _import_urdf(path: Path, data: dict, anchor_source: str, seed: int) -> HandS
     import trimesh
 
     options = data.get("importer", {}) or {}
-    prefix = options.get("strip_prefix", "")
-    strip = lambda n: n[len(prefix):] if prefix and n.startswith(prefix) else n
+    strip = _prefix_stripper(options.get("strip_prefix", ""))
     mesh_mode = options.get("meshes", "capsule")
     try:
         robot = ET.parse(path).getroot()

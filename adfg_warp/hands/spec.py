@@ -14,31 +14,19 @@ import yaml
 from adfg_warp.config import config_path
 from adfg_warp.errors import HandSpecError
 from adfg_warp.hands.spec_parse import spec_from_dict, validate
-from adfg_warp.hands.spec_types import (
-    JOINT_TYPES,
-    PRIM_TYPES,
-    FunctionalFinger,
-    GFAxis,
-    HandSpec,
-    JointSpec,
-    LinkPoint,
-    LinkSpec,
-    Mimic,
-    Primitive,
-    Quat,
-    SurfaceSampling,
-    Vec3,
-)
+from adfg_warp.hands.spec_types import *  # noqa: F403 (the dataclasses, re-exported)
+from adfg_warp.hands.spec_types import HandSpec, LinkPoint
+from adfg_warp.hands.spec_types import __all__ as _types
 
-__all__ = ["JOINT_TYPES", "PRIM_TYPES", "FunctionalFinger", "GFAxis", "HandSpec", "JointSpec", "LinkPoint",
-           "LinkSpec", "Mimic", "Primitive", "Quat", "SurfaceSampling", "Vec3", "list_builtin_hands",
-           "load_hand_spec", "resolve_hand_path", "save_hand_spec", "spec_from_dict", "spec_to_dict", "validate"]
+__all__ = [*_types, "list_builtin_hands", "load_hand_spec", "resolve_hand_path", "save_hand_spec", "spec_from_dict",
+           "spec_to_dict", "validate"]
 
 
 def list_builtin_hands() -> list[str]:
     """Names of the hand specs shipped in ``configs/hands/`` (files ending in ``.yaml`` not starting with ``_``)."""
     folder = config_path("hands")
-    return sorted(p.stem for p in folder.glob("*.yaml") if not p.stem.startswith("_") and not p.stem.endswith("_anchors"))
+    return sorted(p.stem for p in folder.glob("*.yaml")
+                  if not p.stem.startswith("_") and not p.stem.endswith("_anchors"))
 
 
 def resolve_hand_path(name_or_path: str | Path) -> Path:
@@ -51,7 +39,8 @@ def resolve_hand_path(name_or_path: str | Path) -> Path:
         return path
     path = config_path("hands", f"{text}.yaml")
     if not path.is_file():
-        raise HandSpecError(f"hand {text!r}: no built-in hand of that name; built-in: {', '.join(list_builtin_hands())} "
+        raise HandSpecError(f"hand {text!r}: no built-in hand of that name; "
+                            f"built-in: {', '.join(list_builtin_hands())} "
                             "(or pass a path to a .yaml spec)")
     return path
 
@@ -107,7 +96,8 @@ def spec_to_dict(spec: HandSpec) -> dict:
         "links": links, "joints": joints, "collision_ignore": [list(p) for p in spec.collision_ignore],
         "anchors": {"grasp": [_point_dict(p) for p in spec.anchor_grasp]},
         "functional": {f.name: {"anchors": [_point_dict(p) for p in f.anchors],
-                                "gf": [{"name": g.name, "from": _point_dict(g.start), "to": _point_dict(g.end)} for g in f.gf],
+                                "gf": [{"name": g.name, "from": _point_dict(g.start), "to": _point_dict(g.end)}
+                                       for g in f.gf],
                                 "fa": _point_dict(f.fa, "dir")} for f in spec.functional},
         "contacts": [_point_dict(p) for p in spec.contacts],
         "flexion": {n: s for n, s in spec.flexion},

@@ -47,7 +47,8 @@ class _Reader:
         if allowed is not None:
             unknown = sorted(set(value) - allowed)
             if unknown:
-                raise self.fail(where, f"unknown key(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(sorted(allowed))}")
+                raise self.fail(where, f"unknown key(s) {', '.join(map(repr, unknown))}; "
+                                       f"allowed: {', '.join(sorted(allowed))}")
         return value
 
     def seq(self, value: Any, where: str) -> list:
@@ -105,6 +106,9 @@ class _Reader:
         return LinkPoint(self.string(data["link"], f"{where}.link"), self.vec(data["xyz"], f"{where}.xyz", 3), normal)
 
 
+_SIZE_NAMES = {"sphere": "radius", "capsule": "radius, half_height", "box": "half extents hx, hy, hz"}
+
+
 def _primitive(r: _Reader, data: Any, where: str) -> Primitive:
     data = r.mapping(data, where, {"type", "size", "xyz", "quat", "rpy", "points"})
     kind = data.get("type")
@@ -114,7 +118,7 @@ def _primitive(r: _Reader, data: Any, where: str) -> Primitive:
     size = r.seq(data.get("size"), f"{where}.size")
     if len(size) != need:
         raise r.fail(f"{where}.size", f"a {kind} needs {need} size value(s) "
-                     f"({'radius' if kind == 'sphere' else 'radius, half_height' if kind == 'capsule' else 'half extents hx, hy, hz'}) [m], got {size!r}")
+                     f"({_SIZE_NAMES[kind]}) [m], got {size!r}")
     values = [r.number(v, f"{where}.size[{i}]") for i, v in enumerate(size)]
     if kind == "capsule":
         if values[0] <= 0 or values[1] < 0:
@@ -128,14 +132,16 @@ def _primitive(r: _Reader, data: Any, where: str) -> Primitive:
         if count < 0 or count != int(count):
             raise r.fail(f"{where}.points", f"expected a point count >= 0, got {data['points']!r}")
         count = int(count)
-    return Primitive(kind, tuple(values), r.vec(data.get("xyz", [0, 0, 0]), f"{where}.xyz", 3), r.orientation(data, where),
+    return Primitive(kind, tuple(values), r.vec(data.get("xyz", [0, 0, 0]), f"{where}.xyz", 3),
+                     r.orientation(data, where),
                      count)
 
 
 def _link(r: _Reader, name: str, data: Any) -> LinkSpec:
     where = f"links.{name}"
     data = r.mapping(data, where, {"collision", "surface"})
-    prims = tuple(_primitive(r, p, f"{where}.collision[{i}]") for i, p in enumerate(r.seq(data.get("collision"), f"{where}.collision")))
+    collision = r.seq(data.get("collision"), f"{where}.collision")
+    prims = tuple(_primitive(r, p, f"{where}.collision[{i}]") for i, p in enumerate(collision))
     points = normals = None
     if "surface" in data:
         surf = r.mapping(data["surface"], f"{where}.surface", {"points", "normals"})
@@ -168,10 +174,12 @@ def _joint(r: _Reader, index: int, data: Any) -> JointSpec:
         if kind == "fixed":
             raise r.fail(f"{where}.mimic", "a fixed joint cannot mimic another joint")
         m = r.mapping(data["mimic"], f"{where}.mimic", {"joint", "scale", "offset"})
-        mimic = Mimic(r.string(m.get("joint"), f"{where}.mimic.joint"), r.number(m.get("scale", 1.0), f"{where}.mimic.scale"),
+        mimic = Mimic(r.string(m.get("joint"), f"{where}.mimic.joint"),
+                      r.number(m.get("scale", 1.0), f"{where}.mimic.scale"),
                       r.number(m.get("offset", 0.0), f"{where}.mimic.offset"))
     axis = r.unit(data["axis"], f"{where}.axis") if "axis" in data else (0.0, 0.0, 1.0)
-    return JointSpec(name, kind, r.string(data.get("parent"), f"{where}.parent"), r.string(data.get("child"), f"{where}.child"),
+    return JointSpec(name, kind, r.string(data.get("parent"), f"{where}.parent"),
+                     r.string(data.get("child"), f"{where}.child"),
                      r.vec(data.get("xyz", [0, 0, 0]), f"{where}.xyz", 3), r.orientation(data, where), axis,
                      lower, upper, mimic)
 
@@ -194,7 +202,8 @@ def spec_from_dict(data: dict, *, source: str = "<memory>") -> HandSpec:
     sampling = SurfaceSampling(
         density=r.number(surf.get("density", SurfaceSampling.density), "surface.density"),
         count=None if surf.get("count") is None else int(r.number(surf["count"], "surface.count")),
-        min_per_primitive=int(r.number(surf.get("min_per_primitive", SurfaceSampling.min_per_primitive), "surface.min_per_primitive")),
+        min_per_primitive=int(r.number(surf.get("min_per_primitive", SurfaceSampling.min_per_primitive),
+                                       "surface.min_per_primitive")),
     )
     if sampling.density <= 0 or (sampling.count is not None and sampling.count <= 0) or sampling.min_per_primitive < 0:
         raise r.fail("surface", "density and count must be > 0, min_per_primitive >= 0")
@@ -206,13 +215,15 @@ def spec_from_dict(data: dict, *, source: str = "<memory>") -> HandSpec:
         ignore.append((r.string(pair[0], f"collision_ignore[{i}][0]"), r.string(pair[1], f"collision_ignore[{i}][1]")))
 
     anchors = r.mapping(data.get("anchors"), "anchors", {"grasp"})
-    anchor_grasp = tuple(r.point(p, f"anchors.grasp[{i}]") for i, p in enumerate(r.seq(anchors.get("grasp"), "anchors.grasp")))
+    anchor_grasp = tuple(r.point(p, f"anchors.grasp[{i}]")
+                         for i, p in enumerate(r.seq(anchors.get("grasp"), "anchors.grasp")))
 
     functional = []
     for fname, fdata in r.mapping(data.get("functional"), "functional").items():
         where = f"functional.{fname}"
         fdata = r.mapping(fdata, where, {"anchors", "gf", "fa"})
-        f_anchors = tuple(r.point(p, f"{where}.anchors[{i}]") for i, p in enumerate(r.seq(fdata.get("anchors"), f"{where}.anchors")))
+        f_anchors = tuple(r.point(p, f"{where}.anchors[{i}]")
+                          for i, p in enumerate(r.seq(fdata.get("anchors"), f"{where}.anchors")))
         if not f_anchors:
             raise r.fail(f"{where}.anchors", "a functional finger needs at least one anchor point")
         gfs = []
@@ -239,7 +250,8 @@ def spec_from_dict(data: dict, *, source: str = "<memory>") -> HandSpec:
         flexion.append((str(jname), s))
 
     spec = _assemble(r, name, root, links, joints)
-    spec = HandSpec(name=name, root=root, links=spec[0], joints=spec[1], surface=sampling, collision_ignore=tuple(ignore),
+    spec = HandSpec(name=name, root=root, links=spec[0], joints=spec[1], surface=sampling,
+                    collision_ignore=tuple(ignore),
                     anchor_grasp=anchor_grasp, functional=tuple(functional), contacts=contacts, flexion=tuple(flexion),
                     source=source, description=str(data.get("description", "")))
     validate(spec)
@@ -263,7 +275,8 @@ def _assemble(r: _Reader, name: str, root: str, links: dict[str, LinkSpec], join
         if j.child == root:
             raise r.fail(f"joint {j.name!r}.child", f"the root link {root!r} cannot be a joint's child")
         if j.child in by_child:
-            raise r.fail(f"joint {j.name!r}.child", f"link {j.child!r} already has parent joint {by_child[j.child].name!r} "
+            raise r.fail(f"joint {j.name!r}.child",
+                         f"link {j.child!r} already has parent joint {by_child[j.child].name!r} "
                          "(a kinematic tree allows one parent per link)")
         by_child[j.child] = j
     children: dict[str, list[JointSpec]] = {}
@@ -302,7 +315,8 @@ def validate(spec: HandSpec) -> None:
             if target is None or not target.movable:
                 raise r.fail(f"joint {j.name!r}.mimic.joint", f"{j.mimic.joint!r} is not a movable joint of this hand")
             if target.mimic is not None:
-                raise r.fail(f"joint {j.name!r}.mimic.joint", f"{j.mimic.joint!r} is itself a mimic joint; couple to an independent joint")
+                raise r.fail(f"joint {j.name!r}.mimic.joint",
+                             f"{j.mimic.joint!r} is itself a mimic joint; couple to an independent joint")
     for a, b in spec.collision_ignore:
         check_link(a, "collision_ignore")
         check_link(b, "collision_ignore")
@@ -320,7 +334,8 @@ def validate(spec: HandSpec) -> None:
     dofs = set(spec.dof_names)
     for jname, _ in spec.flexion:
         if jname not in dofs:
-            raise r.fail(f"flexion.{jname}", f"not an independent movable joint; independent joints: {', '.join(spec.dof_names)}")
+            raise r.fail(f"flexion.{jname}",
+                         f"not an independent movable joint; independent joints: {', '.join(spec.dof_names)}")
     for link in spec.links:
         depth, name = 0, link.name
         while name != spec.root:

@@ -13,6 +13,9 @@ from dataclasses import dataclass, field
 from adfg_warp.errors import HandSpecError
 from adfg_warp.kernels.enums import JointType, PrimType, spec_name
 
+__all__ = ["JOINT_TYPES", "PRIM_TYPES", "FunctionalFinger", "GFAxis", "HandSpec", "JointSpec", "LinkPoint",
+           "LinkSpec", "Mimic", "Primitive", "Quat", "SurfaceSampling", "Vec3"]
+
 JOINT_TYPES = tuple(spec_name(t) for t in JointType)
 """YAML spellings of :class:`~adfg_warp.kernels.enums.JointType` (``fixed``, ``revolute``, ``prismatic``)."""
 PRIM_TYPES = tuple(spec_name(t) for t in PrimType)

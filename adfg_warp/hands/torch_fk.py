@@ -42,7 +42,8 @@ class TorchHandFK(torch.nn.Module):
         self.link_type = [int(v) for v in host["link_joint_type"]]
         self.link_dof = [int(v) for v in host["link_dof"]]
         X = host["link_X_parent"].astype(np.float64)
-        as_t = lambda a: torch.as_tensor(np.asarray(a, dtype=np.float64), dtype=dtype, device=device)
+        def as_t(a):
+            return torch.as_tensor(np.asarray(a, dtype=np.float64), dtype=dtype, device=device)
         self.register_buffer("joint_pos", as_t(X[:, :3]))
         self.register_buffer("joint_rot", as_t(quat_to_matrix(X[:, 3:], normalize=False)))
         self.register_buffer("joint_axis", as_t(host["link_joint_axis"]))

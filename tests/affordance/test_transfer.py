@@ -37,7 +37,8 @@ def test_metrics_on_hand_made_labels():
     truth = np.array([2, 2, 2, 2, 1, 1, 1, 0, 0, 0])
     pred = np.array([2, 2, 1, 0, 1, 1, 2, 0, 0, 1])
     func = part_scores(pred, truth, 2)
-    assert func.accuracy == pytest.approx(2 / 3) and func.recall == pytest.approx(0.5) and func.iou == pytest.approx(0.4)
+    assert func.accuracy == pytest.approx(2 / 3) and func.recall == pytest.approx(0.5)
+    assert func.iou == pytest.approx(0.4)
     row = object_scores(pred, truth)
     assert row["grasp_accuracy"] == pytest.approx(0.5) and row["error"] == 0.0
     missed = object_scores(np.array([1, 1, 1, 2, 1, 1, 1, 0, 0, 0]), truth)

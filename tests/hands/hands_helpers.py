@@ -20,7 +20,8 @@ def gym_hand_dir() -> Path:
     return Path(os.path.dirname(gymnasium_robotics.__file__)) / "envs" / "assets" / "hand"
 
 
-def random_q(spec: HandSpec, count: int, seed: int, *, translation_scale: float = 0.1, identity: bool = False) -> np.ndarray:
+def random_q(spec: HandSpec, count: int, seed: int, *, translation_scale: float = 0.1,
+             identity: bool = False) -> np.ndarray:
     """``count`` random grasp parameters with joints uniform inside the limits (float32 [count, 9 + dof])."""
     rng = np.random.default_rng(seed)
     lower = np.array([spec.joint(n).lower for n in spec.dof_names])

@@ -86,7 +86,8 @@ def test_newton_loads_exports_with_same_fk(tmp_path, shadow_spec):
         newton.eval_fk(model, wp.array(joint_q, dtype=float, device="cpu"), model.joint_qd, state)
         body_q = state.body_q.numpy()
         for i, link in enumerate(shadow_spec.link_names):
-            np.testing.assert_allclose(body_q[body_names.index(link), :3], ref_p[0, i], atol=1e-5, err_msg=f"{suffix} {link}")
+            np.testing.assert_allclose(body_q[body_names.index(link), :3], ref_p[0, i], atol=1e-5,
+                                       err_msg=f"{suffix} {link}")
 
 
 def test_export_rejects_unknown_format(tmp_path, shadow_spec):

@@ -96,7 +96,8 @@ def test_gradient_matches_central_differences(device, spec, name):
             # only grasp b changes, so restrict the loss to its row
             wb = np.zeros_like(w)
             wb[b] = w[b]
-            numeric[b, c] = (_weighted_loss(model, plus, device, name, wb) - _weighted_loss(model, minus, device, name, wb)) / (2 * eps)
+            numeric[b, c] = (_weighted_loss(model, plus, device, name, wb)
+                             - _weighted_loss(model, minus, device, name, wb)) / (2 * eps)
     scale = np.abs(numeric).max()
     assert scale > 1e-3
     np.testing.assert_allclose(grad, numeric, atol=0.02 * scale, rtol=0.03)

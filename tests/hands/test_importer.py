@@ -102,8 +102,8 @@ def _mesh_urdf(tmp_path, mesh_name="finger.stl", joint_type="revolute"):
     text = f"""<robot name="m">
   <link name="base"><collision><geometry><box size="0.04 0.04 0.02"/></geometry></collision></link>
   <link name="finger"><collision><origin xyz="0 0 0.01" rpy="0 0 0"/><geometry><mesh filename="package://m/{mesh_name}"/></geometry></collision></link>
-  <joint name="j" type="{joint_type}"><parent link="base"/><child link="finger"/><origin xyz="0 0 0.01"/><axis xyz="1 0 0"/>
-    <limit lower="0" upper="1.5" effort="1" velocity="1"/></joint>
+  <joint name="j" type="{joint_type}"><parent link="base"/><child link="finger"/><origin xyz="0 0 0.01"/>
+    <axis xyz="1 0 0"/><limit lower="0" upper="1.5" effort="1" velocity="1"/></joint>
 </robot>"""
     path = tmp_path / "m.urdf"
     path.write_text(text)
@@ -136,7 +136,8 @@ def test_fit_capsule_of_a_sampled_capsule():
 
 
 @pytest.mark.parametrize("make, pattern", [
-    (lambda t: (_mesh_urdf(t, mesh_name="nothere.stl"), {}), r"m\.urdf: link 'finger' collision\[0\]: mesh file 'package://m/nothere\.stl' not found"),
+    (lambda t: (_mesh_urdf(t, mesh_name="nothere.stl"), {}),
+     r"m\.urdf: link 'finger' collision\[0\]: mesh file 'package://m/nothere\.stl' not found"),
     (lambda t: (_mesh_urdf(t, joint_type="floating"), {}), r"m\.urdf: joint 'j': unsupported joint type 'floating'"),
     (lambda t: (_mesh_urdf(t), {"contacts": [{"link": "ghost", "xyz": [0, 0, 0], "normal": [0, 0, 1]}]}),
      r"m\.urdf \+ <anchors>: contacts\[0\]\.link: unknown link 'ghost'"),

@@ -34,7 +34,8 @@ def test_arrays_follow_conventions(shadow_spec):
     assert m.host["link_joint_type"][0] == JointType.FIXED and m.host["link_dof"][0] == -1
     assert sorted(m.host["link_dof"][1:]) == list(range(D))
     offsets = m.host["anchor_func_offsets"]
-    assert offsets[0] == 0 and offsets[-1] == m.point_count("anchor_func") and m.functional_fingers == ["index", "middle", "thumb"]
+    assert offsets[0] == 0 and offsets[-1] == m.point_count("anchor_func")
+    assert m.functional_fingers == ["index", "middle", "thumb"]
     assert m.gf_names == ["index", "middle", "thumb_palm", "thumb_index", "thumb_middle"]
     assert list(m.host["gf_finger"]) == [0, 1, 2, 2, 2]
     assert m.point_count("fa") == 3
@@ -52,7 +53,7 @@ def test_arrays_follow_conventions(shadow_spec):
 def test_surface_points_lie_on_their_primitives(shadow_spec):
     m = HandModel.from_spec(shadow_spec, "cpu", point_count=600, seed=3)
     h = m.host
-    for i, (link, local, normal) in enumerate(zip(h["surface_link"], h["surface_local"], h["surface_normal"])):
+    for i, (link, local, _normal) in enumerate(zip(h["surface_link"], h["surface_local"], h["surface_normal"])):
         dists = []
         for c in np.nonzero(h["prim_link"] == link)[0]:
             rot, pos = quat_to_matrix(h["prim_X_link"][c, 3:]), h["prim_X_link"][c, :3]
@@ -63,7 +64,8 @@ def test_surface_points_lie_on_their_primitives(shadow_spec):
     np.testing.assert_allclose(np.linalg.norm(h["surface_normal"], axis=1), 1, atol=1e-5)
 
 
-@pytest.mark.parametrize("kind, size", [("sphere", (0.02, 0, 0)), ("capsule", (0.01, 0.03, 0)), ("box", (0.01, 0.02, 0.03))])
+@pytest.mark.parametrize("kind, size", [("sphere", (0.02, 0, 0)), ("capsule", (0.01, 0.03, 0)),
+                                        ("box", (0.01, 0.02, 0.03))])
 def test_primitive_sampling_is_on_surface_and_uniform(kind, size):
     pts, nrm = sample_primitive(kind, size, 4000, np.random.default_rng(0))
     np.testing.assert_allclose(primitive_sdf(kind, size, pts), 0, atol=1e-9)
@@ -133,7 +135,8 @@ def test_per_primitive_point_counts(allegro_spec):
 
     palm = allegro_spec.links[0]
     box = dataclasses.replace(palm.collision[0], point_count=37)
-    spec = dataclasses.replace(allegro_spec, links=(dataclasses.replace(palm, collision=(box,)),) + allegro_spec.links[1:])
+    links = (dataclasses.replace(palm, collision=(box,)),) + allegro_spec.links[1:]
+    spec = dataclasses.replace(allegro_spec, links=links)
     h = HandModel.from_spec(spec, "cpu", point_count=300).host
     assert (h["surface_link"] == 0).sum() == 37
     assert len(h["surface_link"]) == 300

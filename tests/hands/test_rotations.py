@@ -8,6 +8,7 @@ import pytest
 
 from adfg_warp.hands.layout import random_rotations
 from adfg_warp.rotations import (
+    matrix_from_axis_angle,
     matrix_to_quat,
     quat_between,
     quat_from_axis_angle,
@@ -19,9 +20,10 @@ from adfg_warp.rotations import (
 
 
 def _rodrigues(axis, angle):
+    """R = cos θ I + sin θ [k]× + (1 − cos θ) k kᵀ (the outer-product form)."""
     k = np.asarray(axis, dtype=np.float64) / np.linalg.norm(axis)
     K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+    return np.cos(angle) * np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * np.outer(k, k)
 
 
 def test_quat_from_axis_angle_matches_rodrigues():
@@ -30,6 +32,7 @@ def test_quat_from_axis_angle_matches_rodrigues():
         axis, angle = rng.normal(size=3), rng.uniform(-np.pi, np.pi)
         np.testing.assert_allclose(quat_to_matrix(quat_from_axis_angle(axis, angle)), _rodrigues(axis, angle),
                                    atol=1e-12)
+        np.testing.assert_allclose(matrix_from_axis_angle(axis, angle), _rodrigues(axis, angle), atol=1e-12)
 
 
 def test_quat_mul_is_matrix_product():

@@ -47,7 +47,8 @@ def test_yaml_round_trip(tmp_path, shadow_spec):
 def test_rpy_conversion_round_trip():
     for rpy in [(0.3, -0.2, 0.5), (0, 0.785, 0), (-1.0, 0.4, 2.5)]:
         m = quat_to_matrix(quat_from_rpy(rpy))
-        cr, sr, cp, sp, cy, sy = np.cos(rpy[0]), np.sin(rpy[0]), np.cos(rpy[1]), np.sin(rpy[1]), np.cos(rpy[2]), np.sin(rpy[2])
+        cr, sr, cp, sp = np.cos(rpy[0]), np.sin(rpy[0]), np.cos(rpy[1]), np.sin(rpy[1])
+        cy, sy = np.cos(rpy[2]), np.sin(rpy[2])
         rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
         ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
         rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
@@ -75,17 +76,21 @@ def _joint(data, name):
     (lambda d: _joint(d, "ffj1").update(type="ball"), r"joint 'ffj1'\.type: unknown joint type 'ball'"),
     (lambda d: _joint(d, "ffj1").update(axis=[0, 0, 0]), r"joint 'ffj1'\.axis: direction has zero length"),
     (lambda d: _joint(d, "ffj1").update(mimic={"joint": "nojoint"}), r"mimic\.joint: 'nojoint' is not a movable joint"),
-    (lambda d: d["links"]["palm"]["collision"][0].update(size=[0.1, -0.1, 0.1]), r"links\.palm\.collision\[0\]\.size: box sizes must be > 0"),
-    (lambda d: d["links"]["palm"]["collision"][0].update(size=[0.1]), r"links\.palm\.collision\[0\]\.size: a box needs 3"),
+    (lambda d: d["links"]["palm"]["collision"][0].update(size=[0.1, -0.1, 0.1]),
+     r"links\.palm\.collision\[0\]\.size: box sizes must be > 0"),
+    (lambda d: d["links"]["palm"]["collision"][0].update(size=[0.1]),
+     r"links\.palm\.collision\[0\]\.size: a box needs 3"),
     (lambda d: d["links"]["palm"]["collision"][0].update(type="cone"), r"unknown primitive type 'cone'"),
-    (lambda d: d["links"]["palm"]["collision"][0].update(points=-3), r"collision\[0\]\.points: expected a point count >= 0"),
+    (lambda d: d["links"]["palm"]["collision"][0].update(points=-3),
+     r"collision\[0\]\.points: expected a point count >= 0"),
     (lambda d: d["joints"].append({"name": "extra", "type": "fixed", "parent": "mf_tip", "child": "ff_tip"}),
      r"link 'ff_tip' already has parent joint 'ff_tip_joint'"),
     (lambda d: (d["links"].update(a={}, b={}), d["joints"].extend([
         {"name": "ab", "type": "fixed", "parent": "a", "child": "b"},
         {"name": "ba", "type": "fixed", "parent": "b", "child": "a"}])), r"not connected to the root 'palm'"),
     (lambda d: d.update(root="nowhere"), r"root: root link 'nowhere' is not in links"),
-    (lambda d: d["functional"]["index"]["anchors"][0].update(link="ghost"), r"functional\.index\.anchors\[0\]\.link: unknown link 'ghost'"),
+    (lambda d: d["functional"]["index"]["anchors"][0].update(link="ghost"),
+     r"functional\.index\.anchors\[0\]\.link: unknown link 'ghost'"),
     (lambda d: d["contacts"][0].pop("normal"), r"contacts\[0\]: missing 'normal'"),
     (lambda d: d["flexion"].update(ff_tip_joint=1), r"flexion\.ff_tip_joint: not an independent movable joint"),
     (lambda d: d["flexion"].update(ffj1=2), r"flexion\.ffj1: sign must be \+1 or -1"),

@@ -11,6 +11,7 @@ import torch_reference as tr
 import warp as wp
 
 from adfg_warp.energy import GraspEnergy, HandBatch, HandGeometry, LossWeights, primitive_sdf
+from adfg_warp.hands.model import PrimType
 
 
 def test_primitive_sdf_vs_torch(device):
@@ -29,7 +30,8 @@ def test_primitive_sdf_vs_torch(device):
 def test_analytic_shapes_known_values():
     # identity frames: sphere r=0.02, capsule (0.01, hh 0.03), box (0.01, 0.02, 0.03)
     hand = HandGeometry.from_arrays(
-        link_count=1, prim_link=[0, 0, 0], prim_type=[0, 1, 2], prim_X_link=np.tile([0, 0, 0, 0, 0, 0, 1.0], (3, 1)),
+        link_count=1, prim_link=[0, 0, 0], prim_type=[PrimType.SPHERE, PrimType.CAPSULE, PrimType.BOX],
+        prim_X_link=np.tile([0, 0, 0, 0, 0, 0, 1.0], (3, 1)),
         prim_size=[[0.02, 0, 0], [0.01, 0.03, 0], [0.01, 0.02, 0.03]], prim_pair=np.zeros((0, 2)), surface_link=[],
         anchor_func_offsets=[0, 0], anchor_grasp_count=0, contact_count=0, device="cpu")
     p = np.array([[[0, 0, 0], [0.05, 0, 0], [0, 0, 0.05], [0.015, 0.025, 0.0]]], np.float32)
@@ -59,7 +61,8 @@ def _two_capsules(depth: float, device: str):
     """Capsule A (link 0) at the origin along z, r = 0.01, hh = 0.02; link 1 carries capsule B and 3 surface
     points, one of them `depth` inside A."""
     hand = HandGeometry.from_arrays(
-        link_count=2, prim_link=[0, 1], prim_type=[1, 1], prim_X_link=np.tile([0, 0, 0, 0, 0, 0, 1.0], (2, 1)),
+        link_count=2, prim_link=[0, 1], prim_type=[PrimType.CAPSULE] * 2,
+        prim_X_link=np.tile([0, 0, 0, 0, 0, 0, 1.0], (2, 1)),
         prim_size=[[0.01, 0.02, 0], [0.01, 0.02, 0]], prim_pair=[[0, 1]], surface_link=[0, 1, 1, 1],
         anchor_func_offsets=[0, 1], anchor_grasp_count=1, contact_count=1, device=device)
     link = np.array([[[0, 0, 0, 0, 0, 0, 1.0], [0.02, 0, 0.005, 0, 0, 0, 1.0]]], np.float32)

@@ -16,7 +16,7 @@ from pxr import Usd, UsdPhysics
 from adfg_warp.hands import layout
 from adfg_warp.hands.fk import link_transforms
 from adfg_warp.hands.model import HandModel
-from adfg_warp.hands.spec import load_hand_spec
+from adfg_warp.hands.spec import load_hand_spec, spec_from_dict, spec_to_dict
 from adfg_warp.objects.asset import ObjectAsset
 from adfg_warp.usd.convert import HandUsdOptions, hand_to_usd, write_object_usd
 from adfg_warp.usd.hand_arrays import hand_arrays_from_model, hand_arrays_from_spec, hand_link_poses
@@ -160,6 +160,28 @@ def test_link_mass_properties_match_trimesh(kind):
     np.testing.assert_allclose(com, mesh.center_mass, atol=1e-7)
     np.testing.assert_allclose(R @ np.diag(moments) @ R.T, mesh.moment_inertia, rtol=5e-3, atol=1e-3 * moments.max())
     assert link_mass_properties(hand, 1, 1000.0)[0] == 1e-3  # a link without primitives: the 1 g minimum
+
+
+def test_mimic_joint_roundtrip():
+    """A coupled joint becomes a Newton mimic constraint with the spec's scale and offset."""
+    data = spec_to_dict(load_hand_spec("allegro"))
+    joints = data["joints"]
+    follower = next(j for j in joints if j["name"] == "ffj3")
+    follower["mimic"] = {"joint": "ffj2", "scale": 0.8, "offset": 0.1}
+    data["flexion"] = {k: v for k, v in data["flexion"].items() if k != "ffj3"}
+    data["functional"] = {k: v for k, v in data.get("functional", {}).items()}
+    spec = spec_from_dict(data, source="<test mimic>")
+    hand = hand_arrays_from_spec(spec)
+    assert "ffj3" not in hand.dof_names
+    builder = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
+    add_hand_usd(builder, hand_to_usd(spec), hand)
+    model = builder.finalize("cpu")
+    labels = list(model.joint_label)
+    mimic = model.joint_mimic_joint.numpy()
+    followers = np.nonzero(mimic >= 0)[0]
+    assert len(followers) == 1
+    assert labels[followers[0]].endswith("/ffj3") and labels[mimic[followers[0]]].endswith("/ffj2")
+    np.testing.assert_allclose(model.joint_mimic_coeffs.numpy()[followers[0]], [0.1, 0.8], atol=1e-6)
 
 
 def _notched_block() -> ObjectAsset:
