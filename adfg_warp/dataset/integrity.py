@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import h5py
 import numpy as np
 
+from adfg_warp.dataset.journal import as_text
 from adfg_warp.dataset.schema import MESH_FIELDS, OBJECT_FIELDS, REJECT_REASONS, Field, tail_shape
 from adfg_warp.errors import DatasetError
 
@@ -82,14 +83,6 @@ class UnitRows:
         return self.mesh[name] if name in MESH_FIELDS else self.objects[name]
 
 
-def _text(value) -> str:
-    if isinstance(value, bytes):
-        return value.decode()
-    if isinstance(value, np.ndarray):
-        return _text(value.item())
-    return str(value)
-
-
 def layout(unit_id: int, unit: dict, gfields: dict[str, Field], dims: dict, state: State) -> UnitRows:
     """The rows of a unit appended after ``state`` (which it advances); bad input raises before anything is written.
 
@@ -108,7 +101,7 @@ def layout(unit_id: int, unit: dict, gfields: dict[str, Field], dims: dict, stat
     mesh = {n: [] for n in MESH_FIELDS}
     v, fc = v0, f0
     for o in unit["objects"]:
-        name = _text(o["name"])
+        name = as_text(o["name"])
         if name in table:
             continue
         table[name] = o0 + len(rows["name"])

@@ -122,11 +122,12 @@ class Journal:
             shutil.rmtree(self.done)
 
 
-def _text(value) -> str:
+def as_text(value) -> str:
+    """A str of a str, bytes or one-element array of either."""
     if isinstance(value, bytes):
         return value.decode()
     if isinstance(value, np.ndarray):
-        return _text(value.item())
+        return as_text(value.item())
     return str(value)
 
 
@@ -143,7 +144,7 @@ def pack(grasps: dict[str, np.ndarray], objects: list[dict], synthesized: np.nda
                 continue
             arr = np.asarray(v)
             if arr.dtype.kind in "US":
-                arr = np.asarray(_text(v).encode())
+                arr = np.asarray(as_text(v).encode())
             packed[f"o{i}__{k}"] = arr
     return packed
 
@@ -152,7 +153,7 @@ def unpack(data: dict) -> dict:
     """The inverse of :func:`pack`: ``{"grasps": {...}, "objects": [...], "synthesized": counts or None}``."""
     grasps = {k[3:]: data[k] for k in data if k.startswith("g__")}
     if "object_name" in grasps:
-        grasps["object_name"] = [_text(n) for n in grasps["object_name"]]
+        grasps["object_name"] = [as_text(n) for n in grasps["object_name"]]
     objects = []
     for i in range(int(data["object_count"])):
         prefix = f"o{i}__"

@@ -172,14 +172,20 @@ def _check_file(f: h5py.File, report: Report, header: dict | None, units_j: dict
     for j, col in enumerate(cols):
         if col not in f:
             continue  # raw_to_canonical in a file from before it was stored
-        try:
-            whole = f[col][:]
-        except READ_ERRORS:
-            whole = None
+        ds = f[col]
+        row_bytes = max(1, ds.dtype.itemsize * int(np.prod(ds.shape[1:])))
+        block, block_range = None, (0, 0)
         for i in range(len(uid)):
             a, b = column_range(col, bounds[i])
+            if not (block_range[0] <= a and b <= block_range[1]):  # read blocks of ~64 MB, not unit by unit
+                try:
+                    block_range = (a, max(b, min(ds.shape[0], a + (1 << 26) // row_bytes)))
+                    block = ds[block_range[0]:block_range[1]]
+                except READ_ERRORS:
+                    block, block_range = None, (0, 0)
             try:
-                actual[i, j] = digest(whole[a:b] if whole is not None else f[col][a:b])
+                rows = block[a - block_range[0]:b - block_range[0]] if block is not None else ds[a:b]
+                actual[i, j] = digest(rows)
             except READ_ERRORS as exc:
                 flag(i, f"{col} (unreadable: {first_line(exc)})")
             if stored is not None and actual[i, j] != stored[i, j]:

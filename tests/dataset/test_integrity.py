@@ -158,6 +158,10 @@ def test_second_writer_is_refused_and_nothing_changes(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and f"in use by pid {holder.pid}" in err[0] and "nothing was changed" in err[0]
         assert main(["dataset", "stats", str(store.path)]) == 2  # readers do not see half-written rows either
+        capsys.readouterr()
+        assert main(["validate", str(store.path), "--device", "cpu"]) == 2  # refused before any simulation
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"in use by pid {holder.pid}" in err[0]
         assert _sha(store.path) == sha
     finally:
         holder.kill()
