@@ -140,3 +140,27 @@ def test_per_primitive_point_counts(allegro_spec):
     h = HandModel.from_spec(spec, "cpu", point_count=300).host
     assert (h["surface_link"] == 0).sum() == 37
     assert len(h["surface_link"]) == 300
+
+
+def test_declared_fields_are_the_host_form(allegro_spec):
+    """Every declared array field of HandModel is one host array, with its values, and nothing else is."""
+    m = HandModel.from_spec(allegro_spec, "cpu", point_count=200)
+    assert set(HandModel.array_names()) == set(m.host)
+    for name in HandModel.array_names():
+        device, host = getattr(m, name), m.host[name]
+        np.testing.assert_array_equal(device.numpy().reshape(host.shape), host, err_msg=name)
+    assert m.link_joint_names[0] == "" and m.link_joint_names[1:] == tuple(
+        allegro_spec.parent_joint(n).name for n in allegro_spec.link_names[1:])
+    with pytest.raises(HandSpecError, match="build_host_arrays"):
+        HandModel.from_host(allegro_spec, {k: v for k, v in m.host.items() if k != "prim_size"})
+
+
+def test_enum_codes_match_the_kernels_and_the_spec():
+    from adfg_warp.kernels import primitives, rotation
+
+    from adfg_warp.hands.spec import JOINT_TYPES, PRIM_TYPES
+
+    assert PRIM_TYPES == ("sphere", "capsule", "box") and JOINT_TYPES == ("fixed", "revolute", "prismatic")
+    assert [int(t) for t in PrimType] == [0, 1, 2] and [int(t) for t in JointType] == [0, 1, 2]
+    assert (primitives.PRIM_SPHERE, primitives.PRIM_CAPSULE, primitives.PRIM_BOX) == tuple(PrimType)
+    assert (rotation.JOINT_REVOLUTE, rotation.JOINT_PRISMATIC) == (JointType.REVOLUTE, JointType.PRISMATIC)
