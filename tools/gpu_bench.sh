@@ -10,6 +10,9 @@
 # mixed:    tools/bench_synth.py stages and step profile on a 16,384-grasp batch over 82 objects (as a unit holds)
 # bench:    tools/bench_synth.py with the PyTorch reference (BENCH_ARGS overrides its reference options)
 # vcompare: `adfg-warp validate --redo` of a copy of VREF (a dataset validated on the CPU), verdicts compared
+# vsdf:     collider A/B: copies of VAB (mesh-validated datasets) validated with collider sdf, verdicts compared;
+#           sdf throughput beside a short mesh figure
+# vbig:     VBIG_SIZE synthesized, then all accepted grasps validated with collider sdf (the 100k-grasp target)
 # Kernel cache: export WARP_CACHE_PATH=$PWD/.warpcache (carried in: built ahead of time on a CPU machine by
 # tools/aot_cache.py, or brought back by an earlier call) and set RETURN_CACHE=1 on the last call to get the compiled
 # modules back in pieces.
@@ -93,6 +96,38 @@ vcompare)
   echo "validate wall incl. start-up: ${SECONDS} s" | tee -a "$OUT/vcompare.json"
   tail -2 "$OUT/vcompare.json"; grep -v Warning "$OUT/vcompare.err" | tail -4
   python tools/compare_validation.py "$VREF" /tmp/vcmp.h5 | tee "$OUT/vcompare_agree.json" ;;
+vsdf)
+  # Collider A/B (issue 14): the carried datasets VAB (validated with `collider: mesh` on this GPU kind) validated
+  # again with `collider: sdf`, verdicts compared; then sdf throughput (tools/bench_validate.py, one object, tiled)
+  # beside a short mesh figure of the same run; then VBIG grasps of a fresh synthesis validated end to end.
+  for ref in ${VAB:-.gpudata/ab_shadow.h5 .gpudata/ab_allegro.h5}; do
+    name=$(basename "$ref" .h5); cp "$ref" /tmp/sdf_$name.h5; chmod u+w /tmp/sdf_$name.h5
+    SECONDS=0
+    timeout ${VTIMEOUT:-300} python -m adfg_warp.cli validate /tmp/sdf_$name.h5 --device "$DEVICE" --all --redo \
+        --json --set six_axis.collider=sdf ${VSDF_SET:-} > "$OUT/vsdf_$name.json" 2> "$OUT/vsdf_$name.err"
+    echo "validate sdf $name wall incl. start-up: ${SECONDS} s" | tee -a "$OUT/vsdf_$name.json"
+    tail -2 "$OUT/vsdf_$name.json"; grep -v Warning "$OUT/vsdf_$name.err" | tail -3
+    python tools/compare_validation.py "$ref" /tmp/sdf_$name.h5 | tee "$OUT/vsdf_agree_$name.json"
+    cp /tmp/sdf_$name.h5 "$OUT/"
+  done
+  IFS=';' read -r -a benches <<< "${VSDF_BENCH:-"--grasps 4096 --worlds 1024,4096 --set six_axis.collider=sdf;--grasps 256 --worlds 63"}"
+  for args in "${benches[@]}"; do
+    echo "== bench_validate --data ${VAB%% *} $args" | tee -a "$OUT/vsdf_bench.log"
+    timeout ${VTIMEOUT:-300} python tools/bench_validate.py --device "$DEVICE" --data "${VAB%% *}" $args \
+        ${VSDF_SET:-} >> "$OUT/vsdf_bench.log" 2>&1
+    grep '^{' "$OUT/vsdf_bench.log" | tail -2
+  done ;;
+vbig)
+  # A user's run: VBIG_SIZE synthesized, then `adfg-warp validate --device cuda:0` of all accepted grasps with sdf.
+  SECONDS=0
+  timeout ${STIMEOUT:-200} python -m adfg_warp.cli synth --device "$DEVICE" ${VBIG_SIZE:---category all --objects 7 --scales 15 --grasps 200} \
+      --out /tmp/vbig.h5 --overwrite --json --no-progress > "$OUT/vbig_synth.json" 2> "$OUT/vbig_synth.err"
+  echo "synth wall ${SECONDS} s" | tee -a "$OUT/vbig_synth.json"; tail -2 "$OUT/vbig_synth.json"
+  SECONDS=0
+  timeout ${VTIMEOUT:-400} python -m adfg_warp.cli validate /tmp/vbig.h5 --device "$DEVICE" ${VBIG_ALL:-} --json \
+      --set six_axis.collider=sdf ${VSDF_SET:-} > "$OUT/vbig_validate.json" 2> "$OUT/vbig_validate.err"
+  echo "validate sdf wall incl. start-up: ${SECONDS} s" | tee -a "$OUT/vbig_validate.json"
+  tail -2 "$OUT/vbig_validate.json"; grep -v Warning "$OUT/vbig_validate.err" | tail -3 ;;
 mixed)
   timeout 150 python tools/bench_synth.py --device "$DEVICE" --grasps ${MIXED_GRASPS:-16384} --mixed ${MIXED:-82} \
       --no-torch --no-e2e --repeat 3 --json-out "$OUT/bench_mixed.json" > "$OUT/bench_mixed.txt" 2>&1
