@@ -1,0 +1,130 @@
+"""Where grasp candidates come from: a :class:`GraspSource` gives, for an object and its scale, grasp rows ``q``
+(``hands.layout``: wrist pose in the object's canonical frame, then joints). :class:`DatasetGrasps` reads an HDF5
+dataset's grasps of the closest (object, scale); :class:`ModelGrasps` samples a trained CVAE (``model.pt``) through
+``adfg_warp.learning``'s predict function.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from adfg_warp.errors import DatasetError
+from adfg_warp.objects.asset import ObjectAsset
+
+
+@dataclass(frozen=True)
+class Candidates:
+    """Grasp candidates for one object, best first."""
+
+    q: np.ndarray
+    """Grasp rows [K, 9 + dof] in the object frame of ``asset``."""
+    asset: ObjectAsset
+    """The object model the grasps were made for, at their scale (the ICP model)."""
+    finger: np.ndarray
+    """Functional finger per grasp (−1: unknown), [K]."""
+    source: str
+    """Where they came from (logged)."""
+
+
+class GraspSource(Protocol):
+    """Grasp candidates for the executor."""
+
+    spec: object
+    """The hand (:class:`~adfg_warp.hands.spec.HandSpec`) the grasps are for."""
+
+    def candidates(self, category: str | None, name: str | None, size: float | None) -> Candidates:
+        """Candidates for the object ``name`` (or the first of ``category``) closest in scale to ``size`` [m]."""
+
+    def digest(self) -> str:
+        """A hash of the source (run metadata)."""
+
+
+def _sha(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()[:16]
+
+
+class DatasetGrasps:
+    """Grasps of an HDF5 dataset (``adfg-warp synth``): accepted ones, those that passed validation first."""
+
+    def __init__(self, path: str | Path):
+        import yaml
+
+        from adfg_warp.dataset.store import GraspStore
+        from adfg_warp.hands.spec import spec_from_dict
+
+        self.path = Path(path)
+        self.store = GraspStore.open(self.path)
+        attrs = self.store.attrs()
+        if "hand_spec" not in attrs:
+            raise DatasetError(f"{path}: attribute hand_spec missing; the file was not written by `adfg-warp synth`")
+        self.spec = spec_from_dict(yaml.safe_load(attrs["hand_spec"]), source=f"{path}:/hand_spec")
+        self.g = self.store.read_grasps(["q", "object_index", "object_scale", "scale_factor", "accepted",
+                                         "valid_success", "functional_finger"])
+        self.objects = self.store.read_objects()
+        if not np.any(self.g["accepted"]):
+            raise DatasetError(f"{path}: no accepted grasps; synthesize more (adfg-warp synth --grasps N)")
+
+    def digest(self) -> str:
+        return _sha(self.path)
+
+    def candidates(self, category: str | None, name: str | None, size: float | None) -> Candidates:
+        g, o = self.g, self.objects
+        acc = g["accepted"].astype(bool)
+        names, cats = list(o["name"]), list(o["category"])
+        if name is not None:
+            if name not in names:
+                raise DatasetError(f"{self.path}: no object {name!r}; objects: {', '.join(names)}")
+            idx = names.index(name)
+        else:
+            have = [i for i, c in enumerate(cats) if (category is None or c == category) and
+                    np.any(acc & (g["object_index"] == i))]
+            if not have:
+                raise DatasetError(f"{self.path}: no accepted grasps of category {category!r}; categories: "
+                                   f"{', '.join(sorted(set(cats)))}")
+            idx = have[0]
+        rows = np.flatnonzero(acc & (g["object_index"] == idx))
+        if len(rows) == 0:
+            raise DatasetError(f"{self.path}: object {names[idx]!r} has no accepted grasps")
+        scales = g["object_scale"][rows]
+        target = float(np.median(scales)) if size is None else size
+        best = scales[np.argmin(np.abs(scales - target))]
+        rows = rows[scales == best]
+        rows = rows[np.argsort(~g["valid_success"][rows].astype(bool), kind="stable")]
+        vertices, faces, labels = self.store.object_mesh(idx)
+        factor = float(g["scale_factor"][rows[0]])
+        asset = ObjectAsset(name=names[idx], category=cats[idx], vertices=np.asarray(vertices, np.float64) * factor,
+                            faces=np.asarray(faces, np.int64), face_labels=np.asarray(labels, np.int8))
+        return Candidates(np.asarray(g["q"][rows], np.float64), asset, g["functional_finger"][rows].astype(np.int64),
+                          f"{self.path.name}:{names[idx]}@{best:.4f}m")
+
+
+class ModelGrasps:
+    """Grasps sampled from a trained CVAE (``model.pt``) by ``adfg_warp.learning``'s ``predict``."""
+
+    def __init__(self, path: str | Path, spec, samples: int = 16, seed: int = 0):
+        self.path, self.spec, self.samples, self.seed = Path(path), spec, samples, seed
+        try:
+            from adfg_warp.learning import predict  # noqa: F401
+        except ImportError:
+            raise DatasetError(f"{path}: grasps from a model need the learning stage (adfg_warp.learning with a "
+                               "predict function), which this installation does not have; use --grasps-from "
+                               "DATA.h5") from None
+        self._predict = predict
+        if not self.path.is_file():
+            raise DatasetError(f"{path}: model file not found")
+
+    def digest(self) -> str:
+        return _sha(self.path)
+
+    def candidates(self, category, name, size):
+        raise DatasetError(f"{self.path}: sampling grasps of an object model from the CVAE is not wired up yet "
+                           "(adfg_warp.learning.predict's interface); use --grasps-from DATA.h5")

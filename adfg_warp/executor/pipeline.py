@@ -1,0 +1,248 @@
+"""One executor run: for each trial, perceive (fuse views, segment, ICP) → pick a reachable, table-free grasp
+candidate → pregrasp → approach → grasp (+``flex_extra`` on inward-flexion joints) → lift → hold → SR, SR_func;
+every step through the safety layer and into the MCAP log.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import warp as wp
+
+from adfg_warp.executor import perception as pe
+from adfg_warp.executor.grasps import Candidates
+from adfg_warp.executor.mcap_log import RunLog, frame_transform, point_cloud_msg, pose_msg, stamp
+from adfg_warp.executor.safety import Refusal, SafetyLimits, Watchdog, check_arm, check_hand, check_wrist
+from adfg_warp.hands import layout
+from adfg_warp.rotations import rot6d_to_matrix
+
+
+@dataclass
+class TrialResult:
+    trial: int
+    success: bool
+    func_success: bool
+    reason: str
+    icp: pe.IcpResult | None = None
+    func_force: float = 0.0
+    timings: dict = field(default_factory=dict)
+
+
+def grasp_wrist(q_row: np.ndarray) -> np.ndarray:
+    """4×4 wrist pose in the object frame of one grasp row."""
+    T = np.eye(4)
+    T[:3, :3] = rot6d_to_matrix(np.asarray(layout.rotation6d(q_row), np.float64)[None])[0]
+    T[:3, 3] = layout.translation(q_row)
+    return T
+
+
+class Executor:
+    """Runs trials on a driver with candidates from a grasp source; writes to ``log`` (a :class:`RunLog`)."""
+
+    def __init__(self, driver, candidates: Candidates, spec, cfg: dict, log: RunLog, *, device: str = "cpu",
+                 perceive_only: bool = False):
+        from adfg_warp.hands.model import HandModel
+        from adfg_warp.usd.convert import hand_arrays_from_spec
+
+        self.driver, self.cand, self.spec, self.cfg, self.log = driver, candidates, spec, cfg, log
+        self.device, self.perceive_only = device, perceive_only
+        self.p, self.pc = cfg["pipeline"], cfg["perception"]
+        self.limits = SafetyLimits(tuple(cfg["safety"]["workspace_lower"]), tuple(cfg["safety"]["workspace_upper"]),
+                                   float(cfg["safety"]["watchdog"]))
+        V, F = candidates.asset.vertices, candidates.asset.faces
+        self.model_mesh = wp.Mesh(wp.array(V.astype(np.float32), dtype=wp.vec3, device=device),
+                                  wp.array(F.astype(np.int32).reshape(-1), dtype=int, device=device))
+        self.rest = pe.resting_rotations(V, F, int(self.pc["rest_starts"]))
+        self.hand_model = HandModel.from_spec(spec, device)
+        self.flex = np.asarray(hand_arrays_from_spec(spec).flexion_dof, np.float64)
+
+    # --- logging helpers ----------------------------------------------------------------------------------------
+    def _phase(self, trial: int, name: str) -> None:
+        self.log.log(self.driver.now(), "info", f"trial {trial}: {name}")
+
+    def _tf(self) -> None:
+        t = self.driver.now()
+        msgs = [frame_transform(t, "world", name, T) for name, T in self.driver.link_poses().items()]
+        if msgs:
+            self.log.write("/tf", "foxglove.FrameTransforms", t, {"transforms": msgs})
+        js = self.driver.joint_state()
+        self._joints("/joint_states", js.arm, js.hand)
+
+    def _joints(self, topic: str, arm: np.ndarray, hand: np.ndarray) -> None:
+        names = list(self.driver.arm_limits.names) + list(self.spec.dof_names)
+        self.log.write(topic, "adfg_warp.JointState", self.driver.now(),
+                       {"timestamp": stamp(self.driver.now()), "name": names,
+                        "position": [float(x) for x in np.concatenate([arm, hand])], "velocity": []})
+
+    def _captures(self):
+        frames = self.driver.capture()
+        t = self.driver.now()
+        for f in frames:
+            self.log.write(f"/camera/{f.name}/points", "foxglove.PointCloud", t, point_cloud_msg(t, f.points))
+        return np.concatenate([f.points for f in frames]).astype(np.float64) if frames else np.zeros((0, 3))
+
+    def _scene(self, trial: int, T_obj: np.ndarray, wrists: list[np.ndarray]) -> None:
+        t = self.driver.now()
+        ext = self.cand.asset.vertices.max(axis=0) - self.cand.asset.vertices.min(axis=0)
+        table = np.eye(4)
+        table[2, 3] = self.driver.table_height - 0.01
+        cube = {"pose": pose_msg(table), "size": {"x": 1.5, "y": 1.5, "z": 0.02},
+                "color": {"r": 0.6, "g": 0.5, "b": 0.4, "a": 1.0}}
+        obj = {"pose": pose_msg(T_obj), "size": dict(zip("xyz", map(float, ext))),
+               "color": {"r": 0.5, "g": 0.5, "b": 0.5, "a": 0.6}}
+        spheres = [{"pose": pose_msg(W), "size": {"x": 0.02, "y": 0.02, "z": 0.02},
+                    "color": {"r": 0.1, "g": 0.4, "b": 1.0, "a": 0.8}} for W in wrists]
+        ents = [{"timestamp": stamp(t), "frame_id": "world", "id": f"trial{trial}/{name}", "lifetime": stamp(0),
+                 "frame_locked": False, "metadata": [], "cubes": cubes, "spheres": sph, "triangles": []}
+                for name, cubes, sph in (("table", [cube], []), ("object_icp", [obj], []),
+                                         ("grasp_candidates", [], spheres))]
+        self.log.write("/scene", "foxglove.SceneUpdate", t, {"deletions": [], "entities": ents})
+
+    # --- perception ---------------------------------------------------------------------------------------------
+    def perceive(self, trial: int) -> pe.IcpResult | None:
+        t0 = time.perf_counter()
+        cloud = self._captures()
+        pts = pe.segment_object(cloud, self.driver.table_height, margin=float(self.pc["table_margin"]),
+                                pedestal=self.driver.pedestal)
+        pts = pe.voxel_downsample(pts, float(self.pc["voxel"]))
+        if len(pts) < 20:
+            self.log.log(self.driver.now(), "error", f"trial {trial}: perception found {len(pts)} object points")
+            return None
+        starts = pe.start_poses(pts.mean(axis=0), self.cand.asset.vertices, int(self.pc["yaw_starts"]), self.rest)
+        res = pe.icp(self.model_mesh, pts, starts, iterations=int(self.pc["iterations"]),
+                     trim_start=float(self.pc["trim_start"]), trim_end=float(self.pc["trim_end"]),
+                     inlier_dist=float(self.pc["inlier_dist"]), device=self.device)
+        t = self.driver.now()
+        self.log.write("/perception/icp", "adfg_warp.IcpResult", t,
+                       {"timestamp": stamp(t), "trial": trial, "pose": pose_msg(res.pose), "fitness": res.fitness,
+                        "residual": res.residual, "points": res.points, "starts": res.starts})
+        self.last_perception_s = time.perf_counter() - t0
+        return res
+
+    # --- selection ----------------------------------------------------------------------------------------------
+    def _table_free(self, q_rows: np.ndarray, T_obj: np.ndarray) -> np.ndarray:
+        from adfg_warp.hands.fk import link_transforms, transform_points
+
+        m = self.hand_model
+        link_q = link_transforms(m, wp.array(q_rows.astype(np.float32), dtype=float, device=self.device))
+        pts = transform_points(link_q, m.surface_link, m.surface_local).numpy().astype(np.float64)
+        world = np.einsum("ij,bpj->bpi", T_obj[:3, :3], pts) + T_obj[:3, 3]
+        clear = float(self.p["table_clearance"])
+        free = world[:, :, 2].min(axis=1) > self.driver.table_height + clear
+        if self.driver.pedestal is not None:
+            hit = pe.in_post(world.reshape(-1, 3), self.driver.pedestal, clear).reshape(world.shape[:2])
+            free &= ~hit.any(axis=1)
+        return free
+
+    def select(self, T_obj: np.ndarray):
+        """First candidate whose grasp and pregrasp hand clear the table and whose pregrasp, grasp and lift wrist
+        poses the arm reaches: ``(index, [pregrasp, grasp, lift] wrist poses, [their arm joints])`` or ``None``."""
+        q = self.cand.q[: int(self.p["max_candidates"])]
+        pre_q = q.copy()
+        walls = []
+        for k in range(len(q)):
+            W = grasp_wrist(q[k])
+            back = W.copy()
+            away = W[:3, 3] / max(float(np.linalg.norm(W[:3, 3])), 1e-9)  # from the object centre to the wrist
+            back[:3, 3] += float(self.p["pregrasp_retreat"]) * away
+            pre_q[k, :3] = back[:3, 3]
+            walls.append((W, back))
+        free = self._table_free(q, T_obj) & self._table_free(pre_q, T_obj)
+        why = {"support": int(np.count_nonzero(~free)), "workspace": 0, "ik": 0}
+        for k in np.flatnonzero(free):
+            W, back = walls[k]
+            grasp, pre = T_obj @ W, T_obj @ back
+            lift = grasp.copy()
+            lift[2, 3] += float(self.p["lift_height"])
+            try:
+                for P in (pre, grasp, lift):
+                    check_wrist(P, self.limits)
+            except Refusal:
+                why["workspace"] += 1
+                continue
+            sols, seed = [], None
+            for P in (pre, grasp, lift):  # each seeded by the previous: a short joint-space path
+                seed = self.driver.solve_ik(P, seed)
+                if seed is None:
+                    break
+                sols.append(seed)
+            if len(sols) == 3:
+                return int(k), [pre, grasp, lift], sols
+            why["ik"] += 1
+        self.log.log(self.driver.now(), "warning", f"no reachable candidate of {len(q)}: {why['support']} hit the "
+                     f"table or post, {why['workspace']} leave the workspace, {why['ik']} out of the arm's reach")
+        return None
+
+    # --- motions ------------------------------------------------------------------------------------------------
+    def _arm(self, trial: int, name: str, wrist: np.ndarray, arm_q: np.ndarray) -> None:
+        now = self.driver.joint_state().arm
+        vel = np.asarray(self.driver.arm_limits.velocity)
+        duration = max(float(self.p["move_time"]), 1.25 * float(np.max(np.abs(arm_q - now) / vel)))
+        check_wrist(wrist, self.limits)
+        check_arm(arm_q, now, duration, self.driver.arm_limits)
+        self._phase(trial, name)
+        self._joints("/joint_commands", arm_q, self.driver.joint_state().hand)
+        with Watchdog(name, duration * self.limits.watchdog + 1.0, self.driver.now):
+            self.driver.move_arm(arm_q, duration)
+        self._tf()
+
+    def _hand(self, trial: int, name: str, hand_q: np.ndarray, duration: float) -> None:
+        check_hand(hand_q, self.driver.hand_lower, self.driver.hand_upper)
+        self._phase(trial, name)
+        self._joints("/joint_commands", self.driver.joint_state().arm, hand_q)
+        with Watchdog(name, duration * self.limits.watchdog + 1.0, self.driver.now):
+            self.driver.move_hand(hand_q, duration)
+        self._tf()
+
+    def trial(self, k: int) -> TrialResult:
+        d = self.driver
+        d.begin_trial(k)
+        self._phase(k, "perceive")
+        self._tf()
+        t0 = time.perf_counter()
+        res = self.perceive(k)
+        if res is None or res.fitness < float(self.pc["min_fitness"]):
+            return self._outcome(TrialResult(k, False, False, "pose not found", res))
+        pick = self.select(res.pose)
+        timings = {"perception_s": self.last_perception_s,
+                   "selection_s": time.perf_counter() - t0 - self.last_perception_s}
+        self._scene(k, res.pose, [res.pose @ grasp_wrist(r) for r in self.cand.q[: int(self.p["max_candidates"])]])
+        if pick is None:
+            return self._outcome(TrialResult(k, False, False, "no reachable candidate", res, timings=timings))
+        if self.perceive_only:
+            return TrialResult(k, False, False, "perception only", res, timings=timings)
+        idx, (pre, grasp, lift), (q_pre, q_grasp, q_lift) = pick
+        joints = np.asarray(layout.joints(self.cand.q[idx]), np.float64)
+        closed = np.clip(joints + float(self.p["flex_extra"]) * self.flex, d.hand_lower, d.hand_upper)
+        self.log.log(d.now(), "info", f"trial {k}: candidate {idx} of {self.cand.source}")
+        self._hand(k, "preshape", np.clip(joints, d.hand_lower, d.hand_upper), float(self.p["close_time"]))
+        self._arm(k, "pregrasp", pre, q_pre)
+        self._arm(k, "approach", grasp, q_grasp)
+        self._hand(k, "grasp", closed, float(self.p["close_time"]))
+        self._arm(k, "lift", lift, q_lift)
+        self._phase(k, "hold")
+        d.wait(float(self.p["hold_time"]))
+        self._tf()
+        force = d.forces()
+        t = d.now()
+        self.log.write("/forces", "adfg_warp.ForceReading", t, {"timestamp": stamp(t), "name": list(force),
+                                                               "force": [float(v) for v in force.values()]})
+        cloud = self._captures()
+        obj = pe.segment_object(cloud, d.table_height, margin=float(self.pc["table_margin"]), pedestal=d.pedestal)
+        support = d.table_height if d.pedestal is None else d.pedestal[2]
+        held = len(obj) >= 20 and float(np.percentile(obj[:, 2], 2)) > support + float(self.p["held_min_rise"])
+        func = held and force.get("functional", 0.0) > float(self.p["func_force_threshold"])
+        reason = "held" if held else "dropped"
+        return self._outcome(TrialResult(k, held, func, reason, res, force.get("functional", 0.0), timings))
+
+    def _outcome(self, r: TrialResult) -> TrialResult:
+        t = self.driver.now()
+        self.log.write("/outcome", "adfg_warp.TrialOutcome", t, {"timestamp": stamp(t), "trial": r.trial,
+                                                                 "success": r.success, "func_success": r.func_success,
+                                                                 "reason": r.reason})
+        self.log.log(t, "info" if r.success else "warning",
+                     f"trial {r.trial}: {'SR' if r.success else 'fail'} ({r.reason}), func_success={r.func_success}")
+        self.log.flush()
+        return r

@@ -1,0 +1,46 @@
+# Defaults of the executor stage (adfg-warp execute). docs/executor.md explains every value.
+pipeline:
+  flex_extra: 0.2           # added to every inward-flexion joint when grasping [rad] (ScaleADFG real robot)
+  pregrasp_retreat: 0.08    # pregrasp: the wrist backed off from the grasp along the approach axis [m]
+  lift_height: 0.10         # lift after grasping [m]
+  hold_time: 10.0           # hold after lifting; success = object still held at the end [s]
+  move_time: 1.0            # duration of each arm motion [s]
+  close_time: 0.3           # fingers closing onto the object [s]
+  table_clearance: 0.005    # candidate kept only if every hand surface point is this far above the table [m]
+  held_min_rise: 0.05       # held: the object's perceived top rose by at least this after the hold [m]
+  func_force_threshold: 0.5 # SR_func: the functional-part force sensor read more than this during the hold [N]
+  max_candidates: 8         # candidates tried for reachability, best first
+perception:
+  voxel: 0.003              # fused cloud downsampled to one point per voxel of this side [m]
+  table_margin: 0.004       # points within this of the table top belong to the table [m]
+  yaw_starts: 12            # ICP multi-start: yaws per resting pose
+  rest_starts: 4            # ICP multi-start: resting poses of the model
+  iterations: 30            # ICP iterations
+  trim_start: 0.03          # correspondence trim distance at the first iteration [m]
+  trim_end: 0.004           # and at the last [m]
+  inlier_dist: 0.003        # fitness: share of points this close to the model at the final pose [m]
+  min_fitness: 0.8          # below this the trial stops: pose not trusted
+safety:
+  workspace_lower: [-0.9, -0.9, 0.0]   # wrist must stay in this box [m], world frame
+  workspace_upper: [0.9, 0.9, 1.0]
+  watchdog: 3.0             # a motion may take its duration x this + 1 s of wall time
+sim:
+  physics_dt: 0.002         # contact physics step [s]
+  ik_seeds: 16              # IK seeds per solve (newton.ik, Gaussian sampler)
+  views: 4                  # depth cameras around the object region
+  camera_distance: 0.45     # horizontal distance of each camera from the post's axis [m]
+  camera_height: 0.35       # camera height above the post top + 5 cm [m]
+  camera_azimuth0: 0.3      # azimuth of the first camera [rad]
+  pedestal: [0.5, 0.0, 0.12, 0.012]  # the post the object stands on: x, y, top height, half-width [m]
+  object_offset: 0.01       # the object's lowest point lands within this of the post's axis [m]
+  camera:
+    width: 160
+    height: 120
+    fov_deg: 60.0
+    max_range: 2.0
+    depth_noise: 0.0005     # [m]
+    dropout: 0.02
+    min_cos: 0.15
+  physics:                  # the validation stage's Newton contact model (configs/validation.yaml six_axis keys)
+    object_mass: 1.0
+    friction: 1.0
