@@ -91,6 +91,43 @@ validation:
   six_axis: {checked_by: adfg_warp.validation.six_axis.SixAxisConfig}
   record:
     fps: {min: 1}
+executor:
+  pipeline:
+    flex_extra: {min: 0, max: 1}
+    "*_time": {gt: 0}
+    pregrasp_retreat: {min: 0}
+    lift_height: {min: 0}
+    table_clearance: {min: 0}
+    held_min_rise: {gt: 0}
+    max_candidates: {min: 1}
+    func_force_threshold: {min: 0}
+  perception:
+    voxel: {gt: 0}
+    table_margin: {min: 0}
+    "*_starts": {min: 1}
+    iterations: {min: 1}
+    trim_start: {gt: 0}
+    trim_end: {gt: 0}
+    inlier_dist: {gt: 0}
+    min_fitness: {min: 0, max: 1}
+  safety:
+    watchdog: {gt: 1}
+  sim:
+    physics_dt: {gt: 0, max: 0.01}
+    ik_seeds: {min: 1}
+    views: {min: 1}
+    camera_distance: {gt: 0}
+    camera_height: {min: 0}
+    object_offset: {min: 0}
+    camera:
+      width: {min: 8}
+      height: {min: 8}
+      fov_deg: {gt: 0, lt: 180}
+      max_range: {gt: 0}
+      depth_noise: {min: 0}
+      dropout: {min: 0, lt: 1}
+      min_cos: {min: 0, lt: 1}
+    physics: {checked_by: adfg_warp.validation.six_axis.SixAxisConfig}
 flags:                       # command-line values that are no config key: command → flag (without --) → rule
   synth:
     objects: {type: int, min: 1}
