@@ -23,6 +23,7 @@ _COMMAND_MODULES = (
     "adfg_warp.synthesis.commands",
     "adfg_warp.validation.commands",
     "adfg_warp.dataset.commands",
+    "adfg_warp.learning.commands",
     "adfg_warp.executor.commands",
 )
 

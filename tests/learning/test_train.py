@@ -1,0 +1,76 @@
+"""Training: the model overfits a tiny dataset, resumes exactly, logs, and checkpoints round-trip bit for bit."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import torch
+from learning_cases import small_config
+
+from adfg_warp.learning.checkpoint import load_checkpoint
+from adfg_warp.learning.data import GraspData, GraspDataset
+from adfg_warp.learning.predict import Predictor, dataset_targets
+from adfg_warp.learning.train import TrainRequest, reconstruction_chamfer, step_batch, train
+
+
+def _chamfer(path, data_path) -> float:
+    ckpt = load_checkpoint(path)
+    data = GraspData([str(data_path)], ckpt.config["data"], seed=ckpt.seed)
+    return reconstruction_chamfer(ckpt.build_model(), GraspDataset(data, np.arange(len(data.q))), "cpu")
+
+
+def test_overfits_tiny_dataset(tiny_data, tmp_path):
+    # From an untrained decoder at the identity rotation (init_from_data off, so the fall is training's alone).
+    cfg = small_config("model.init_from_data=false", "train.lr=0.003", "train.checkpoint_every=1000", "train.steps=0")
+    out = tmp_path / "m.pt"
+    train(TrainRequest(data=[str(tiny_data)], out=out, config=cfg, progress=False))
+    before = _chamfer(out, tiny_data)
+    cfg["train"]["steps"] = 300
+    summary = train(TrainRequest(data=[str(tiny_data)], out=out, config=cfg, progress=False))
+    after = _chamfer(out, tiny_data)
+    assert summary["resumed"] and summary["steps"] == 300 and summary["steps_run"] == 300
+    assert after < before / 10, (before, after)  # measured: 9.4e-3 m² → 5.0e-4 m² (18.8×)
+
+
+def test_resume_is_exact_and_logs(tiny_data, tmp_path):
+    straight, split = tmp_path / "a.pt", tmp_path / "b.pt"
+    train(TrainRequest(data=[str(tiny_data)], out=straight, config=small_config("train.steps=12"), progress=False))
+    train(TrainRequest(data=[str(tiny_data)], out=split, config=small_config("train.steps=5"), progress=False))
+    train(TrainRequest(data=[str(tiny_data)], out=split, config=small_config("train.steps=12"), progress=False))
+    a, b = load_checkpoint(straight), load_checkpoint(split)
+    assert a.step == b.step == 12
+    for k in a.model:
+        assert torch.equal(a.model[k], b.model[k]), k
+    with open(straight.with_suffix(".csv")) as fh:
+        rows = list(csv.DictReader(fh))
+    assert [int(r["step"]) for r in rows] == [1, 5, 10, 12]
+    assert straight.with_suffix(".png").stat().st_size > 0
+
+
+def test_checkpoint_round_trip_is_bit_exact(small_model, tiny_data, tmp_path):
+    ckpt = load_checkpoint(small_model)
+    net = ckpt.build_model()
+    copy = tmp_path / "copy.pt"
+    ckpt.model = {k: v.clone() for k, v in net.state_dict().items()}
+    ckpt.save(copy)
+    again = load_checkpoint(copy)
+    assert again.model.keys() == ckpt.model.keys()
+    for k in ckpt.model:
+        assert torch.equal(again.model[k], ckpt.model[k]), k
+    assert again.split == ckpt.split and again.datasets == ckpt.datasets and again.config == ckpt.config
+    assert again.git_rev == ckpt.git_rev and again.hand_spec == ckpt.hand_spec
+    targets = dataset_targets(tiny_data)
+    p1, p2 = Predictor(ckpt), Predictor(again)
+    pts, feats = p1.clouds(targets)
+    q1, _ = p1.sample_q(pts, feats, 3, seed=5, batch_size=4)
+    q2, _ = p2.sample_q(*p2.clouds(targets), 3, seed=5, batch_size=4)
+    assert np.array_equal(q1, q2)
+
+
+def test_step_batch_is_a_function_of_seed_and_step():
+    r1, e1 = step_batch(3, 7, 10, 8, 4)
+    r2, e2 = step_batch(3, 7, 10, 8, 4)
+    r3, _ = step_batch(3, 8, 10, 8, 4)
+    assert np.array_equal(r1, r2) and torch.equal(e1, e2) and not np.array_equal(r1, r3)
+    assert r1.min() >= 0 and r1.max() < 10 and len(set(r1.tolist())) == 8  # without replacement when rows suffice
