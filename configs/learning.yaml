@@ -7,6 +7,8 @@ data:
   validated_only: false      # ... and, when true, only on those that held in the six-axis test
   val_fraction: 0.1          # fraction of the objects (not grasps) held out for validation
   test_fraction: 0.1         # fraction of the objects held out for testing (never seen in training)
+  scales: []                 # train only on these scale indices (empty: all); the scale-generalisation study
+  grasps_per_category: 0     # at most this many training grasps per category, seeded (0: all); data-volume study
 model:
   latent: 64                 # N_z
   point_widths: [64, 128, 256]   # PointNet per-point MLP widths (the last is the global feature size)

@@ -133,6 +133,7 @@ learning:
     "*_points": {min: 8}
     features: {choices: [labels, affordance, none]}
     "*_fraction": {min: 0, lt: 1}
+    grasps_per_category: {min: 0}
   model:
     latent: {min: 1}
     translation_scale: {gt: 0}

@@ -75,7 +75,8 @@ def _mesh_targets(path: str, category: str | None, scales: list[float] | None, s
     targets = []
     for s in scales if scales is not None else range(SCALE_COUNT):
         size, index = scale_size(sizes, float(s))
-        targets.append(Target(base=asset, size=size, scale_index=index, scale_sizes=sizes, extent=asset.extent))
+        targets.append(Target(base=asset, size=size, scale_index=index, scale_sizes=sizes, extent=asset.extent,
+                              scale=float(s)))
     return targets
 
 
@@ -139,15 +140,15 @@ def evaluate(args: argparse.Namespace) -> dict:
                            refine_steps=args.refine_steps if args.refine_steps is not None else int(lc["refine_steps"]),
                            device=device, include_seen=args.include_seen, six_axis=six_axis, out=args.out,
                            overwrite=args.overwrite, batch_size=int(lc["batch_size"]),
-                           progress=not (args.no_progress or args.json))
+                           progress=not (args.no_progress or args.json), scales=args.scale)
     if not args.json:
         print(f"{'category':12s} {'scale':>5s} {'size_m':>7s} {'grasps':>6s} {'SR':>6s} {'SR_func':>7s} "
               f"{'d_G_cm':>7s} {'d_F_cm':>7s} {'d_IP_cm':>7s} {'d_SP_cm':>7s} {'div_rad':>7s}")
-        for r in [*summary["table"], {"category": "all", "scale_index": -1, "size_m": float("nan"),
+        for r in [*summary["table"], {"category": "all", "scale": float("nan"), "size_m": float("nan"),
                                       **summary["overall"]}]:
             def pct(v):
                 return "   -" if v is None else f"{100 * v:5.1f}%"
-            print(f"{r['category']:12s} {r['scale_index']:5d} {r['size_m']:7.3f} {r['grasps']:6d} {pct(r['sr']):>6s} "
+            print(f"{r['category']:12s} {r['scale']:5g} {r['size_m']:7.3f} {r['grasps']:6d} {pct(r['sr']):>6s} "
                   f"{pct(r['sr_func']):>7s} {100 * r['d_g']:7.2f} {100 * r['d_f']:7.2f} {100 * r['d_ip']:7.2f} "
                   f"{100 * r['d_sp']:7.2f} {r['diversity_joint_rad']:7.3f}")
     return summary
@@ -187,6 +188,9 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p.add_argument("model", help="checkpoint written by `adfg-warp train`")
     p.add_argument("--test", nargs="+", required=True, help="HDF5 datasets whose objects and scales to test on")
     _inference_args(p)
+    p.add_argument("--scale", type=_scales, default=None, metavar="S,...",
+                   help="test at these (possibly fractional, i.e. unseen) scale indices of each test object's grid "
+                        "(default: the scales the test file's grasps cover)")
     p.add_argument("--include-seen", action="store_true",
                    help="also test on objects of the model's training and validation split (default: unseen only)")
     p.add_argument("--no-validate", action="store_true", help="skip the six-axis test (no SR, SR_func)")

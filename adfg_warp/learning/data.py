@@ -83,6 +83,23 @@ def split_objects(names: list[str], *, val_fraction: float, test_fraction: float
             "train": sorted(order[n_test + n_val:])}
 
 
+def select_rows(rows: np.ndarray, category: np.ndarray, scale_index: np.ndarray, *, scales: list[int],
+                per_category: int, seed: int) -> np.ndarray:
+    """Training rows restricted to the scale indices ``scales`` (all when empty) and to at most ``per_category``
+    seeded random grasps per category (all when 0): the data-volume and scale-generalisation studies."""
+    rows = np.asarray(rows, np.int64)
+    if scales:
+        rows = rows[np.isin(scale_index[rows], np.asarray(scales))]
+    if per_category > 0:
+        rng = np.random.default_rng([int(seed), 1])
+        keep = []
+        for cat in sorted(set(category[rows].tolist())):
+            own = rows[category[rows] == cat]
+            keep.append(own if len(own) <= per_category else np.sort(rng.choice(own, per_category, replace=False)))
+        rows = np.sort(np.concatenate(keep)) if keep else rows
+    return rows
+
+
 class GraspData:
     """The grasps of one or more datasets of one hand, in memory (see the module docstring).
 

@@ -47,12 +47,12 @@ def table_row(rec: dict, rows: np.ndarray) -> dict:
             "diversity_joint_rad": dj, "diversity_translation_m": dt}
 
 
-def evaluation_targets(path: str, ckpt, *, include_seen: bool) -> list[Target]:
-    """Every (object, scale) entry of a test file, without the checkpoint's training and validation objects unless
-    ``include_seen``."""
+def evaluation_targets(path: str, ckpt, *, include_seen: bool, scales: list[float] | None = None) -> list[Target]:
+    """Every (object, scale) entry of a test file (or its objects at the given, possibly fractional, scale indices),
+    without the checkpoint's training and validation objects unless ``include_seen``."""
     attrs = GraspStore.open(path).attrs()
     ckpt.check_hand(attrs["hand"], attrs["hand_spec"], where=path)
-    targets = dataset_targets(path)
+    targets = dataset_targets(path, scales=scales)
     if not include_seen:
         seen = set(ckpt.split["train"]) | set(ckpt.split["val"])
         targets = [t for t in targets if t.base.name not in seen]
@@ -65,7 +65,8 @@ def evaluation_targets(path: str, ckpt, *, include_seen: bool) -> list[Target]:
 
 def evaluate(model_path: str, tests: list[str], *, grasps: int, seed: int = 0, refine_steps: int = 0,
              device: str = "cpu", include_seen: bool = False, six_axis: dict | None = None, out: str | None = None,
-             overwrite: bool = False, batch_size: int = 1024, progress: bool = True) -> dict:
+             overwrite: bool = False, batch_size: int = 1024, progress: bool = True,
+             scales: list[float] | None = None) -> dict:
     """Predict ``grasps`` per test entry, measure, validate (unless ``six_axis`` is None) → the summary: ``overall``
     and ``table`` (one row per category and scale, METRICS columns)."""
     if out is not None and len(tests) != 1:
@@ -74,7 +75,7 @@ def evaluate(model_path: str, tests: list[str], *, grasps: int, seed: int = 0, r
     predictor = Predictor(ckpt, device)
     parts, forward_s, total = [], 0.0, 0
     for path in tqdm(tests, desc="evaluate", unit="file", disable=not progress or len(tests) < 2):
-        targets = evaluation_targets(path, ckpt, include_seen=include_seen)
+        targets = evaluation_targets(path, ckpt, include_seen=include_seen, scales=scales)
         rec, seconds = predictor.records(targets, grasps, seed=seed, refine_steps=refine_steps,
                                          batch_size=batch_size)
         forward_s += seconds
@@ -92,18 +93,19 @@ def evaluate(model_path: str, tests: list[str], *, grasps: int, seed: int = 0, r
                               request={"command": "evaluate", "test": path, "grasps": grasps, "seed": seed,
                                        "refine_steps": refine_steps})
         rec["category"] = np.array([targets[e].base.category for e in rec["entry"]], dtype=object)
+        rec["scale"] = np.array([targets[e].scale for e in rec["entry"]], np.float64)
         rec["entry"] = rec["entry"] + sum(len(np.unique(p["entry"])) for p in parts)
         parts.append(rec)
-    keys = ["q", "entry", "accepted", "d_g", "d_f", "d_ip", "d_sp", "scale_index", "object_scale", "category"]
+    keys = ["q", "entry", "accepted", "d_g", "d_f", "d_ip", "d_sp", "scale", "object_scale", "category"]
     if six_axis is not None:
         keys += ["valid_success", "valid_func_success"]
     rec = {k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys}
     table = []
     for cat in sorted(set(rec["category"])):
-        for s in sorted(set(rec["scale_index"][rec["category"] == cat].tolist())):
-            rows = np.nonzero((rec["category"] == cat) & (rec["scale_index"] == s))[0]
+        for s in sorted(set(rec["scale"][rec["category"] == cat].tolist())):
+            rows = np.nonzero((rec["category"] == cat) & (rec["scale"] == s))[0]
             size = float(np.mean(rec["object_scale"][rows]))
-            table.append({"category": cat, "scale_index": int(s), "size_m": round(size, 5), **table_row(rec, rows)})
+            table.append({"category": cat, "scale": s, "size_m": round(size, 5), **table_row(rec, rows)})
     return {"model": str(model_path), "tests": [str(Path(t)) for t in tests], "device": device,
             "grasps_per_entry": grasps, "refine_steps": refine_steps, "validated": six_axis is not None,
             "include_seen": include_seen, "overall": table_row(rec, np.arange(len(rec["q"]))), "table": table,

@@ -46,6 +46,8 @@ class Target:
     """The object's scale grid [scale_count] [m] (its ``/objects/scale_sizes`` row)."""
     extent: float
     """The stored mesh's OBB largest extent [m] (``size / extent`` is the scale factor)."""
+    scale: float = -1.0
+    """The requested (possibly fractional) scale index."""
 
 
 def scale_size(sizes: np.ndarray, scale: float) -> tuple[float, int]:
@@ -207,5 +209,6 @@ def dataset_targets(path: str | Path, *, category: str | None = None, objects: l
         wanted = scales if scales is not None else sorted(set(g["scale_index"][g["object_index"] == o].tolist()))
         for s in wanted:
             size, index = scale_size(sizes, float(s))
-            targets.append(Target(base=base, size=size, scale_index=index, scale_sizes=sizes, extent=extent))
+            targets.append(Target(base=base, size=size, scale_index=index, scale_sizes=sizes, extent=extent,
+                                  scale=float(s)))
     return targets

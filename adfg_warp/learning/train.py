@@ -22,7 +22,7 @@ from tqdm import tqdm
 from adfg_warp.errors import ConfigError
 from adfg_warp.hands.spec import spec_from_dict
 from adfg_warp.learning.checkpoint import Checkpoint, CheckpointError, load_checkpoint
-from adfg_warp.learning.data import GraspData, GraspDataset, feature_dim, split_objects
+from adfg_warp.learning.data import GraspData, GraspDataset, feature_dim, select_rows, split_objects
 from adfg_warp.learning.model import ScaleADFGNet
 
 LOG_COLUMNS = ("step", "loss", "chamfer", "kld", "penetration", "val_chamfer", "seconds")
@@ -131,7 +131,14 @@ def train(req: TrainRequest) -> dict:
     data = GraspData(req.data, cfg["data"], seed=req.seed)
     split = split_objects(list(data.object_name), val_fraction=float(cfg["data"]["val_fraction"]),
                           test_fraction=float(cfg["data"]["test_fraction"]), seed=req.seed)
-    train_rows, val_rows = data.rows_of(split["train"]), data.rows_of(split["val"])
+    dc = cfg["data"]
+    train_rows = select_rows(data.rows_of(split["train"]), data.category, data.scale_index,
+                             scales=[int(v) for v in dc["scales"]], per_category=int(dc["grasps_per_category"]),
+                             seed=req.seed)
+    val_rows = data.rows_of(split["val"])
+    if not len(train_rows):
+        raise ConfigError(f"no training grasps left after the split and data.scales {dc['scales']} (objects: "
+                          f"{len(split['train'])} train); check the datasets' scales")
     trainset, valset = GraspDataset(data, train_rows), GraspDataset(data, val_rows)
     spec = spec_from_dict(json.loads(data.hand_spec), source=f"{req.data[0]}:/hand_spec")
     torch.manual_seed(req.seed)

@@ -12,3 +12,24 @@ SMALL = ["data.accepted_only=false", "data.object_points=128", "data.hand_points
 
 def small_config(*extra: str) -> dict:
     return load_stage_config("learning", overrides=[*SMALL, *extra])
+
+
+def ddp_worker(rank: int, world: int, port: int, data: str, out: str, extra: list[str]) -> None:
+    """One process of a CPU DDP group (gloo) running ``train`` (module level, so ``spawn`` can pickle it)."""
+    import os
+    from pathlib import Path
+
+    import torch
+
+    from adfg_warp.learning.train import TrainRequest, train
+
+    torch.set_num_threads(1)
+    os.environ.update({"RANK": str(rank), "WORLD_SIZE": str(world), "LOCAL_RANK": str(rank),
+                       "MASTER_ADDR": "127.0.0.1", "MASTER_PORT": str(port)})
+    try:
+        train(TrainRequest(data=[data], out=Path(out), config=small_config(*extra), progress=False))
+    finally:
+        import torch.distributed as dist
+
+        if dist.is_initialized():
+            dist.destroy_process_group()

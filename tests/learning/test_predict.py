@@ -59,7 +59,7 @@ def test_evaluate_reports_the_table(small_model, tiny_data, capsys):
                "six_axis.phase_time=0.01", "--json"])
     assert rc == 0
     s = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert [(r["category"], r["scale_index"]) for r in s["table"]] == [("drill", 0), ("drill", 7)]
+    assert [(r["category"], r["scale"]) for r in s["table"]] == [("drill", 0), ("drill", 7)]
     assert s["overall"]["grasps"] == 4 and 0 <= s["overall"]["sr"] <= 1 and s["overall"]["d_g"] > 0
     # the tiny dataset's only object is a training object: without --include-seen nothing is left to test
     assert main(["evaluate", str(small_model), "--test", str(tiny_data), "--no-validate"]) == 2

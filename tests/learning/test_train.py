@@ -74,3 +74,16 @@ def test_step_batch_is_a_function_of_seed_and_step():
     r3, _ = step_batch(3, 8, 10, 8, 4)
     assert np.array_equal(r1, r2) and torch.equal(e1, e2) and not np.array_equal(r1, r3)
     assert r1.min() >= 0 and r1.max() < 10 and len(set(r1.tolist())) == 8  # without replacement when rows suffice
+
+
+def test_penetration_term_is_trained_and_logged(tiny_data, tmp_path):
+    out = tmp_path / "pen.pt"
+    cfg = small_config("train.steps=2", "train.log_every=1", "train.penetration_weight=100.0")
+    train(TrainRequest(data=[str(tiny_data)], out=out, config=cfg, progress=False))
+    log = load_checkpoint(out).log
+    assert [r["step"] for r in log] == [1, 2]
+    assert all(np.isfinite(r["penetration"]) and r["penetration"] >= 0 for r in log)
+    assert any(r["penetration"] > 0 for r in log)
+    # the weighted sum: loss = w_C·Chamfer + β·KLD + w_P·penetration
+    r = log[-1]
+    assert np.isclose(r["loss"], 1e4 * r["chamfer"] + 1e-3 * r["kld"] + 100 * r["penetration"], rtol=1e-4)
