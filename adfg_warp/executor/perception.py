@@ -149,44 +149,18 @@ def _score(mesh: wp.Mesh, P: wp.array, poses: np.ndarray, inlier: float, device:
     return inl.mean(axis=1), rms
 
 
-def symmetry_sweep(pose: np.ndarray, model_vertices: np.ndarray, steps: int) -> np.ndarray:
-    """``pose`` turned about each principal axis of the model (through its centroid) by ``steps`` angles evenly
-    spread over a full turn: the poses a near-symmetric object is confused with."""
-    c = model_vertices.mean(axis=0)
-    _, axes = np.linalg.eigh(np.cov((model_vertices - c).T))
-    out = []
-    for axis in axes.T:
-        for k in range(steps):
-            R = matrix_from_axis_angle(axis, 2 * np.pi * k / steps)
-            M = np.eye(4)
-            M[:3, :3] = R
-            M[:3, 3] = c - R @ c
-            out.append(pose @ M)
-    return np.stack(out)
-
-
 def icp(mesh: wp.Mesh, points: np.ndarray, starts: np.ndarray, *, iterations: int = 30, trim_start: float = 0.03,
-        trim_end: float = 0.004, inlier_dist: float = 0.003, keep_best: int = 4, sweep_steps: int = 36,
-        sweep_inlier: float = 0.001, model_vertices: np.ndarray | None = None, device: str = "cpu") -> IcpResult:
+        trim_end: float = 0.004, inlier_dist: float = 0.003, keep_best: int = 4, device: str = "cpu") -> IcpResult:
     """Point-to-plane ICP of scene ``points [N, 3]`` (world) onto ``mesh`` (model frame) from every ``starts
     [S, 4, 4]`` at once; after a third of the iterations only the ``keep_best`` lowest-cost starts go on. The trim
-    distance shrinks geometrically from ``trim_start`` to ``trim_end`` [m]. Then, with ``model_vertices``, the
-    best pose is swept about the model's principal axes (:func:`symmetry_sweep`), each turned pose refined at
-    ``trim_end``, and the one with most points within ``sweep_inlier`` wins: small asymmetric features (a button,
-    a nozzle) decide the turn of a near-symmetric object. Returns the winner's fitness (points within
-    ``inlier_dist``) and residual."""
+    distance shrinks geometrically from ``trim_start`` to ``trim_end`` [m]. Returns the pose with the highest
+    fitness (points within ``inlier_dist``), ties broken by the lower residual."""
     P = wp.array(np.asarray(points, np.float32), dtype=wp.vec3, device=device)
     trims = trim_start * (trim_end / trim_start) ** (np.arange(iterations) / max(1, iterations - 1))
     poses = _iterate(mesh, P, np.asarray(starts, np.float64), trims, device, keep_best, iterations // 3)
     fitness, rms = _score(mesh, P, poses, inlier_dist, device)
-    best = poses[int(np.lexsort((rms, -fitness))[0])]
-    if model_vertices is not None and sweep_steps > 1:
-        swept = _iterate(mesh, P, symmetry_sweep(best, model_vertices, sweep_steps), np.full(8, trim_end), device)
-        tight, tight_rms = _score(mesh, P, np.concatenate([best[None], swept]), sweep_inlier, device)
-        k = int(np.lexsort((tight_rms, -tight))[0])
-        best = best if k == 0 else swept[k - 1]
-    fitness, rms = _score(mesh, P, best[None], inlier_dist, device)
-    return IcpResult(best, float(fitness[0]), float(rms[0]), len(points), len(starts))
+    best = int(np.lexsort((rms, -fitness))[0])
+    return IcpResult(poses[best], float(fitness[best]), float(rms[best]), len(points), len(starts))
 
 
 def _rows(mesh: wp.Mesh, P: wp.array, poses: np.ndarray, max_dist: float, device: str):

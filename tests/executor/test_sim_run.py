@@ -1,0 +1,92 @@
+"""A short simulated run end to end (dataset grasps → sim driver → MCAP), its channels, schemas and message counts
+read back with the mcap reader, the replay driver reproducing the logged perception, and the CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from adfg_warp.cli import main
+from adfg_warp.executor.mcap_log import pose_from_msg, read_log
+
+SHORT = ["--hold", "0.1", "--set", "pipeline.move_time=0.2", "--set", "pipeline.close_time=0.1"]
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("exec") / "lotion.h5"
+    assert main(["synth", "--category", "lotion_bottle", "--objects", "1", "--scales", "3", "--scale-subset", "1",
+                 "--grasps", "6", "--out", str(out), "--no-progress"]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def run(dataset, tmp_path_factory):
+    log = tmp_path_factory.mktemp("exec") / "run.mcap"
+    assert main(["execute", "--grasps-from", str(dataset), "--trials", "1", "--seed", "1", "--log", str(log),
+                 *SHORT]) == 0
+    return log
+
+
+def test_sim_run_channels_schemas_and_counts(run):
+    from mcap.reader import make_reader
+
+    with open(run, "rb") as f:
+        reader = make_reader(f)
+        s = reader.get_summary()
+        topics = {ch.topic: (s.schemas[ch.schema_id].name, s.schemas[ch.schema_id].encoding, ch.message_encoding)
+                  for ch in s.channels.values()}
+        counts = {s.channels[c].topic: n for c, n in s.statistics.channel_message_counts.items()}
+        run_meta = next(m for m in reader.iter_metadata() if m.name == "run").metadata
+    expected = {"/tf": "foxglove.FrameTransforms", "/joint_states": "adfg_warp.JointState",
+                "/joint_commands": "adfg_warp.JointState", "/perception/icp": "adfg_warp.IcpResult",
+                "/scene": "foxglove.SceneUpdate", "/forces": "adfg_warp.ForceReading", "/log": "foxglove.Log",
+                "/outcome": "adfg_warp.TrialOutcome",
+                **{f"/camera/view{k}/points": "foxglove.PointCloud" for k in range(4)}}
+    assert {t: v[0] for t, v in topics.items()} == expected
+    assert all(v[1:] == ("jsonschema", "json") for v in topics.values())
+    log = read_log(run)
+    outcome = log.topic("/outcome")
+    assert len(outcome) == 1 and outcome[0]["reason"] in ("held", "dropped")  # the trial ran through to the hold
+    # one trial that executed: perceive + 5 motions + hold; two captures (perception, held check)
+    assert counts["/joint_commands"] == 5
+    assert counts["/joint_states"] == counts["/tf"] == 7
+    assert counts["/perception/icp"] == counts["/scene"] == counts["/forces"] == counts["/outcome"] == 1
+    assert all(counts[f"/camera/view{k}/points"] == 2 for k in range(4))
+    phases = [m["message"].split(": ", 1)[1] for m in log.topic("/log") if m["message"].startswith("trial 0: ")]
+    assert [p for p in phases if " " not in p] == ["perceive", "preshape", "pregrasp", "approach", "grasp", "lift",
+                                                     "hold"]
+    assert "git_rev" in run_meta and json.loads(run_meta["config"])["pipeline"]["hold_time"] == 0.1
+    frames = {t["child_frame_id"] for t in log.topic("/tf")[0]["transforms"]}
+    assert {"wrist", "object_true", "arm/shoulder_pan", "arm/wrist_3"} <= frames
+    icp = log.topic("/perception/icp")[0]
+    assert icp["fitness"] > 0.9
+    true = pose_from_msg({"position": log.topic("/tf")[0]["transforms"][-1]["translation"],
+                          "orientation": log.topic("/tf")[0]["transforms"][-1]["rotation"]})
+    assert np.linalg.norm(pose_from_msg(icp["pose"])[:3, 3] - true[:3, 3]) < 0.003
+
+
+def test_replay_reproduces_the_logged_perception(run, dataset, tmp_path):
+    out = tmp_path / "replay.mcap"
+    assert main(["execute", "--driver", f"replay:{run}", "--grasps-from", str(dataset), "--trials", "1",
+                 "--log", str(out)]) == 0
+    logged = read_log(run).topic("/perception/icp")
+    again = read_log(out).topic("/perception/icp")
+    assert len(again) == len(logged) == 1
+    for key in ("fitness", "residual", "points", "starts", "pose"):
+        assert again[0][key] == logged[0][key], key
+
+
+def test_log_summary_cli(run, capsys):
+    assert main(["log", "summary", str(run), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["complete"] and out["trials"] == 1 and out["channels"]["/outcome"]["count"] == 1
+
+
+def test_bad_input_exits_2(tmp_path, capsys):
+    assert main(["execute", "--grasps-from", str(tmp_path / "none.txt"), "--log", str(tmp_path / "x.mcap")]) == 2
+    assert "expected a dataset (.h5) or a model (.pt)" in capsys.readouterr().err
+    assert main(["execute", "--grasps-from", str(tmp_path / "m.pt"), "--log", str(tmp_path / "x.mcap")]) == 2
+    assert main(["log", "summary", str(tmp_path / "missing.mcap")]) == 2
