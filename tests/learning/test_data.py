@@ -84,3 +84,21 @@ def test_select_rows_by_scale_and_volume():
     few = select_rows(rows, category, scale, scales=[], per_category=3, seed=4)
     assert len(few) == 6 and sum(category[few] == "drill") == 3 and sum(category[few] == "stapler") == 3
     assert few.tolist() == select_rows(rows, category, scale, scales=[], per_category=3, seed=4).tolist()
+
+
+def test_train_command_resumes_and_prints_one_json_line(tiny_data, tmp_path, capsys):
+    import json
+
+    from learning_cases import SMALL
+
+    out = tmp_path / "cli.pt"
+    argv = ["train", str(tiny_data), "--out", str(out), "--device", "cpu", "--json",
+            *[a for s in SMALL for a in ("--set", s)]]
+    assert main([*argv, "--steps", "2"]) == 0
+    first = json.loads(capsys.readouterr().out.strip())
+    assert first["steps"] == 2 and not first["resumed"]
+    assert main([*argv, "--steps", "3"]) == 0
+    second = json.loads(capsys.readouterr().out.strip())
+    assert second["resumed"] and second["steps"] == 3 and second["steps_run"] == 1
+    assert main([*argv, "--steps", "3", "--set", "train.beta=0.5"]) == 2  # another config: refused, not mixed
+    assert "--overwrite" in capsys.readouterr().err
