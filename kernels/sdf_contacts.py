@@ -14,26 +14,24 @@ point) in its body frame, ``point1`` the closest object surface point in the obj
 −margin1 · normal``, each in its body frame. A slot is a contact when the surface separation ``signed distance −
 margin0 − margin1`` is at most ``shape_gap[a] + shape_gap[b]`` (Newton's gap test).
 
-A primitive keeps at most ``CONTACTS_PER_SHAPE`` = 16 contacts. With more active samples it keeps ``PICKS`` = 9 of
-them, its deepest active sample and the ones farthest along the eight diagonals ``(±1, ±1, ±1)`` of its shape frame
-(a box face pressed flat on a surface keeps its four corners, a capsule lying along one keeps both ends of the
-touching stretch), first in slot order on ties, and fills its other rows with every ``stride``-th of the remaining
-active samples in slot order (MuJoCo's soft contacts act in parallel, so the contact count sets a grip's stiffness:
-keeping only the nine picks made a grasp that the mesh test holds slip). Rows are fixed: hand shape ``h`` of world
-``w`` owns rows ``(w·H + h)·16 …`` (unused rows carry shape −1), so the result does not depend on thread order or on
-the other worlds, and no buffer can overflow.
+A primitive keeps at most ``rows_per_shape`` contacts (``sdf_collider.ROWS_PER_SHAPE``). With more active samples
+it keeps ``PICKS`` = 9 of them, its deepest active sample and the ones farthest along the eight diagonals
+``(±1, ±1, ±1)`` of its shape frame (a box face pressed flat on a surface keeps its four corners, a capsule lying
+along one keeps both ends of the touching stretch), first in slot order on ties, and fills its other rows with every
+``stride``-th of the remaining active samples in slot order. Rows are fixed: hand shape ``h`` of world ``w`` owns
+rows ``(w·H + h)·rows_per_shape …`` (unused rows carry shape −1), so the result does not depend on thread order or
+on the other worlds, and no buffer can overflow.
 """
 
 from __future__ import annotations
 
 import warp as wp
+from adfg_warp.kernels.sdf import grid_sdf_sample
 
 SQRT3 = wp.constant(1.7320508)
 FACE_NORMAL_BELOW = wp.constant(1.0e-4)
 """Closer to the surface than this [m], the normal is the closest face's: ``(p − closest) / distance`` would carry
 the float32 rounding of the closest point divided by a tiny distance."""
-CONTACTS_PER_SHAPE = wp.constant(16)
-"""Contact rows of one hand primitive."""
 PICKS = wp.constant(9)
 """Samples a reduced primitive always keeps: its deepest and the extremes along the eight diagonals."""
 
@@ -62,22 +60,7 @@ def grid_cull_distance(
     e2 = wp.dot(e, e)
     if e2 > 0.0:
         return wp.sqrt(e2)
-    g = (p - origin) / cell
-    i = wp.min(wp.max(int(wp.floor(g[0])), 0), res - 2)
-    j = wp.min(wp.max(int(wp.floor(g[1])), 0), res - 2)
-    k = wp.min(wp.max(int(wp.floor(g[2])), 0), res - 2)
-    fx = g[0] - float(i)
-    fy = g[1] - float(j)
-    fz = g[2] - float(k)
-    r2 = res * res
-    c = base + (i * res + j) * res + k
-    v00 = values[c] + (values[c + 1] - values[c]) * fz
-    v01 = values[c + res] + (values[c + res + 1] - values[c + res]) * fz
-    v10 = values[c + r2] + (values[c + r2 + 1] - values[c + r2]) * fz
-    v11 = values[c + r2 + res] + (values[c + r2 + res + 1] - values[c + r2 + res]) * fz
-    v0 = v00 + (v01 - v00) * fy
-    v1 = v10 + (v11 - v10) * fy
-    return v0 + (v1 - v0) * fx - SQRT3 * cell
+    return grid_sdf_sample(values, base, res, origin, cell, p) - SQRT3 * cell
 
 
 @wp.func
@@ -195,6 +178,7 @@ def sdf_reduce_contacts_kernel(
     hand_shape: wp.array(dtype=int),
     shape_slot_start: wp.array(dtype=int),
     slot_point: wp.array(dtype=wp.vec3),
+    rows_per_shape: int,
     # Data in:
     body_q_in: wp.array(dtype=wp.transform),
     active_in: wp.array2d(dtype=int),
@@ -217,8 +201,8 @@ def sdf_reduce_contacts_kernel(
     tids_out: wp.array(dtype=wp.int32),
     shape_active_out: wp.array2d(dtype=int),
 ):
-    """Reduce the active slots of one hand shape in one world to at most ``CONTACTS_PER_SHAPE`` contacts (module
-    docstring) and write them, in slot order, into its fixed rows of Newton's contact arrays; dim ``[H, W]``.
+    """Reduce the active slots of one hand shape in one world to at most ``rows_per_shape`` (> ``PICKS``) contacts
+    (module docstring) and write them, in slot order, into its fixed rows of Newton's contact arrays; dim ``[H, W]``.
 
     ``hand_shape [H]`` are the hand shapes (index within a world), whose slots are ``shape_slot_start[h] …
     shape_slot_start[h + 1] − 1``. ``shape_active_out [H, W]`` gets the number of active slots before reduction."""
@@ -247,18 +231,18 @@ def sdf_reduce_contacts_kernel(
     b = w * shapes_per_world + object_shape
     R_a_inv = wp.quat_inverse(wp.transform_get_rotation(body_q_in[shape_body[a]]))
     R_b_inv = wp.quat_inverse(wp.transform_get_rotation(body_q_in[shape_body[b]]))
-    row = (w * hand_shape.shape[0] + h) * CONTACTS_PER_SHAPE
-    end_row = row + CONTACTS_PER_SHAPE
-    # Up to CONTACTS_PER_SHAPE active samples: all of them, or the picks plus every stride-th other one.
+    row = (w * hand_shape.shape[0] + h) * rows_per_shape
+    end_row = row + rows_per_shape
+    # Up to rows_per_shape active samples: all of them, or the picks plus every stride-th other one.
     stride = int(1)
-    if count > CONTACTS_PER_SHAPE:
-        stride = (count - PICKS + CONTACTS_PER_SHAPE - PICKS - 1) // (CONTACTS_PER_SHAPE - PICKS)
+    if count > rows_per_shape:
+        stride = (count - PICKS + rows_per_shape - PICKS - 1) // (rows_per_shape - PICKS)
     if count > 0:
         other = int(0)
         for k in range(start, end):
             chosen = int(0)
             if active_in[k, w] != 0:
-                if count <= CONTACTS_PER_SHAPE:
+                if count <= rows_per_shape:
                     chosen = 1
                 else:
                     for j in range(PICKS):

@@ -25,25 +25,33 @@ if TYPE_CHECKING:
     from adfg_warp.validation.config import SixAxisConfig
 
 SAMPLE_SPACING = 0.005
-"""Largest distance between neighbouring sample points along a capsule's segment and on a box's faces [m]."""
+"""Largest distance between neighbouring sample points on a box's faces [m]."""
+SEGMENT_SPACING = 0.005
+"""Largest distance between neighbouring sample points along a capsule's segment [m]."""
+ROWS_PER_SHAPE = 16
+"""Contact rows of one hand primitive (more active samples are reduced: ``kernels/sdf_contacts.py``)."""
 GRID_RES = 32
 """Samples per axis of the coarse culling grid of each object (only culls: distances come from exact queries)."""
 
 
-def primitive_samples(geo_type: int, scale, spacing: float = SAMPLE_SPACING) -> tuple[np.ndarray, np.ndarray]:
+def primitive_samples(geo_type: int, scale, spacing: float | None = None,
+                      segment_spacing: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Sample points of one hand collision primitive in its shape frame and their radii: ``(points [n, 3],
     radius [n])`` [m], float64.
 
     Newton's shape scale conventions: sphere ``(r, ·, ·)`` → its centre with radius ``r``; capsule ``(r, half_height,
-    ·)`` along z → points on the segment ``z ∈ [−h, h]``, spaced at most ``spacing``, radius ``r``; box (half
-    extents) → a grid on each face, spaced at most ``spacing`` and including edges and corners, radius 0."""
+    ·)`` along z → points on the segment ``z ∈ [−h, h]``, spaced at most ``segment_spacing``, radius ``r``; box
+    (half extents) → a grid on each face, spaced at most ``spacing`` and including edges and corners, radius 0.
+    Defaults: :data:`SAMPLE_SPACING`, :data:`SEGMENT_SPACING`."""
     import newton
 
+    spacing = SAMPLE_SPACING if spacing is None else spacing
+    segment_spacing = SEGMENT_SPACING if segment_spacing is None else segment_spacing
     s = np.asarray(scale, dtype=np.float64)
     if geo_type == int(newton.GeoType.SPHERE):
         return np.zeros((1, 3)), np.array([s[0]])
     if geo_type == int(newton.GeoType.CAPSULE):
-        n = max(2, int(np.ceil(2.0 * s[1] / spacing)) + 1)
+        n = max(2, int(np.ceil(2.0 * s[1] / segment_spacing)) + 1)
         z = np.linspace(-s[1], s[1], n)
         return np.stack([np.zeros(n), np.zeros(n), z], axis=1), np.full(n, s[0])
     if geo_type == int(newton.GeoType.BOX):
@@ -72,11 +80,16 @@ class SdfCollider:
 
     name = "sdf"
 
-    def __init__(self, cfg: SixAxisConfig, model, worlds: int, *, spacing: float = SAMPLE_SPACING,
-                 grid_res: int = GRID_RES):
+    def __init__(self, cfg: SixAxisConfig, model, worlds: int, *, spacing: float | None = None,
+                 segment_spacing: float | None = None, grid_res: int | None = None,
+                 rows_per_shape: int | None = None):
         import newton
 
         self.device = model.device
+        grid_res = GRID_RES if grid_res is None else grid_res
+        self.rows_per_shape = ROWS_PER_SHAPE if rows_per_shape is None else int(rows_per_shape)
+        if self.rows_per_shape <= kern.PICKS:
+            raise SimulationError(f"sdf collider: rows_per_shape = {self.rows_per_shape} must exceed {kern.PICKS}")
         W = int(worlds)
         if W < 1 or model.shape_count % W:
             raise SimulationError(f"sdf collider: {model.shape_count} shapes do not split into {W} equal worlds")
@@ -104,17 +117,17 @@ class SdfCollider:
                                   "metres and scale 1)")
         points, radius, counts = [], [], []
         for s in hand_shapes:
-            p, r = primitive_samples(int(shape_type[s]), scale[s], spacing)
+            p, r = primitive_samples(int(shape_type[s]), scale[s], spacing, segment_spacing)
             points.append(p)
             radius.append(r)
             counts.append(len(p))
         H = len(hand_shapes)
         S = int(sum(counts))
-        self.rows_per_world = H * kern.CONTACTS_PER_SHAPE
-        """Contact rows of one world: ``CONTACTS_PER_SHAPE`` per hand shape."""
+        self.rows_per_world = H * self.rows_per_shape
+        """Contact rows of one world: ``rows_per_shape`` per hand shape."""
         if cfg.nconmax < self.rows_per_world:
             raise ConfigError(f"validation config six_axis.nconmax = {cfg.nconmax}: the sdf collider gives every "
-                              f"world {self.rows_per_world} contact rows ({kern.CONTACTS_PER_SHAPE} per hand shape, "
+                              f"world {self.rows_per_world} contact rows ({self.rows_per_shape} per hand shape, "
                               f"{H} shapes) and the solver must take them all; set nconmax >= {self.rows_per_world}")
         self.worlds, self.slots, self.shapes_per_world, self.object_shape = W, S, spw, obj
         dev = self.device
@@ -186,7 +199,8 @@ class SdfCollider:
                       device=self.device)
             wp.launch(kern.sdf_reduce_contacts_kernel, dim=(self.hand_shape.shape[0], W),
                       inputs=[m.shape_body, self.shapes_per_world, self.object_shape, self.hand_shape,
-                              self.shape_slot_start, self.slot_point, state.body_q, self.active, self.point0,
+                              self.shape_slot_start, self.slot_point, self.rows_per_shape, state.body_q,
+                              self.active, self.point0,
                               self.point1, self.normal, self.margin0, self.margin1, self.separation],
                       outputs=[c.rigid_contact_shape0, c.rigid_contact_shape1, c.rigid_contact_point0,
                                c.rigid_contact_point1, c.rigid_contact_offset0, c.rigid_contact_offset1,

@@ -1,12 +1,13 @@
 """The ``sdf`` collider's contacts (kernels/sdf_contacts.py) against analytic signed distances: sphere, capsule and
 box primitives against a plane (a slab's top face), a sphere, a box and a concave slot; Newton's contact conventions;
-determinism across batch layouts; per-world overflow flagged."""
+the per-primitive reduction; the culling grid's bound; determinism across batch layouts; too small buffers refused."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import trimesh
+from adfg_warp.kernels import sdf_contacts as kern
 
 from adfg_warp.errors import ConfigError, SimulationError
 from adfg_warp.validation.config import SixAxisConfig
@@ -288,11 +289,14 @@ def test_box_flat_on_a_plane_keeps_its_corners():
 def test_too_few_solver_contacts_is_a_config_error():
     with pytest.raises(ConfigError, match="nconmax = 8.*nconmax >= 16"):
         _run("box", "plane", np.array([[0.0, 0.0, 0.0035, 0, 0, 0, 1]]), rows=8)
+    with pytest.raises(SimulationError, match="rows_per_shape = 9 must exceed 9"):
+        SdfCollider(SixAxisConfig(), _model("box", "plane", 1), 1, rows_per_shape=9)
 
 
 def test_primitive_samples():
-    pts, r = primitive_samples(int(newton.GeoType.CAPSULE), (0.01, 0.02, 0.0), spacing=0.005)
+    pts, r = primitive_samples(int(newton.GeoType.CAPSULE), (0.01, 0.02, 0.0), segment_spacing=0.005)
     np.testing.assert_allclose(pts[:, 2], np.linspace(-0.02, 0.02, 9))
+    assert len(primitive_samples(int(newton.GeoType.CAPSULE), (0.01, 0.02, 0.0), segment_spacing=0.001)[0]) == 41
     assert np.all(r == 0.01)
     pts, r = primitive_samples(int(newton.GeoType.BOX), (0.01, 0.005, 0.0025), spacing=0.005)
     half = np.array([0.01, 0.005, 0.0025])
@@ -304,3 +308,45 @@ def test_primitive_samples():
     assert max(gaps) <= 0.005 + 1e-12
     with pytest.raises(SimulationError, match="not supported"):
         primitive_samples(int(newton.GeoType.CYLINDER), (0.01, 0.02, 0.0))
+
+
+@wp.kernel(enable_backward=False)
+def _cull_bound_kernel(
+    # Model:
+    values: wp.array(dtype=float),
+    res: int,
+    origin: wp.vec3,
+    cell: float,
+    # Data in:
+    points_in: wp.array(dtype=wp.vec3),
+    # Data out:
+    lower_out: wp.array(dtype=float),
+):
+    i = wp.tid()
+    lower_out[i] = kern.grid_cull_distance(values, 0, res, origin, cell, points_in[i])
+
+
+@pytest.mark.parametrize("obj", ["box", "sphere", "slot"])
+def test_grid_cull_is_a_lower_bound_of_the_exact_distance(obj):
+    """The coarse grid only culls: its bound never exceeds the exact signed distance, so no contact within reach is
+    culled; inside the grid box the bound is within 2·cell·√3 of it (the trilinear error plus the subtracted
+    margin)."""
+    col, _, _, _, _ = _run("sphere", obj, np.array([[0.0, 0.0, 0.2, 0, 0, 0, 1]]))
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-0.05, 0.05, size=(4000, 3))
+    sdf, _, exact = OBJECTS[obj][1](pts)
+    exact |= sdf > 0  # the slot reference is exact outside the solid
+    pts, sdf = pts[exact], sdf[exact]
+    near = np.abs(sdf) < 0.02
+    lower = wp.zeros(len(pts), dtype=float)
+    cell = float(col.grid_cell.numpy()[0])
+    wp.launch(_cull_bound_kernel, dim=len(pts),
+              inputs=[col.grid_values, col.grid_res, wp.vec3(*col.grid_origin.numpy()[0]), cell,
+                      wp.array(pts.astype(np.float32), dtype=wp.vec3)], outputs=[lower])
+    lower = lower.numpy()
+    slack = 1e-6 + (3e-5 if obj == "sphere" else 0.0)  # float32; icosphere facets lie inside the sphere
+    assert np.all(lower <= sdf + slack)
+    lo = col.grid_origin.numpy()[0]
+    inside = np.all((pts >= lo) & (pts <= lo + cell * (col.grid_res - 1)), axis=1)  # outside: the box distance
+    assert (near & inside).sum() > 300
+    assert np.all((sdf - lower)[near & inside] <= 2 * np.sqrt(3) * cell + slack)
