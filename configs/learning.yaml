@@ -23,6 +23,7 @@ train:
   beta: 1.0e-3               # KLD weight
   chamfer_weight: 10000.0    # × squared Chamfer(predicted, ground-truth hand points) [m²] (i.e. the Chamfer in cm²)
   penetration_weight: 0.0    # option (× depth [m]): Warp grid-SDF penetration of predicted hand points (energy.torch_ops.grid_sdf)
+  part_chamfer_weight: 0.0   # option (× [m²]): the synthesis energy's L_F + L_G of the prediction (TorchGraspEnergy)
   checkpoint_every: 200      # steps between checkpoints (resume point after a kill)
   log_every: 10              # steps between log rows
 predict:

@@ -23,9 +23,10 @@ from adfg_warp.errors import ConfigError
 from adfg_warp.hands.spec import spec_from_dict
 from adfg_warp.learning.checkpoint import Checkpoint, CheckpointError, load_checkpoint
 from adfg_warp.learning.data import GraspData, GraspDataset, feature_dim, select_rows, split_objects
+from adfg_warp.learning.extra_losses import PartChamfer, Penetration
 from adfg_warp.learning.model import ScaleADFGNet
 
-LOG_COLUMNS = ("step", "loss", "chamfer", "kld", "penetration", "val_chamfer", "seconds")
+LOG_COLUMNS = ("step", "loss", "chamfer", "kld", "penetration", "part_chamfer", "val_chamfer", "seconds")
 """Columns of the training log (``<out>.csv``; ``val_chamfer`` only on checkpoint steps, with z = μ)."""
 
 
@@ -74,35 +75,6 @@ class _Dist:
             values = values.clone()
             dist.all_reduce(values)
         return values
-
-
-class _Penetration:
-    """Option ``train.penetration_weight``: mean depth [m] of predicted hand points inside their object, from the
-    Warp grid SDF (``energy.torch_ops.grid_sdf``) of every (object, scale) entry of the training rows."""
-
-    def __init__(self, data: GraspData, rows: np.ndarray, device: str):
-        from adfg_warp.config import load_stage_config
-        from adfg_warp.objects.asset import ObjectAsset
-        from adfg_warp.objects.model import ObjectModel
-
-        keys = sorted({(int(data.cloud[r]), float(data.scale_factor[r])) for r in rows})
-        self.entry = {k: i for i, k in enumerate(keys)}
-        assets = []
-        for c, factor in keys:
-            v, f, lab, category, name = data.meshes[c]
-            assets.append(ObjectAsset(name=name, category=category, vertices=np.asarray(v, np.float64) * factor,
-                                      faces=np.asarray(f, np.int64), face_labels=np.asarray(lab, np.int8)))
-        oc = load_stage_config("synth")["objects"]
-        self.objects = ObjectModel.build(assets, device, point_count=int(oc["point_count"]),
-                                         sdf_res=int(oc["sdf_res"]), affordance_point_count=0)
-        self.data = data
-
-    def __call__(self, rows: torch.Tensor, hand: torch.Tensor) -> torch.Tensor:
-        from adfg_warp.energy.torch_ops import grid_sdf
-
-        idx = [self.entry[(int(self.data.cloud[r]), float(self.data.scale_factor[r]))] for r in rows.tolist()]
-        sdf = grid_sdf(self.objects, torch.tensor(idx, dtype=torch.int32, device=hand.device), hand)
-        return torch.relu(-sdf).mean(dim=1)
 
 
 def _resumable(config: dict) -> dict:
@@ -163,10 +135,14 @@ def train(req: TrainRequest) -> dict:
         from torch.nn.parallel import DistributedDataParallel
 
         model = DistributedDataParallel(net, device_ids=None if device == "cpu" else [device])
-    penetration = _Penetration(data, train_rows, device) if float(tc["penetration_weight"]) > 0 else None
     steps, batch_size = int(tc["steps"]), int(tc["batch_size"])
     if batch_size < dist.world:
         raise ConfigError(f"train.batch_size {batch_size}: smaller than the {dist.world} DDP processes")
+    penetration = Penetration(data, train_rows, device) if float(tc["penetration_weight"]) > 0 else None
+    part_chamfer = None
+    if float(tc["part_chamfer_weight"]) > 0:
+        part_chamfer = PartChamfer(data, train_rows, device, spec, len(range(dist.rank, batch_size, dist.world)),
+                                   hand_points=int(cfg["data"]["hand_points"]), seed=req.seed)
 
     def save() -> None:
         if dist.rank == 0:
@@ -188,13 +164,16 @@ def train(req: TrainRequest) -> dict:
         per_row = float(tc["chamfer_weight"]) * out["chamfer"] + float(tc["beta"]) * out["kld"]
         pen = penetration(b["index"], out["hand"]) if penetration is not None else torch.zeros_like(per_row)
         per_row = per_row + float(tc["penetration_weight"]) * pen
+        part = part_chamfer(b["index"], out["q"]) if part_chamfer is not None else torch.zeros_like(per_row)
+        per_row = per_row + float(tc["part_chamfer_weight"]) * part
         loss = per_row.sum() * (dist.world / batch_size)  # DDP averages over processes: the global batch mean
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
         step += 1
         bar.update(1)
-        sums = dist.sum(torch.stack([per_row.sum(), out["chamfer"].sum(), out["kld"].sum(), pen.sum()]).detach())
+        sums = dist.sum(torch.stack([per_row.sum(), out["chamfer"].sum(), out["kld"].sum(), pen.sum(),
+                                     part.sum()]).detach())
         totals = (sums / batch_size).cpu().tolist()
         checkpoint_now = step % int(tc["checkpoint_every"]) == 0 or step == steps
         if step % int(tc["log_every"]) == 0 or checkpoint_now or step == start_step + 1:

@@ -53,11 +53,11 @@ def test_feature_kinds(tiny_data):
 
 
 def test_penetration_option_measures_depth_inside_the_object(tiny_data):
-    from adfg_warp.learning.train import _Penetration
+    from adfg_warp.learning.extra_losses import Penetration
 
     data = GraspData([str(tiny_data)], small_config()["data"])
     rows = np.arange(len(data.q))
-    pen = _Penetration(data, rows, "cpu")
+    pen = Penetration(data, rows, "cpu")
     pts = torch.from_numpy(data.clouds[0].points * data.scale_factor[0])[None]
     centre = pts.mean(1, keepdim=True)
     inside = centre + 0.3 * (pts - centre)  # pulled towards the centroid: mostly inside the drill
@@ -102,3 +102,33 @@ def test_train_command_resumes_and_prints_one_json_line(tiny_data, tmp_path, cap
     assert second["resumed"] and second["steps"] == 3 and second["steps_run"] == 1
     assert main([*argv, "--steps", "3", "--set", "train.beta=0.5"]) == 2  # another config: refused, not mixed
     assert "--overwrite" in capsys.readouterr().err
+
+
+def test_part_chamfer_option_matches_the_warp_energy(tiny_data):
+    import json
+
+    import warp as wp
+
+    from adfg_warp.hands.fk import HandFK
+    from adfg_warp.hands.model import HandModel
+    from adfg_warp.hands.spec import spec_from_dict
+    from adfg_warp.learning.extra_losses import PartChamfer
+    from adfg_warp.synthesis.optimize import hand_batch
+
+    data = GraspData([str(tiny_data)], small_config()["data"])
+    rows = np.arange(len(data.q))
+    spec = spec_from_dict(json.loads(data.hand_spec))
+    term = PartChamfer(data, rows, "cpu", spec, len(rows), hand_points=128, seed=0)
+    q = torch.from_numpy(data.q).requires_grad_(True)
+    value = term(torch.as_tensor(rows), q)
+    value.sum().backward()
+    assert torch.isfinite(q.grad).all() and q.grad.abs().sum() > 0
+    # the same two terms from the Warp FK and the energy's own evaluation (unit weights: values == energy)
+    energy = term.energy.energy
+    idx = term.entries.of(torch.as_tensor(rows))
+    fk = HandFK(HandModel.from_spec(spec, "cpu", point_count=128, seed=0), len(rows))
+    fk.forward(wp.array(data.q, dtype=float, device="cpu"))
+    energy.evaluate(hand_batch(fk, wp.array(idx, dtype=wp.int32), wp.array(term.finger[idx], dtype=wp.int32)))
+    expected = energy.values["func"].numpy() + energy.values["grasp"].numpy()
+    assert np.all(expected > 0)
+    np.testing.assert_allclose(value.detach().numpy(), expected, rtol=1e-4, atol=1e-9)

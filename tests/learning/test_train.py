@@ -76,14 +76,16 @@ def test_step_batch_is_a_function_of_seed_and_step():
     assert r1.min() >= 0 and r1.max() < 10 and len(set(r1.tolist())) == 8  # without replacement when rows suffice
 
 
-def test_penetration_term_is_trained_and_logged(tiny_data, tmp_path):
+def test_warp_terms_are_trained_and_logged(tiny_data, tmp_path):
     out = tmp_path / "pen.pt"
-    cfg = small_config("train.steps=2", "train.log_every=1", "train.penetration_weight=100.0")
+    cfg = small_config("train.steps=2", "train.log_every=1", "train.penetration_weight=100.0",
+                       "train.part_chamfer_weight=10.0")
     train(TrainRequest(data=[str(tiny_data)], out=out, config=cfg, progress=False))
     log = load_checkpoint(out).log
     assert [r["step"] for r in log] == [1, 2]
     assert all(np.isfinite(r["penetration"]) and r["penetration"] >= 0 for r in log)
-    assert any(r["penetration"] > 0 for r in log)
-    # the weighted sum: loss = w_C·Chamfer + β·KLD + w_P·penetration
+    assert any(r["penetration"] > 0 for r in log) and all(r["part_chamfer"] > 0 for r in log)
+    # the weighted sum: loss = w_C·Chamfer + β·KLD + w_P·penetration + w_F·(L_F + L_G)
     r = log[-1]
-    assert np.isclose(r["loss"], 1e4 * r["chamfer"] + 1e-3 * r["kld"] + 100 * r["penetration"], rtol=1e-4)
+    expected = 1e4 * r["chamfer"] + 1e-3 * r["kld"] + 100 * r["penetration"] + 10 * r["part_chamfer"]
+    assert np.isclose(r["loss"], expected, rtol=1e-4)
