@@ -56,7 +56,12 @@ class Checkpoint:
         """The network with this checkpoint's weights (on the CPU, float32)."""
         net = ScaleADFGNet(self.spec(), self.config["model"], feature_dim=self.feature_dim,
                            hand_points=int(self.config["data"]["hand_points"]), seed=self.seed)
-        net.load_state_dict(self.model)
+        try:
+            net.load_state_dict(self.model)
+        except RuntimeError as exc:
+            raise CheckpointError(f"checkpoint of hand {self.hand!r} (step {self.step}, git {self.git_rev[:10]}): its "
+                                  f"weights do not fit this version's network ({str(exc).splitlines()[0]}); retrain "
+                                  "the model with this adfg-warp") from None
         return net
 
     def check_hand(self, hand: str, hand_spec: str, *, where: str) -> None:

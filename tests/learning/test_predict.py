@@ -53,14 +53,17 @@ def test_refine_steps_runs_the_synthesis_optimizer(small_model, tiny_data, tmp_p
     assert np.all(r["loss"] < p["loss"])  # 3 Adam steps on the synthesis energy from the same prediction
 
 
-def test_evaluate_reports_the_table(small_model, tiny_data, capsys):
+def test_evaluate_reports_the_table(small_model, tiny_data, tmp_path, capsys):
+    out = tmp_path / "eval.h5"
     rc = main(["evaluate", str(small_model), "--test", str(tiny_data), "--include-seen", "--grasps", "2",
                "--device", "cpu", "--validation-set", "six_axis.settle_time=0.02", "--validation-set",
-               "six_axis.phase_time=0.01", "--json"])
+               "six_axis.phase_time=0.01", "--out", str(out), "--json"])
     assert rc == 0
     s = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert [(r["category"], r["scale"]) for r in s["table"]] == [("drill", 0), ("drill", 7)]
     assert s["overall"]["grasps"] == 4 and 0 <= s["overall"]["sr"] <= 1 and s["overall"]["d_g"] > 0
+    g = GraspStore.open(out).read_grasps(["validated", "valid_success"])  # the predictions, with their results
+    assert g["validated"].all() and g["valid_success"].mean() == s["overall"]["sr"]
     # the tiny dataset's only object is a training object: without --include-seen nothing is left to test
     assert main(["evaluate", str(small_model), "--test", str(tiny_data), "--no-validate"]) == 2
     assert "--include-seen" in capsys.readouterr().err
@@ -90,3 +93,12 @@ def test_scale_size_interpolates_log_sizes():
     assert scale_size(sizes, 0.5) == (pytest.approx(np.sqrt(0.02)), -1)
     with pytest.raises(Exception, match="must lie in 0..2"):
         scale_size(sizes, 2.5)
+
+
+def test_weights_of_another_network_are_refused(small_model, tmp_path):
+    ckpt = load_checkpoint(small_model)
+    ckpt.model = {k: v for k, v in ckpt.model.items() if not k.startswith("hand_encoder.")}
+    other = tmp_path / "other.pt"
+    ckpt.save(other)
+    with pytest.raises(CheckpointError, match="do not fit this version's network"):
+        load_checkpoint(other).build_model()
