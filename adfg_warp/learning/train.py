@@ -210,8 +210,10 @@ def reconstruction_chamfer(net: ScaleADFGNet, dataset: GraspDataset, device: str
 
 
 def write_log(out: Path, log: list[dict]) -> None:
-    """``<out>.csv`` (one row per logged step) and ``<out>.png`` (loss curves), beside the checkpoint."""
+    """``<out>.csv`` and ``<out>.log.json`` (one row per logged step) and ``<out>.png`` (loss curves), beside the
+    checkpoint."""
     out = Path(out)
+    out.with_suffix(".log.json").write_text(json.dumps(log))
     with open(out.with_suffix(".csv"), "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=LOG_COLUMNS)
         w.writeheader()

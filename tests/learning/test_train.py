@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 
 import numpy as np
 import torch
@@ -46,6 +47,8 @@ def test_resume_is_exact_and_logs(tiny_data, tmp_path):
         rows = list(csv.DictReader(fh))
     assert [int(r["step"]) for r in rows] == [1, 5, 10, 12]
     assert straight.with_suffix(".png").stat().st_size > 0
+    logged = json.loads(straight.with_suffix(".log.json").read_text())
+    assert [r["step"] for r in logged] == [1, 5, 10, 12] and logged == a.log
 
 
 def test_checkpoint_round_trip_is_bit_exact(small_model, tiny_data, tmp_path):
