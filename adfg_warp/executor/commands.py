@@ -41,8 +41,10 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
                               description="Perceive → ICP → grasp candidate → +0.2 rad → grasp → lift → hold, on the "
                                           "simulated robot or a logged run; every run logged to MCAP (Foxglove).")
     p.add_argument("--driver", default="sim", help="sim (default) or replay:RUN.mcap")
-    p.add_argument("--object", default=None, metavar="NAME", help="object of the dataset to grasp")
-    p.add_argument("--category", default=None, help="first object of this category in the dataset")
+    p.add_argument("--object", default=None, metavar="NAME|MESH",
+                   help="the dataset's object of this name (DATA.h5) or a labelled mesh file (model.pt)")
+    p.add_argument("--category", default=None,
+                   help="the dataset's first object of this category (DATA.h5) or a procedural one (model.pt)")
     p.add_argument("--size", type=float, default=None, help="object size [m] (default: the dataset's median scale)")
     p.add_argument("--grasps-from", required=True, metavar="DATA.h5|model.pt", help="grasp candidates")
     p.add_argument("--trials", type=int, default=1, help="trials at random object poses (default 1)")

@@ -1,7 +1,7 @@
 """Where grasp candidates come from: a :class:`GraspSource` gives, for an object and its scale, grasp rows ``q``
 (``hands.layout``: wrist pose in the object's canonical frame, then joints). :class:`DatasetGrasps` reads an HDF5
 dataset's grasps of the closest (object, scale); :class:`ModelGrasps` samples a trained CVAE (``model.pt``) through
-``adfg_warp.learning``'s predict function.
+``adfg_warp.learning.predict``.
 """
 
 from __future__ import annotations
@@ -108,23 +108,45 @@ class DatasetGrasps:
 
 
 class ModelGrasps:
-    """Grasps sampled from a trained CVAE (``model.pt``) by ``adfg_warp.learning``'s ``predict``."""
+    """Grasps sampled from a trained ScaleADFG-Net (``model.pt``, ``adfg-warp train``) through
+    ``adfg_warp.learning.predict``: ``samples`` prior samples for the object at its size, accepted ones (the
+    synthesis filters) first. The object is a procedural one of ``category`` (generator seed ``object_seed``) or
+    the mesh file ``name`` (``adfg-warp assets`` format, with part labels)."""
 
-    def __init__(self, path: str | Path, spec, samples: int = 16, seed: int = 0):
-        self.path, self.spec, self.samples, self.seed = Path(path), spec, samples, seed
+    def __init__(self, path: str | Path, *, samples: int = 16, refine_steps: int = 0, seed: int = 0,
+                 object_seed: int = 0, device: str = "cpu"):
         try:
-            from adfg_warp.learning import predict  # noqa: F401
+            from adfg_warp.learning.checkpoint import load_checkpoint
+            from adfg_warp.learning.predict import Predictor
         except ImportError:
-            raise DatasetError(f"{path}: grasps from a model need the learning stage (adfg_warp.learning with a "
-                               "predict function), which this installation does not have; use --grasps-from "
-                               "DATA.h5") from None
-        self._predict = predict
-        if not self.path.is_file():
-            raise DatasetError(f"{path}: model file not found")
+            raise DatasetError(f"{path}: grasps from a model need the learning stage (adfg_warp.learning), which "
+                               "this installation does not have; use --grasps-from DATA.h5") from None
+        self.path = Path(path)
+        self.predictor = Predictor(load_checkpoint(self.path), device)
+        self.spec = self.predictor.spec
+        self.samples, self.refine_steps, self.seed, self.object_seed = samples, refine_steps, seed, object_seed
 
     def digest(self) -> str:
         return _sha(self.path)
 
-    def candidates(self, category, name, size):
-        raise DatasetError(f"{self.path}: sampling grasps of an object model from the CVAE is not wired up yet "
-                           "(adfg_warp.learning.predict's interface); use --grasps-from DATA.h5")
+    def candidates(self, category: str | None, name: str | None, size: float | None) -> Candidates:
+        from adfg_warp.learning.predict import Target, scaled
+        from adfg_warp.objects.generators import generate
+        from adfg_warp.objects.scales import scale_sizes
+        from adfg_warp.objects.store import load_asset
+
+        if name is not None:
+            base = load_asset(name)
+        elif category is not None:
+            base = generate(category, self.object_seed)
+        else:
+            raise DatasetError(f"--grasps-from {self.path}: a model needs --category C or --object MESH")
+        sizes = scale_sizes(base.category)
+        size = float(sizes[len(sizes) // 2]) if size is None else float(size)
+        target = Target(base=base, size=size, scale_index=-1, scale_sizes=sizes, extent=base.extent)
+        rec, _ = self.predictor.records([target], self.samples, seed=self.seed, refine_steps=self.refine_steps)
+        order = np.argsort(~np.asarray(rec["accepted"], bool), kind="stable")
+        finger = np.asarray(rec.get("functional_finger", np.full(len(order), -1)), np.int64)
+        return Candidates(np.asarray(rec["q"], np.float64)[order], scaled(target), finger[order],
+                          f"{self.path.name}:{base.name}@{size:.4f}m ({int(np.sum(rec['accepted']))} of "
+                          f"{len(order)} accepted)")

@@ -10,38 +10,28 @@ from pathlib import Path
 
 import numpy as np
 
+from adfg_warp.dataset.store import _git_rev
 from adfg_warp.errors import AdfgError, ConfigError
 from adfg_warp.executor.mcap_log import RunLog
 from adfg_warp.executor.pipeline import Executor
 from adfg_warp.executor.safety import Refusal
 
 
-def _git_rev() -> str:
-    import subprocess
-
-    try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
-                             cwd=Path(__file__).resolve().parent)
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
-def grasp_source(path: str):
+def grasp_source(path: str, *, seed: int = 0, device: str = "cpu"):
     from adfg_warp.executor.grasps import DatasetGrasps, ModelGrasps
 
     p = Path(path)
     if p.suffix in (".h5", ".hdf5"):
         return DatasetGrasps(p)
     if p.suffix == ".pt":
-        return ModelGrasps(p, spec=None)
+        return ModelGrasps(p, seed=seed, object_seed=seed, device=device)
     raise ConfigError(f"--grasps-from {path}: expected a dataset (.h5) or a model (.pt)")
 
 
 def execute(*, driver: str, grasps_from: str, log_path: str, trials: int, cfg: dict, category: str | None = None,
             object_name: str | None = None, size: float | None = None, seed: int = 0, device: str = "cpu") -> dict:
     """Run ``trials`` trials; return the JSON summary (SR, SR_func, per-trial outcomes, latency)."""
-    source = grasp_source(grasps_from)
+    source = grasp_source(grasps_from, seed=seed, device=device)
     cand = source.candidates(category, object_name, size)
     replay = driver.startswith("replay:")
     if replay:
@@ -57,7 +47,7 @@ def execute(*, driver: str, grasps_from: str, log_path: str, trials: int, cfg: d
         raise ConfigError(f"--driver {driver}: expected sim or replay:RUN.mcap")
     log = RunLog(log_path)
     log.metadata("run", {
-        "git_rev": _git_rev(), "config": cfg, "driver": driver, "grasps_from": str(grasps_from),
+        "git_rev": _git_rev() or "unknown", "config": cfg, "driver": driver, "grasps_from": str(grasps_from),
         "grasp_source_sha256": source.digest(), "candidates": cand.source, "hand": source.spec.name,
         "object": cand.asset.name, "seed": seed, "trials": trials,
         "table_height": drv.table_height, "pedestal": drv.pedestal,

@@ -90,3 +90,61 @@ def test_bad_input_exits_2(tmp_path, capsys):
     assert "expected a dataset (.h5) or a model (.pt)" in capsys.readouterr().err
     assert main(["execute", "--grasps-from", str(tmp_path / "m.pt"), "--log", str(tmp_path / "x.mcap")]) == 2
     assert main(["log", "summary", str(tmp_path / "missing.mcap")]) == 2
+
+
+def test_refusal_is_logged_and_the_driver_stopped(dataset, tmp_path, monkeypatch):
+    from adfg_warp.executor.sim_driver import SimDriver
+
+    stops, calls = [], []
+    real = SimDriver.solve_ik
+
+    def lift_nan(self, wrist, seed=None):  # IK of pregrasp, grasp, lift per candidate: the lift's comes back NaN
+        q = real(self, wrist, seed)
+        calls.append(1)
+        return q if q is None or len(calls) % 3 else np.where(np.arange(6) == 1, np.nan, q)
+
+    monkeypatch.setattr(SimDriver, "solve_ik", lift_nan)
+    monkeypatch.setattr(SimDriver, "stop", lambda self: stops.append(1))
+    log = tmp_path / "refused.mcap"
+    assert main(["execute", "--grasps-from", str(dataset), "--trials", "1", "--seed", "1", "--log", str(log),
+                 *SHORT]) == 0
+    contents = read_log(log)
+    refusals = [m["message"] for m in contents.topic("/log") if m["message"].startswith("refused")]
+    assert refusals and refusals[0].startswith("refused arm command: non-finite value(s) at index [1]") and stops
+    assert contents.topic("/outcome")[0]["reason"].startswith("refused")
+    commands = contents.topic("/joint_commands")
+    assert len(commands) == 4  # preshape, pregrasp, approach, grasp; the lift never reached the driver
+    assert all(np.all(np.isfinite(c["position"])) for c in commands)
+
+
+def test_ctrl_c_stops_the_driver_and_closes_a_valid_log(dataset, tmp_path, monkeypatch):
+    from adfg_warp.executor.sim_driver import SimDriver
+
+    stops = []
+
+    def interrupt(self, seconds):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(SimDriver, "wait", interrupt)
+    monkeypatch.setattr(SimDriver, "stop", lambda self: stops.append(1))
+    log = tmp_path / "interrupted.mcap"
+    assert main(["execute", "--grasps-from", str(dataset), "--trials", "1", "--seed", "1", "--log", str(log),
+                 *SHORT]) == 130
+    contents = read_log(log)
+    assert contents.complete and stops
+    assert contents.topic("/log")[-1]["message"] == "interrupted: driver stopped"
+
+
+def test_model_grasps_from_a_trained_network(dataset, tmp_path):
+    from adfg_warp.executor.grasps import ModelGrasps
+    from adfg_warp.hands import layout
+
+    model = tmp_path / "m.pt"
+    assert main(["train", str(dataset), "--out", str(model), "--steps", "2", "--batch-size", "4",
+                 "--no-progress"]) == 0
+    source = ModelGrasps(model, samples=4)
+    a = source.candidates("lotion_bottle", None, 0.15)
+    b = ModelGrasps(model, samples=4).candidates("lotion_bottle", None, 0.15)
+    assert a.q.shape == (4, layout.q_width(source.spec.dof_count)) and np.all(np.isfinite(a.q))
+    assert abs(a.asset.extent - 0.15) < 1e-9 and a.asset.category == "lotion_bottle"
+    np.testing.assert_array_equal(a.q, b.q)  # seeded
