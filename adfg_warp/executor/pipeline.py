@@ -118,6 +118,7 @@ class Executor:
         self.log.write("/perception/icp", "adfg_warp.IcpResult", t,
                        {"timestamp": stamp(t), "trial": trial, "pose": pose_msg(res.pose), "fitness": res.fitness,
                         "residual": res.residual, "points": res.points, "starts": res.starts})
+        self.log.flush()  # a run killed from here on keeps its perception
         self.last_perception_s = time.perf_counter() - t0
         return res
 

@@ -148,3 +148,35 @@ def test_model_grasps_from_a_trained_network(dataset, tmp_path):
     assert a.q.shape == (4, layout.q_width(source.spec.dof_count)) and np.all(np.isfinite(a.q))
     assert abs(a.asset.extent - 0.15) < 1e-9 and a.asset.category == "lotion_bottle"
     np.testing.assert_array_equal(a.q, b.q)  # seeded
+
+
+def test_sigkilled_execute_leaves_a_readable_log(dataset, tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    log = tmp_path / "killed.mcap"
+    proc = subprocess.Popen([sys.executable, "-m", "adfg_warp.cli", "execute", "--grasps-from", str(dataset),
+                             "--trials", "3", "--seed", "1", "--log", str(log), *SHORT],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline and proc.poll() is None:
+            if log.exists() and log.stat().st_size > 0:
+                try:
+                    if read_log(log).topic("/perception/icp"):
+                        break
+                except Exception:
+                    pass
+            time.sleep(0.2)
+        assert proc.poll() is None, "the run ended before it could be killed"
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    contents = read_log(log)
+    assert not contents.complete
+    assert len(contents.topic("/perception/icp")) >= 1 and contents.counts()["/camera/view0/points"] >= 1
+    assert "run" in contents.metadata
