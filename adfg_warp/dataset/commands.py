@@ -91,9 +91,18 @@ def _repair(args: argparse.Namespace) -> dict:
 
 
 def _export(args: argparse.Namespace) -> dict:
-    from adfg_warp.dataset.export import export_dataset
+    if args.format in ("usd", "html"):  # viewers of selected grasps (adfg_warp/usd/grasp_stage.py, grasp_view.py)
+        from adfg_warp.usd.grasp_stage import export_view
 
-    summary = export_dataset(args.file, args.format, args.out, accepted_only=not args.include_rejected)
+        summary = export_view(args.file, args.format, args.out, select=args.select,
+                              include_rejected=args.include_rejected)
+    else:
+        from adfg_warp.dataset.export import export_dataset
+        from adfg_warp.errors import DatasetError
+
+        if args.select is not None:
+            raise DatasetError(f"--select applies to --format usd or html, not {args.format}")
+        summary = export_dataset(args.file, args.format, args.out, accepted_only=not args.include_rejected)
     if not args.json:
         print(f"wrote {summary['grasps']} grasps in {summary['files']} files to {summary['out']}")
     return summary
@@ -108,8 +117,10 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p = sub.add_parser("export", parents=[common], help="write DexGraspNet or DexGraspBench files")
     p.add_argument("file", help="HDF5 dataset")
     p.add_argument("out", help="output directory")
-    p.add_argument("--format", required=True, choices=["dexgraspnet", "dexgraspbench"])
+    p.add_argument("--format", required=True, choices=["dexgraspnet", "dexgraspbench", "usd", "html"])
     p.add_argument("--include-rejected", action="store_true", help="export rejected grasps too")
+    p.add_argument("--select", default=None, metavar="ROWS",
+                   help="usd/html: grasp rows (0:10,42) and/or accepted, validated, success (default: accepted)")
     p.set_defaults(handler=_export)
     p = sub.add_parser("verify", parents=[common],
                        help="check every unit's checksum (and its journal entry); exit 1 when damaged")
