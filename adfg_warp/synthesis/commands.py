@@ -35,10 +35,14 @@ def _synth(args: argparse.Namespace) -> dict:
         from adfg_warp.synthesis.preview import render_preview
 
         summary["preview"] = render_preview(req.out, args.preview, device=req.device)
+        from adfg_warp.usd.grasp_view import preview_html  # the same grasps, browsable: X.png's companion X.html
+
+        summary["preview_html"] = preview_html(req.out, args.preview)
     if not args.json:
         print(f"{summary['out']}: {summary['grasps_run']} grasps synthesized, {summary['accepted']} accepted, "
               f"{summary['dataset_grasps']} in the dataset ({summary['grasps_per_s']} grasps/s)"
-              + (f"; preview {summary['preview']}" if args.preview else ""))
+              + (f"; preview {summary['preview']}" if args.preview else "")
+              + (f" and {summary['preview_html']}" if summary.get("preview_html") else ""))
     return summary
 
 
@@ -74,6 +78,7 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="grasps.h5", help="HDF5 dataset to write or resume (default: grasps.h5)")
     p.add_argument("--keep-rejected", action="store_true", help="store rejected grasps too")
     p.add_argument("--overwrite", action="store_true", help="replace an existing dataset instead of resuming")
-    p.add_argument("--preview", default=None, metavar="PNG", help="render accepted grasps to this PNG")
+    p.add_argument("--preview", default=None, metavar="PNG",
+                   help="render accepted grasps to this PNG (and a browser view beside it, .html)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars (--json turns them off too)")
     p.set_defaults(handler=_synth)

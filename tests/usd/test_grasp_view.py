@@ -104,3 +104,14 @@ def test_headless_chromium_renders(dataset, tmp_path):
     blue = ((canvas[..., 2] > canvas[..., 0] + 0.15) & (canvas[..., 2] > 0.5)).mean()  # the grasp part
     assert drawn > 0.02, f"the canvas is blank ({drawn:.1%} non-white pixels)"
     assert blue > 0.001, "no grasp-part (blue) pixels: the object mesh was not drawn with its part colours"
+
+
+def test_synth_preview_writes_the_page_beside_the_png(tmp_path, capsys):
+    png = tmp_path / "p.png"
+    assert cli_main(["synth", "--out", str(tmp_path / "g.h5"), "--category", "spray_bottle", "--scale-subset", "14",
+                     "--grasps", "2", "--steps", "2", "--keep-rejected", "--no-progress", "--json",
+                     "--preview", str(png)]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["preview_html"] == str(tmp_path / "p.html") and png.exists()
+    body = [a for t, a in _parse(tmp_path / "p.html").tags if t == "body"][0]
+    assert body["data-grasp-count"] == str(summary["accepted"] or 2)  # accepted ones, else every stored row
