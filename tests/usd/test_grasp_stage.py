@@ -65,7 +65,9 @@ def test_stages_are_valid_and_match_fk(dataset, exported):
         assert all(UsdPhysics.RigidBodyAPI(p) and UsdPhysics.MassAPI(p).GetMassAttr().Get() > 0 for p in bodies)
         joints = [p for p in prims if p.IsA(UsdPhysics.Joint)]
         assert joints and all(UsdPhysics.Joint(p).GetBody1Rel().GetTargets() for p in joints)
-        assert all(UsdGeom.Gprim(p) for p in prims if p.HasAPI(UsdPhysics.CollisionAPI))
+        colliders = [p for p in prims if p.HasAPI(UsdPhysics.CollisionAPI)]
+        assert colliders and all(p.IsA(UsdGeom.Gprim) for p in colliders)
+        assert all(0 < UsdGeom.Gprim(p).GetDisplayOpacityPrimvar().Get()[0] < 1 for p in colliders)  # translucent
         mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/World/object/mesh"))
         obj = store.read_objects()["name"].tolist().index(name)
         _, faces, labels = store.object_mesh(obj)
@@ -110,3 +112,7 @@ def test_cli_usd_select_and_refusal(dataset, tmp_path, capsys):
                      "--select", "4:5,success"])
     assert code == 2
     assert "picks no grasp" in capsys.readouterr().err
+    assert cli_main(["dataset", "export", str(dataset), str(tmp_path / "q"), "--format", "dexgraspnet",
+                     "--select", "0"]) == 2
+    assert "--select applies to --format usd or html" in capsys.readouterr().err
+    assert cli_main(["dataset", "export", str(tmp_path / "none.h5"), str(tmp_path / "r"), "--format", "usd"]) == 2

@@ -104,6 +104,9 @@ def test_headless_chromium_renders(dataset, tmp_path):
     blue = ((canvas[..., 2] > canvas[..., 0] + 0.15) & (canvas[..., 2] > 0.5)).mean()  # the grasp part
     assert drawn > 0.02, f"the canvas is blank ({drawn:.1%} non-white pixels)"
     assert blue > 0.001, "no grasp-part (blue) pixels: the object mesh was not drawn with its part colours"
+    r, g, b = canvas[..., 0], canvas[..., 1], canvas[..., 2]
+    skin = ((r > 0.7) & (g > 0.5) & (g < r - 0.04) & (b < g - 0.04)).mean()  # the translucent hand over white
+    assert skin > 0.005, f"the hand was not drawn ({skin:.2%} hand-coloured pixels)"
 
 
 def test_synth_preview_writes_the_page_beside_the_png(tmp_path, capsys):
