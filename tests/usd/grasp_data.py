@@ -8,14 +8,18 @@ import numpy as np
 
 from adfg_warp.dataset.store import GraspStore
 from adfg_warp.hands.layout import make_q, random_rotations
-from adfg_warp.hands.spec import load_hand_spec, spec_to_dict
+from adfg_warp.hands.spec import load_hand_spec, spec_from_dict, spec_to_dict
 from adfg_warp.objects.generators import generate
 
 
-def make_dataset(path, *, count: int = 6):
+def make_dataset(path, *, count: int = 6, spec_edit=None):
     """Write a dataset of ``count`` random Shadow grasps on a drill and a spray bottle; half accepted, rows 0 and 3
-    validated (row 0 held). Returns the path."""
+    validated (row 0 held). ``spec_edit(dict)`` may change the stored hand spec (a custom hand). Returns the path."""
     spec = load_hand_spec("shadow")
+    if spec_edit is not None:
+        d = spec_to_dict(spec)
+        spec_edit(d)
+        spec = spec_from_dict(d)
     rng = np.random.default_rng(3)
     joint_names = [j.name for j in spec.joints if j.movable]
     store = GraspStore.create(path, hand=spec.name, hand_spec=json.dumps(spec_to_dict(spec)), joint_names=joint_names,

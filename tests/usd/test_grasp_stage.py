@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +18,8 @@ from adfg_warp.hands.fk import HandFK, link_q_to_numpy
 from adfg_warp.hands.model import HandModel
 from adfg_warp.hands.spec import load_hand_spec
 from adfg_warp.usd.grasp_stage import PART_COLOURS, export_usd, select_rows
+
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +50,8 @@ def test_stages_are_valid_and_match_fk(dataset, exported):
     summary, out = exported
     index = json.loads((out / "index.json").read_text())
     assert index["files"] == 2 and index["grasps"] == 6
+    assert summary["hand_asset"] == str((REPO / "usd_assets" / "shadow.usda").resolve())  # referenced, not copied
+    assert not (out / "shadow.usda").exists()
     store = GraspStore.open(dataset)
     g = store.read_grasps()
     spec = load_hand_spec("shadow")
@@ -116,3 +121,15 @@ def test_cli_usd_select_and_refusal(dataset, tmp_path, capsys):
                      "--select", "0"]) == 2
     assert "--select applies to --format usd or html" in capsys.readouterr().err
     assert cli_main(["dataset", "export", str(tmp_path / "none.h5"), str(tmp_path / "r"), "--format", "usd"]) == 2
+
+
+def test_custom_hand_gets_its_own_asset(tmp_path):
+    def widen(d):
+        d["joints"][1]["limits"] = [0.0, 1.7]
+
+    dataset = make_dataset(tmp_path / "c.h5", count=2, spec_edit=widen)
+    summary = export_usd(dataset, tmp_path / "o", select="0:2")
+    assert summary["hand_asset"] == str((tmp_path / "o" / "shadow.usda").resolve())
+    stage = Usd.Stage.Open(str(tmp_path / "o" / summary["stages"][next(iter(summary["stages"]))]["stage"]))
+    joint = UsdPhysics.RevoluteJoint(stage.GetPrimAtPath("/World/hand/joints/FFJ3"))
+    assert joint.GetUpperLimitAttr().Get() == pytest.approx(np.degrees(1.7), rel=1e-6)
