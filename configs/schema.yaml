@@ -91,6 +91,27 @@ validation:
   six_axis: {checked_by: adfg_warp.validation.six_axis.SixAxisConfig}
   record:
     fps: {min: 1}
+learning:
+  data:
+    "*_points": {min: 8}
+    features: {choices: [labels, affordance, none]}
+    "*_fraction": {min: 0, lt: 1}
+    grasps_per_category: {min: 0}
+  model:
+    latent: {min: 1}
+    translation_scale: {gt: 0}
+  train:
+    steps: {min: 0}
+    batch_size: {min: 1}
+    lr: {gt: 0}
+    weight_decay: {min: 0}
+    beta: {min: 0}
+    "*_weight": {min: 0}
+    "*_every": {min: 1}
+  predict:
+    grasps: {min: 1}
+    refine_steps: {min: 0}
+    batch_size: {min: 1}
 executor:
   pipeline:
     flex_extra: {min: 0, max: 1}
@@ -128,27 +149,6 @@ executor:
       dropout: {min: 0, lt: 1}
       min_cos: {min: 0, lt: 1}
     physics: {checked_by: adfg_warp.validation.six_axis.SixAxisConfig}
-learning:
-  data:
-    "*_points": {min: 8}
-    features: {choices: [labels, affordance, none]}
-    "*_fraction": {min: 0, lt: 1}
-    grasps_per_category: {min: 0}
-  model:
-    latent: {min: 1}
-    translation_scale: {gt: 0}
-  train:
-    steps: {min: 0}
-    batch_size: {min: 1}
-    lr: {gt: 0}
-    weight_decay: {min: 0}
-    beta: {min: 0}
-    "*_weight": {min: 0}
-    "*_every": {min: 1}
-  predict:
-    grasps: {min: 1}
-    refine_steps: {min: 0}
-    batch_size: {min: 1}
 flags:                       # command-line values that are no config key: command → flag (without --) → rule
   synth:
     objects: {type: int, min: 1}
