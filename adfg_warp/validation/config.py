@@ -152,9 +152,10 @@ class SixAxisConfig:
         return asdict(self)
 
     def batch_size(self, device: str) -> int:
-        """Worlds per simulation on ``device``."""
+        """Worlds per simulation on ``device``. Only the ``mesh`` collider's deterministic triangle-pair budget caps
+        it; the ``sdf`` collider stages no triangle pairs (its fixed contact rows are deterministic at any size)."""
         size = self.worlds_per_batch_cuda if wp.get_device(device).is_cuda else self.worlds_per_batch
-        if self.deterministic:
+        if self.deterministic and self.collider == "mesh":
             size = min(size, max(1, DETERMINISTIC_TRIANGLE_PAIRS // self.triangle_pairs_per_world))
         return size
 

@@ -350,3 +350,13 @@ def test_grid_cull_is_a_lower_bound_of_the_exact_distance(obj):
     inside = np.all((pts >= lo) & (pts <= lo + cell * (col.grid_res - 1)), axis=1)  # outside: the box distance
     assert (near & inside).sum() > 300
     assert np.all((sdf - lower)[near & inside] <= 2 * np.sqrt(3) * cell + slack)
+
+
+def test_batch_size_caps_only_the_mesh_collider():
+    from adfg_warp.validation.config import DETERMINISTIC_TRIANGLE_PAIRS, SixAxisConfig
+
+    cfg = SixAxisConfig(worlds_per_batch=4096, deterministic=True)
+    cap = DETERMINISTIC_TRIANGLE_PAIRS // cfg.triangle_pairs_per_world
+    assert cfg.batch_size("cpu") == cap < 4096
+    assert SixAxisConfig(worlds_per_batch=4096, deterministic=True, collider="sdf").batch_size("cpu") == 4096
+    assert SixAxisConfig(worlds_per_batch=4096, deterministic=False).batch_size("cpu") == 4096
