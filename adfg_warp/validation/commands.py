@@ -54,7 +54,7 @@ def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: b
     from adfg_warp.hands.spec import spec_from_dict
     from adfg_warp.objects.asset import ObjectAsset
 
-    store = GraspStore.open(path)
+    store = GraspStore.open(path, write=True)  # the writer lock now: a second validate stops before any work
     attrs = store.attrs()
     if "hand_spec" not in attrs:
         raise DatasetError(f"{path}: attribute hand_spec missing; the file was not written by `adfg-warp synth`")
@@ -167,7 +167,10 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
     from adfg_warp.validation.six_axis import SixAxisConfig, simulation_batches, validate_grasps
 
     device = resolve_device(args.device)
-    cfg_all = load_stage_config("validation", args.config, args.overrides)
+    overrides = list(args.overrides or [])
+    if args.collider is not None:  # the flag is six_axis.collider, applied after --set
+        overrides.append(f"six_axis.collider={args.collider}")
+    cfg_all = load_stage_config("validation", args.config, overrides)
     cfg = SixAxisConfig.from_dict(cfg_all.get("six_axis"))
     workers = int(args.workers)
     if workers < 1:
@@ -292,6 +295,9 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
                    help="validate grasps that already have results again (default: skip them, i.e. resume)")
     p.add_argument("--workers", type=int, default=1, metavar="N",
                    help="CPU only: simulate batches in N processes side by side (same results; one per core)")
+    p.add_argument("--collider", default=None, metavar="mesh|sdf",
+                   help="contact model (six_axis.collider): mesh (Newton's triangle contacts, the reference and the "
+                        "default) or sdf (hand-primitive samples against the object's signed distance; faster)")
     p.add_argument("--record", default=None, metavar="RUN.usd",
                    help="write the simulation of the first batch as a time-sampled USD stage (usdview can play it)")
     p.set_defaults(handler=_validate)

@@ -176,3 +176,23 @@ def test_record_of_validated_grasps_records_without_changing_results(tmp_path, c
     assert main(["validate", str(data), "--device", "cpu", "--record", str(record), *fast]) == 0
     out = capsys.readouterr().out.strip().splitlines()
     assert len(out) == 1 and "simulated again" in out[0] and "stored results unchanged" in out[0]
+
+
+def test_collider_flag_is_six_axis_collider(tmp_path, capsys):
+    """``--collider sdf`` runs the same test as ``--set six_axis.collider=sdf``; a bad value is one line, exit 2,
+    and the file is untouched."""
+    short = ["--set", "six_axis.settle_time=0.1", "--set", "six_axis.phase_time=0.05"]
+    flag, setting = tmp_path / "flag.h5", tmp_path / "set.h5"
+    _store(flag)
+    _store(setting)
+    before = flag.read_bytes()
+    assert main(["validate", str(flag), "--device", "cpu", "--collider", "voxels", *short]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "six_axis.collider" in err[0] and "sdf" in err[0]
+    assert flag.read_bytes() == before
+    assert main(["validate", str(flag), "--device", "cpu", "--collider", "sdf", *short]) == 0
+    assert main(["validate", str(setting), "--device", "cpu", "--set", "six_axis.collider=sdf", *short]) == 0
+    a, b = (GraspStore.open(p).read_grasps(RESULT_FIELDS) for p in (flag, setting))
+    assert a["validated"].all()
+    for name in RESULT_FIELDS:
+        assert np.array_equal(a[name], b[name]), name
