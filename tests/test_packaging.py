@@ -30,7 +30,8 @@ def test_wheel_contains_kernels_and_configs(tmp_path):
     (wheel,) = tmp_path.glob("adfg_warp-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
     missing = _expected_members() - names
-    assert not missing, f"not in the wheel (add the sub-package to pyproject.toml [tool.setuptools] packages): {sorted(missing)}"
+    assert not missing, ("not in the wheel (add the sub-package to pyproject.toml [tool.setuptools] packages): "
+                         f"{sorted(missing)}")
     # Installed from the wheel (not the checkout), adfg_warp.kernels resolves inside the installed package.
     target = tmp_path / "site"
     out = subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "--target", str(target), str(wheel)],
