@@ -8,6 +8,7 @@ as ``python tools/kill_anywhere.py`` does.
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import time
 
@@ -51,9 +52,13 @@ def test_second_synth_on_one_out_is_refused(tmp_path):
         if lock.exists() and f"pid {first.pid}" in lock.read_text():
             break
         time.sleep(0.02)
-    assert first.poll() is None, "the first run ended before the second started; make it longer"
-    second = subprocess.run(synth_command(out), capture_output=True, text=True, timeout=300)
-    assert first.poll() is None, "the first run ended before the second was refused; make it longer"
+    # Freeze the first writer while it holds the lock, so that the second run meets it whatever this box's speed.
+    os.kill(first.pid, signal.SIGSTOP)
+    try:
+        assert first.poll() is None, "the first run ended before the second started; make it longer"
+        second = subprocess.run(synth_command(out), capture_output=True, text=True, timeout=300)
+    finally:
+        os.kill(first.pid, signal.SIGCONT)
     assert second.returncode == 2
     err = second.stderr.strip().splitlines()
     assert len(err) == 1 and f"in use by pid {first.pid}" in err[0] and "nothing was changed" in err[0]
