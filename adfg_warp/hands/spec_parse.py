@@ -17,6 +17,7 @@ from adfg_warp.hands.spec_types import (
     FunctionalFinger,
     GFAxis,
     HandSpec,
+    Interop,
     JointSpec,
     LinkPoint,
     LinkSpec,
@@ -185,7 +186,7 @@ def _joint(r: _Reader, index: int, data: Any) -> JointSpec:
 
 
 _TOP_KEYS = {"name", "description", "root", "links", "joints", "surface", "collision_ignore", "anchors",
-             "functional", "contacts", "flexion"}
+             "functional", "contacts", "flexion", "interop"}
 
 
 def spec_from_dict(data: dict, *, source: str = "<memory>") -> HandSpec:
@@ -253,9 +254,30 @@ def spec_from_dict(data: dict, *, source: str = "<memory>") -> HandSpec:
     spec = HandSpec(name=name, root=root, links=spec[0], joints=spec[1], surface=sampling,
                     collision_ignore=tuple(ignore),
                     anchor_grasp=anchor_grasp, functional=tuple(functional), contacts=contacts, flexion=tuple(flexion),
-                    source=source, description=str(data.get("description", "")))
+                    interop=_interop(r, data.get("interop")), source=source,
+                    description=str(data.get("description", "")))
     validate(spec)
     return spec
+
+
+def _interop(r: _Reader, data: Any) -> tuple[Interop, ...]:
+    """The ``interop:`` section: per export format, the tool's hand name, root pose, joint map, flips, link map."""
+    out = []
+    for fmt, d in r.mapping(data, "interop").items():
+        where = f"interop.{fmt}"
+        d = r.mapping(d, where, {"hand", "root", "joints", "flip", "links"})
+        root = r.mapping(d.get("root"), f"{where}.root", {"xyz", "quat", "rpy"})
+        joints = r.mapping(d.get("joints"), f"{where}.joints")
+        if not joints:
+            raise r.fail(f"{where}.joints", "list the tool's joints in its order: {tool name: our joint name}")
+        pairs = tuple((str(k), r.string(v, f"{where}.joints.{k}")) for k, v in joints.items())
+        links = tuple((str(k), r.string(v, f"{where}.links.{k}"))
+                      for k, v in r.mapping(d.get("links"), f"{where}.links").items())
+        flip = tuple(r.string(v, f"{where}.flip[{i}]") for i, v in enumerate(r.seq(d.get("flip"), f"{where}.flip")))
+        xyz = r.vec(root.get("xyz", [0, 0, 0]), f"{where}.root.xyz", 3)
+        out.append(Interop(str(fmt), r.string(d.get("hand"), f"{where}.hand"), xyz,
+                           r.orientation(root, f"{where}.root"), pairs, flip, links))
+    return tuple(out)
 
 
 def _assemble(r: _Reader, name: str, root: str, links: dict[str, LinkSpec], joints: list[JointSpec]):
@@ -336,6 +358,17 @@ def validate(spec: HandSpec) -> None:
         if jname not in dofs:
             raise r.fail(f"flexion.{jname}",
                          f"not an independent movable joint; independent joints: {', '.join(spec.dof_names)}")
+    joint_names = {j.name for j in spec.joints if j.movable}
+    for conv in spec.interop:
+        ours = [n for _, n in conv.joints]
+        for n in ours + list(conv.flip):
+            if n not in joint_names:
+                raise r.fail(f"interop.{conv.format}",
+                             f"unknown joint {n!r}; movable joints: {', '.join(sorted(joint_names))}")
+        if len(set(ours)) != len(ours):
+            raise r.fail(f"interop.{conv.format}.joints", "a joint of ours is mapped twice")
+        for _, n in conv.links:
+            check_link(n, f"interop.{conv.format}.links")
     for link in spec.links:
         depth, name = 0, link.name
         while name != spec.root:

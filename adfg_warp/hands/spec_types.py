@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from adfg_warp.errors import HandSpecError
 from adfg_warp.kernels.enums import JointType, PrimType, spec_name
 
-__all__ = ["JOINT_TYPES", "PRIM_TYPES", "FunctionalFinger", "GFAxis", "HandSpec", "JointSpec", "LinkPoint",
+__all__ = ["JOINT_TYPES", "PRIM_TYPES", "FunctionalFinger", "GFAxis", "HandSpec", "Interop", "JointSpec", "LinkPoint",
            "LinkSpec", "Mimic", "Primitive", "Quat", "SurfaceSampling", "Vec3"]
 
 JOINT_TYPES = tuple(spec_name(t) for t in JointType)
@@ -137,6 +137,26 @@ class SurfaceSampling:
 
 
 @dataclass(frozen=True)
+class Interop:
+    """How this hand's grasps are written in another tool's hand model (``interop:`` section, docs/dataset.md)."""
+
+    format: str
+    """The tool's export format (``dexgraspbench``, ``dexgraspnet``)."""
+    hand: str
+    """The tool's name of the hand (e.g. DexGraspBench's ``hand=shadow``)."""
+    root_xyz: Vec3
+    """Origin of our root link in the tool's root frame [m]."""
+    root_quat: Quat
+    """Orientation of our root link in the tool's root frame, ``(x, y, z, w)``."""
+    joints: tuple[tuple[str, str], ...]
+    """``(tool joint name, our joint name)`` in the tool's joint order."""
+    flip: tuple[str, ...] = ()
+    """Our joints whose angle the tool measures with the opposite sign."""
+    links: tuple[tuple[str, str], ...] = ()
+    """``(tool body name, our link name)`` of the bodies both models define (checks, docs)."""
+
+
+@dataclass(frozen=True)
 class HandSpec:
     """A complete hand description (see the module docstring). Build with :func:`load_hand_spec` or
     :func:`spec_from_dict`; both validate."""
@@ -158,6 +178,8 @@ class HandSpec:
     """Force-closure contact candidates; ``normal`` points out of the hand."""
     flexion: tuple[tuple[str, float], ...] = ()
     """Inward-flexion joints and the sign (+1/−1) of the angle change that closes the hand."""
+    interop: tuple[Interop, ...] = ()
+    """Conversions to other tools' hand models, one per export format."""
     source: str = "<memory>"
     """File the spec came from (used in error messages)."""
     description: str = ""

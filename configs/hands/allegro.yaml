@@ -452,3 +452,28 @@ contacts:
   xyz: [0.012, 0.0, 0.039]
   normal: [1.0, 0.0, 0]
 flexion: {ffj1: 1, ffj2: 1, ffj3: 1, mfj1: 1, mfj2: 1, mfj3: 1, rfj1: 1, rfj2: 1, rfj3: 1, thj0: 1, thj1: 1, thj2: 1, thj3: 1}
+# Conversions to other tools' hand models (docs/dataset.md, "Exports"). root: our root link (palm) in the tool's
+# root frame; joints: {the tool's name: ours} in the tool's qpos order; flip: our joints the tool measures with the
+# opposite sign; links: {the tool's body: our link} of the bodies both models define.
+interop:
+  # DexGraspBench hand=allegro: assets/hand/allegro/right_hand.xml, Menagerie wonik_allegro: the palm body has
+  # quat="0 1 0 1" (w, x, y, z) in the root frame; same joint names, axes and signs as ours.
+  dexgraspbench:
+    hand: allegro
+    root: {xyz: [0, 0, 0], quat: [1, 0, 1, 0]}
+    joints: {ffj0: ffj0, ffj1: ffj1, ffj2: ffj2, ffj3: ffj3, mfj0: mfj0, mfj1: mfj1, mfj2: mfj2, mfj3: mfj3,
+        rfj0: rfj0, rfj1: rfj1, rfj2: rfj2, rfj3: rfj3, thj0: thj0, thj1: thj1, thj2: thj2, thj3: thj3}
+    links: {palm: palm, ff_base: ff_base, ff_proximal: ff_proximal, ff_medial: ff_medial, ff_distal: ff_distal,
+        ff_tip: ff_tip, mf_base: mf_base, mf_proximal: mf_proximal, mf_medial: mf_medial, mf_distal: mf_distal,
+        mf_tip: mf_tip, rf_base: rf_base, rf_proximal: rf_proximal, rf_medial: rf_medial, rf_distal: rf_distal,
+        rf_tip: rf_tip, th_base: th_base, th_proximal: th_proximal, th_medial: th_medial, th_distal: th_distal,
+        th_tip: th_tip}
+  # DexGraspNet's Allegro variant (allegro_hand_description_right.urdf): root = base_link, the frame Menagerie's palm
+  # (and ours) is derived from; joint_0.0 ... joint_15.0 = index, middle, ring, thumb, base to tip.
+  dexgraspnet:
+    hand: allegro
+    root: {xyz: [0, 0, 0]}
+    joints: {'joint_0.0': ffj0, 'joint_1.0': ffj1, 'joint_2.0': ffj2, 'joint_3.0': ffj3, 'joint_4.0': mfj0,
+        'joint_5.0': mfj1, 'joint_6.0': mfj2, 'joint_7.0': mfj3, 'joint_8.0': rfj0, 'joint_9.0': rfj1,
+        'joint_10.0': rfj2, 'joint_11.0': rfj3, 'joint_12.0': thj0, 'joint_13.0': thj1, 'joint_14.0': thj2,
+        'joint_15.0': thj3}
