@@ -1,4 +1,4 @@
-"""CLI sub-commands ``adfg-warp dataset stats|export|verify|repair``.
+"""CLI sub-commands ``adfg-warp dataset stats|export|import|verify|repair``.
 
 ``verify`` exits 0 when every committed unit reads back as written (an unfinished run's journal may still hold
 units to append: that is said, not counted as damage), 1 when something is damaged, 2 on bad input."""
@@ -96,15 +96,29 @@ def _export(args: argparse.Namespace) -> dict:
 
         summary = export_view(args.file, args.format, args.out, select=args.select,
                               include_rejected=args.include_rejected)
-    else:
-        from adfg_warp.dataset.export import export_dataset
+    else:  # other tools' formats (adfg_warp/interop/)
         from adfg_warp.errors import DatasetError
+        from adfg_warp.interop import dexgraspbench, dexgraspnet
 
         if args.select is not None:
             raise DatasetError(f"--select applies to --format usd or html, not {args.format}")
-        summary = export_dataset(args.file, args.format, args.out, accepted_only=not args.include_rejected)
+        if args.format == "dexgraspbench":
+            summary = dexgraspbench.export(args.file, args.out, accepted_only=not args.include_rejected,
+                                           progress=not args.json)
+        else:
+            summary = dexgraspnet.export(args.file, args.out, accepted_only=not args.include_rejected)
     if not args.json:
         print(f"wrote {summary['grasps']} grasps in {summary['files']} files to {summary['out']}")
+    return summary
+
+
+def _import(args: argparse.Namespace) -> dict:
+    from adfg_warp.interop.importer import import_dataset
+
+    summary = import_dataset(args.dir, args.format, args.hand, args.out, overwrite=args.overwrite)
+    if not args.json:
+        print(f"imported {summary['grasps']} grasps on {summary['objects']} objects into {summary['out']} "
+              f"(validate them with `adfg-warp validate {summary['out']}`)")
     return summary
 
 
@@ -122,6 +136,14 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p.add_argument("--select", default=None, metavar="ROWS",
                    help="usd/html: grasp rows (0:10,42) and/or accepted, validated, success (default: accepted)")
     p.set_defaults(handler=_export)
+    p = sub.add_parser("import", parents=[common],
+                       help="read DexGraspBench or DexGraspNet grasps into a dataset (validate, stats, viewers)")
+    p.add_argument("dir", help="DexGraspBench grasp folder (searched recursively) or DexGraspNet result folder")
+    p.add_argument("--format", required=True, choices=["dexgraspbench", "dexgraspnet"])
+    p.add_argument("--hand", required=True, help="shadow, allegro or PATH.yaml (its interop: section maps the joints)")
+    p.add_argument("--out", required=True, help="HDF5 dataset to write")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    p.set_defaults(handler=_import)
     p = sub.add_parser("verify", parents=[common],
                        help="check every unit's checksum (and its journal entry); exit 1 when damaged")
     p.add_argument("file", help="HDF5 dataset")

@@ -1,4 +1,8 @@
-"""Dataset statistics and exports to the formats other grasp tools read (DexGraspNet, DexGraspBench)."""
+"""Dataset statistics (``dataset stats``) and the pre-issue-20 export layout :func:`export_dataset`.
+
+``dataset export --format dexgraspbench|dexgraspnet`` writes what those tools load (``adfg_warp/interop/``);
+:func:`export_dataset` is the earlier layout, which DexGraspBench cannot load, kept for its callers in
+``tests/dataset/test_store.py`` and ``tests/dataset/test_integrity.py``."""
 
 from __future__ import annotations
 
@@ -10,6 +14,7 @@ import numpy as np
 
 from adfg_warp.dataset.store import REJECT_REASONS, GraspStore
 from adfg_warp.errors import DatasetError
+from adfg_warp.interop.dexgraspnet import matrix_to_euler_sxyz as _matrix_to_euler_sxyz
 from adfg_warp.rotations import quat_to_matrix
 
 EXPORT_FORMATS = ("dexgraspnet", "dexgraspbench")
@@ -72,16 +77,6 @@ def dataset_stats(path: str | Path) -> dict:
     }
 
 
-def _matrix_to_euler_sxyz(r: np.ndarray) -> np.ndarray:
-    """Static-axes x-y-z Euler angles (R = Rz·Ry·Rx), as DexGraspNet's ``WRJRx/y/z`` use, shape [N, 3]."""
-    sy = np.sqrt(r[:, 0, 0] ** 2 + r[:, 1, 0] ** 2)
-    regular = sy > 1e-6
-    x = np.where(regular, np.arctan2(r[:, 2, 1], r[:, 2, 2]), np.arctan2(-r[:, 1, 2], r[:, 1, 1]))
-    y = np.arctan2(-r[:, 2, 0], sy)
-    z = np.where(regular, np.arctan2(r[:, 1, 0], r[:, 0, 0]), 0.0)
-    return np.stack([x, y, z], axis=1)
-
-
 def _write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
     lines = [f"v {v[0]:.6f} {v[1]:.6f} {v[2]:.6f}" for v in vertices]
     lines += [f"f {f[0] + 1} {f[1] + 1} {f[2] + 1}" for f in faces]
@@ -89,7 +84,7 @@ def _write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
 
 
 def export_dataset(path: str | Path, fmt: str, out: str | Path, *, accepted_only: bool = True) -> dict:
-    """Write the dataset in another tool's format; returns a summary (files written, grasps exported).
+    """The pre-issue-20 layout (not what ``dataset export`` writes; see the module docstring); returns a summary.
 
     ``dexgraspnet``: ``OUT/<object>.npy`` holding a list of dicts ``{"scale": s, "qpos": {...}}`` where ``qpos`` has
     ``WRJTx/y/z`` (wrist translation [m]), ``WRJRx/y/z`` (static x-y-z Euler angles [rad]) and every named joint.
