@@ -26,7 +26,12 @@ def _synth(args: argparse.Namespace) -> dict:
         scale_subset=args.scale_subset, grasps=args.grasps, mesh_dir=Path(args.mesh_dir) if args.mesh_dir else None,
         keep_rejected=args.keep_rejected, overwrite=args.overwrite, progress=not (args.no_progress or args.json),
     )
-    summary = run_synth(req)
+    if args.ray is not None:  # the units on a Ray cluster; this process writes the dataset (docs/scale-out.md)
+        from adfg_warp.scaleout.synth import run_synth_on_ray
+
+        summary = run_synth_on_ray(req, args.ray)
+    else:
+        summary = run_synth(req)
     if args.preview and summary["dataset_grasps"] == 0:
         summary["preview"] = None  # an empty dataset is a result, not an error: say so and keep the exit code
         print(f"adfg-warp synth: no grasps in {summary['out']} (none accepted; --keep-rejected stores the rest), "
@@ -81,4 +86,7 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p.add_argument("--preview", default=None, metavar="PNG",
                    help="render accepted grasps to this PNG (and a browser view beside it, .html)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars (--json turns them off too)")
+    p.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                   help="run the work units as tasks on a Ray cluster (one GPU or CPU each; ADDRESS as `ray start` "
+                        "printed it, default: Ray's own lookup); this process writes --out (docs/scale-out.md)")
     p.set_defaults(handler=_synth)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -289,11 +290,11 @@ class _SynthJob:
         rec["unit_id"] = np.full(len(u.grasp_object), unit.unit_id, np.int32)
         return rec, u.rows
 
-    def run_units(self, todo: list[WorkUnit], tally: _Tally, bar) -> None:
-        """Compute and commit each unit of ``todo`` in order (updates ``tally`` and the progress bar)."""
-        for unit in todo:
-            t0 = time.perf_counter()
-            rec, rows = self.unit_records(unit)
+    def run_units(self, todo: list[WorkUnit], tally: _Tally, bar, results: UnitResults | None = None) -> None:
+        """Compute and commit each unit of ``todo`` in order (updates ``tally`` and the progress bar). ``results``
+        computes the units elsewhere (e.g. on a Ray cluster, ``adfg_warp.scaleout``); default: in this process."""
+        t0 = time.perf_counter()
+        for unit, rec, rows in (results or local_results)(self, todo):
             tally.add(rec)
             synthesized = np.asarray(rec["reject_mask"])  # every grasp made, stored or not (dataset stats)
             if not self.req.keep_rejected:
@@ -305,6 +306,18 @@ class _SynthJob:
                 self.store.commit_unit(unit.unit_id, rec, rows, synthesized=synthesized)
             tally.compute_s += time.perf_counter() - t0
             bar.update(unit.grasp_stop - unit.grasp_start)
+            t0 = time.perf_counter()
+
+
+UnitResults = Callable[[_SynthJob, list[WorkUnit]], Iterator[tuple[WorkUnit, dict, list[dict]]]]
+"""``results(job, todo)`` → ``(unit, records, /objects rows)`` of each unit of ``todo``, in the order of ``todo``
+(what :meth:`_SynthJob.unit_records` returns for it)."""
+
+
+def local_results(job: _SynthJob, todo: list[WorkUnit]) -> Iterator[tuple[WorkUnit, dict, list[dict]]]:
+    """The units computed one after another in this process."""
+    for unit in todo:
+        yield (unit, *job.unit_records(unit))
 
 
 def dataset_config(config: dict) -> dict:
@@ -316,11 +329,12 @@ def dataset_config(config: dict) -> dict:
     return config
 
 
-def run_synth(req: SynthRequest) -> dict:
-    """Run (or resume) a synthesis job; returns the JSON summary."""
+def run_synth(req: SynthRequest, *, results: UnitResults | None = None) -> dict:
+    """Run (or resume) a synthesis job; returns the JSON summary. ``results``: where the units are computed
+    (:data:`UnitResults`; default: in this process); the store is written here either way, in plan order."""
     t_start = time.perf_counter()
     spec = load_hand_spec(req.hand)
-    config = config_for_hand(req.config, spec.name)
+    config = config_for_hand(req.config, spec)
     plan = build_plan(req, config)
     hand = HandModel.from_spec(spec, req.device, seed=req.seed)
     recorded = dataset_config(config)
@@ -354,7 +368,7 @@ def run_synth(req: SynthRequest) -> dict:
     bar = tqdm(total=plan.grasp_count, initial=plan.grasp_count - sum(u.grasp_stop - u.grasp_start for u in todo),
                desc="synth", unit="grasp", disable=not req.progress)
     try:
-        job.run_units(todo, tally, bar)
+        job.run_units(todo, tally, bar, results)
     finally:
         job.cache.close()
         bar.close()
@@ -376,9 +390,14 @@ def load_synth_config(user_file=None, overrides=None) -> dict:
     return load_stage_config("synth", user_file, overrides)
 
 
-def config_for_hand(config: dict, hand: str) -> dict:
-    """The config with its ``hand_overrides[hand]`` section merged in (unchanged when there is none)."""
-    section = (config.get("hand_overrides") or {}).get(hand)
-    if not section:
-        return config
-    return merge(config, section, source=f"synth config: hand_overrides.{hand}")
+def config_for_hand(config: dict, hand: str | HandSpec) -> dict:
+    """The config with the hand spec's ``synthesis:`` section merged in, then the config's own
+    ``hand_overrides[name]`` (a user's per-hand setting wins); unchanged when there is neither. ``hand``: a spec or
+    a built-in hand name."""
+    spec = hand if isinstance(hand, HandSpec) else load_hand_spec(hand)
+    for section, source in ((spec.synthesis, f"{spec.source}: synthesis"),
+                            ((config.get("hand_overrides") or {}).get(spec.name),
+                             f"synth config: hand_overrides.{spec.name}")):
+        if section:
+            config = merge(config, section, source=source)
+    return config

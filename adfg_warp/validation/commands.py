@@ -180,6 +180,12 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
                           "simulates a whole batch at once")
     if workers > 1 and args.record:
         raise ConfigError("--record needs --workers 1 (the recorded batch is simulated in this process)")
+    if args.ray is not None:
+        if workers > 1 or args.record:
+            raise ConfigError("--ray simulates the batches on the cluster: leave out --workers and --record")
+        from adfg_warp.scaleout.ray_runner import require_ray
+
+        require_ray()  # before the file is opened for writing
     inputs = load_validation_inputs(args.file, limit=args.limit, all_grasps=args.all, skip_validated=not args.redo)
     store, rows = inputs.store, inputs.rows
     flags = store.read_grasps(["accepted", "validated"])
@@ -218,8 +224,13 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
         counts["overflow"] += int(result.contact_overflow.sum())
         bar.done(len(idx))
 
+    ray_report = None
     try:
-        if workers == 1:  # one call: the hand and each object are prepared once, not per batch
+        if args.ray is not None:  # each batch a Ray task; written here in batch order (docs/scale-out.md)
+            from adfg_warp.scaleout.validate import validate_on_ray
+
+            ray_report = validate_on_ray(args.ray, inputs, batches, cfg, device, times, write)
+        elif workers == 1:  # one call: the hand and each object are prepared once, not per batch
             on_batch = (lambda idx, result: bar.done(len(idx))) if record_only else (
                 lambda idx, result: write(idx, result.take(idx)))
             validate_grasps(inputs.spec, shown.assets, shown.q, shown.grasp_object, cfg, device,
@@ -242,6 +253,8 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
                "contact_overflow": overflow,
                "device": device, "record": args.record, "recorded_frames": recorder.frames if recorder else 0,
                "recorded_grasps": len(batches[0]) if recorder and batches else 0}
+    if ray_report is not None:
+        summary["ray"] = ray_report
     if summary["contact_overflow"]:
         print(f"adfg-warp validate: warning: {summary['contact_overflow']} of {n} grasps were simulated in batches "
               "that dropped contacts (Newton's triangle-pair buffer was full); their results are less reliable: "
@@ -295,6 +308,9 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
                    help="validate grasps that already have results again (default: skip them, i.e. resume)")
     p.add_argument("--workers", type=int, default=1, metavar="N",
                    help="CPU only: simulate batches in N processes side by side (same results; one per core)")
+    p.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                   help="simulate the batches as tasks on a Ray cluster (after FILE; ADDRESS as `ray start` printed "
+                        "it, default: Ray's own lookup); this process writes FILE (docs/scale-out.md)")
     p.add_argument("--collider", default=None, metavar="mesh|sdf",
                    help="contact model (six_axis.collider): mesh (Newton's triangle contacts, the reference and the "
                         "default) or sdf (hand-primitive samples against the object's signed distance; faster)")

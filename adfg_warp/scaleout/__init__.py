@@ -1,0 +1,1 @@
+"""Scale-out: ``synth`` and ``validate`` work units as Ray tasks; the driver alone writes the dataset."""
