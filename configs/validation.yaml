@@ -32,5 +32,6 @@ six_axis:
   worlds_per_batch_cuda: 2048 # and on a CUDA device; both capped by the deterministic triangle-pair budget (63 here)
   cuda_graph: true          # on CUDA, replay each step (collide + solve) as a captured CUDA graph
   collider: mesh            # contact model: mesh = Newton's collision pipeline, hand primitives against every triangle
+  stop_decided: false       # skip decided grasps (sdf: no contacts; the simulation ends once all are); same verdicts
 record:
   fps: 60                   # frames per second of the recorded stage

@@ -108,6 +108,7 @@ def sdf_slot_contacts_kernel(
     grid_res: int,
     # Data in:
     body_q_in: wp.array(dtype=wp.transform),
+    world_done_in: wp.array(dtype=int),
     # Data out:
     active_out: wp.array2d(dtype=int),
     point0_out: wp.array2d(dtype=wp.vec3),
@@ -123,8 +124,12 @@ def sdf_slot_contacts_kernel(
     that shape's frame and ``slot_radius [S]`` its radius [m]; ``object_shape`` is the object's shape index within a
     world, whose mesh is ``shape_source_ptr``; ``world_grid [W]`` picks the coarse grid of each world's object.
     Writes ``active_out [S, W]`` (1 = contact), the contact fields of active slots (module docstring) and their
-    surface separation ``separation_out`` [m] (negative: penetration)."""
+    surface separation ``separation_out`` [m] (negative: penetration). A world with ``world_done_in[w] != 0`` (its
+    verdict is decided) gets no contacts."""
     k, w = wp.tid()
+    active_out[k, w] = 0
+    if world_done_in[w] != 0:
+        return
     a = w * shapes_per_world + slot_shape[k]
     b = w * shapes_per_world + object_shape
     body_a = shape_body[a]
@@ -143,7 +148,6 @@ def sdf_slot_contacts_kernel(
     o = world_grid[w]
     lower = grid_cull_distance(grid_values, o * grid_res * grid_res * grid_res, grid_res, grid_origin[o],
                                grid_cell[o], p_obj)
-    active_out[k, w] = 0
     if lower > reach:
         return
     max_dist = wp.max(reach, -lower) + grid_cell[o]
@@ -271,6 +275,22 @@ def sdf_reduce_contacts_kernel(
         shape0_out[row] = -1
         shape1_out[row] = -1
         row += 1
+
+
+@wp.kernel(enable_backward=False)
+def note_row_overflow_kernel(
+    # In:
+    njmax: int,
+    # Data in:
+    nefc_in: wp.array(dtype=int),
+    # Data out:
+    overflow_out: wp.array(dtype=int),
+):
+    """Sticky per-world flag: ``overflow_out[w] = 1`` once the solver's last step wanted more constraint rows
+    (``nefc_in[w]``, MuJoCo Warp's unclamped count) than it holds (``njmax``), i.e. dropped some; dim ``[W]``."""
+    w = wp.tid()
+    if nefc_in[w] > njmax:
+        overflow_out[w] = 1
 
 
 @wp.kernel(enable_backward=False)

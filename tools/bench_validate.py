@@ -10,6 +10,12 @@ of the model build, the settle phase and the six push phases.
     python tools/bench_validate.py --device cuda:0 --grasps 2048 --worlds 64,512,2048 --data grasps.h5
     python tools/bench_validate.py --data grasps.h5 --grasps 8 --worlds 8 --probe 5 \
         --set six_axis.collider_max_faces=2000
+    python tools/bench_validate.py --device cuda:0 --data grasps.h5 --grasps 4096 --worlds 4096 --profile 20 \
+        --set six_axis.collider=sdf
+
+``--profile STEPS`` times STEPS eager simulation steps after ``--profile-after`` steps of settling, per world count:
+collide and solve apart (device synchronised), and on CUDA every kernel (Warp's ``wp.timing_begin`` /
+``wp.timing_end``: calls and ms per step, summed by kernel name, largest first), to show what sets the floor.
 """
 
 from __future__ import annotations
@@ -58,6 +64,53 @@ def data_case(path: str, count: int):
     return inputs.spec, [inputs.assets[top]], inputs.q[pick], inputs.grasp_finger[pick]
 
 
+def kernel_profile(spec, asset, q, cfg, device: str, steps: int, after: int) -> dict:
+    """Per-step time of one simulation of ``q`` (one world each) on ``asset``: ``after`` steps of settling, then
+    ``steps`` eager steps timed as collide + solve, then (CUDA) ``steps`` more under Warp's kernel timing."""
+    import warp as wp
+
+    from adfg_warp.usd.convert import hand_arrays_from_spec
+    from adfg_warp.validation.simulation import Simulation
+    from adfg_warp.validation.world import functional_links, hand_stage, object_inputs
+
+    hand = hand_arrays_from_spec(spec)
+    t0 = time.perf_counter()
+    sim = Simulation(hand, hand_stage(hand, cfg), [object_inputs(asset, cfg)], np.zeros(len(q), np.int64),
+                     functional_links(spec, hand), q, cfg, device, None)
+    build = time.perf_counter() - t0
+    sim.advance(max(1, after), None)
+    collide = solve = 0.0
+    for _ in range(steps):
+        wp.synchronize_device(device)
+        t0 = time.perf_counter()
+        sim.collider.collide(sim.state_0)
+        wp.synchronize_device(device)
+        t1 = time.perf_counter()
+        sim.solver.step(sim.state_0, sim.state_1, sim.control, sim.contacts, cfg.dt)
+        sim.state_0.assign(sim.state_1)
+        wp.synchronize_device(device)
+        collide += t1 - t0
+        solve += time.perf_counter() - t1
+    out = {"worlds": len(q), "collider": sim.collider.name, "build_s": round(build, 3),
+           "collide_ms_per_step": round(1e3 * collide / steps, 3), "solve_ms_per_step": round(1e3 * solve / steps, 3),
+           **sim.collider.load(), "kernels": None}
+    if wp.get_device(device).is_cuda:
+        wp.timing_begin(cuda_filter=wp.TIMING_KERNEL | wp.TIMING_MEMCPY | wp.TIMING_MEMSET)
+        for _ in range(steps):
+            sim._step(False)
+        results = wp.timing_end()
+        table: dict[str, list[float]] = {}
+        for r in results:
+            entry = table.setdefault(r.name, [0, 0.0])
+            entry[0] += 1
+            entry[1] += r.elapsed
+        rows = sorted(table.items(), key=lambda kv: -kv[1][1])
+        out["kernel_ms_per_step"] = round(sum(v[1] for v in table.values()) / steps, 3)
+        out["kernels"] = [{"name": name, "calls_per_step": round(c / steps, 2), "ms_per_step": round(ms / steps, 4)}
+                          for name, (c, ms) in rows]
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--device", default="cpu")
@@ -66,6 +119,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--data", default=None, metavar="FILE.h5", help="grasps from a dataset instead of the box")
     parser.add_argument("--probe", type=int, default=0, metavar="STEPS",
                         help="instead: contact_probe (triangle pairs, contacts, collide/solve ms) at each --worlds")
+    parser.add_argument("--profile", type=int, default=0, metavar="STEPS",
+                        help="instead: per-step collide/solve time and (CUDA) per-kernel time at each --worlds")
+    parser.add_argument("--profile-after", type=int, default=50, metavar="STEPS",
+                        help="settling steps before --profile starts timing (the fingers reach the object)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--quiet", action="store_true",
@@ -96,6 +153,12 @@ def main(argv: list[str] | None = None) -> int:
             print(json.dumps({"device": device, "device_name": name, "hand": spec.name, "case": args.data or "box",
                               **probe}), flush=True)
         return 0
+    if args.profile:
+        for w in worlds:
+            prof = kernel_profile(spec, assets[0], q[:w], cfg, device, args.profile, args.profile_after)
+            print(json.dumps({"device": device, "device_name": name, "hand": spec.name, "case": args.data or "box",
+                              **prof}), flush=True)
+        return 0
     t0 = time.perf_counter()
     validate_grasps(spec, assets, q[:1], obj[:1], cfg, device, grasp_finger=finger[:1])
     warmup = time.perf_counter() - t0
@@ -112,6 +175,7 @@ def main(argv: list[str] | None = None) -> int:
         sims = -(-n // w)
         print(json.dumps({"device": device, "device_name": name, "hand": spec.name, "case": args.data or "box",
                           "grasps": n, "worlds_per_simulation": min(w, n), "cuda_graph": cfg.cuda_graph,
+                          "collider": cfg.collider, "stop_decided": cfg.stop_decided,
                           "seconds": round(seconds, 3), "grasps_per_s": round(n / seconds, 4),
                           "seconds_per_grasp": round(seconds / n, 5), "steps": steps,
                           "ms_per_step": round(1000 * (times.seconds["settle"] + times.seconds["push"])

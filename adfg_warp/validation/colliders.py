@@ -5,8 +5,9 @@ fills it once per step with :meth:`collide`, which launches kernels only (no all
 can be captured in a CUDA graph. It also keeps a sticky device flag that is set when a step dropped contacts
 (its buffers were too small), read once per simulation with :meth:`dropped`.
 
-Every collider has the same surface: ``name``, ``contacts``, ``collide(state)``, ``dropped()`` and ``load()``
-(its collision load after the last step, for ``contact_probe``). :func:`make_collider` builds the one that
+Every collider has the same surface: ``name``, ``contacts``, ``collide(state)``, ``dropped()`` (a bool, or one
+per world), ``set_decided(mask)`` (worlds whose verdict is decided; a collider may stop colliding them) and
+``load()`` (its collision load after the last step, for ``contact_probe``). :func:`make_collider` builds the one that
 ``SixAxisConfig.collider`` names.
 """
 
@@ -70,6 +71,9 @@ class MeshCollider:
         """Whether any step so far dropped contacts (reads the device flag: a host sync)."""
         return bool(self.overflow.numpy()[0])
 
+    def set_decided(self, decided) -> None:
+        """Nothing: Newton's pipeline collides every world (the mesh test stays the reference, unchanged)."""
+
     def load(self) -> dict[str, int]:
         """Collision load of the last step (host sync): ``triangle_pairs`` staged by the narrow phase (pairs beyond
         ``max_triangle_pairs`` are dropped), ``contact_candidates`` and ``dropped_candidates`` (mesh contact
@@ -84,13 +88,14 @@ class MeshCollider:
                 "contacts": int(self.contacts.rigid_contact_count.numpy()[0])}
 
 
-def make_collider(cfg: SixAxisConfig, model, worlds: int):
-    """The collider ``cfg.collider`` names, for ``model`` of ``worlds`` worlds."""
+def make_collider(cfg: SixAxisConfig, model, worlds: int, solver=None):
+    """The collider ``cfg.collider`` names, for ``model`` of ``worlds`` worlds; ``solver`` (the simulation's
+    ``SolverMuJoCo``) lets the sdf collider flag steps whose constraint rows overflowed ``njmax``."""
     if cfg.collider == "mesh":
         return MeshCollider(cfg, model, worlds)
     if cfg.collider == "sdf":
         from adfg_warp.validation.sdf_collider import SdfCollider
 
-        return SdfCollider(cfg, model, worlds)
+        return SdfCollider(cfg, model, worlds, solver=solver)
     raise ConfigError(f"validation config six_axis.collider = {cfg.collider!r}: allowed values are "
                       f"{', '.join(COLLIDERS)}")

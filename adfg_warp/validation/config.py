@@ -91,6 +91,10 @@ class SixAxisConfig:
     collider: str = "mesh"
     """Contact model (:data:`~adfg_warp.validation.colliders.COLLIDERS`): ``mesh`` is Newton's collision pipeline,
     the hand's primitives against every triangle of the object's collision mesh."""
+    stop_decided: bool = False
+    """Skip work on grasps whose verdict is decided (the object beyond ``max_displacement`` or ``max_rotation_deg`` at
+    a phase end): the sdf collider stops colliding them, and the simulation ends once all of its grasps are decided.
+    Verdicts are unchanged; the displacement and rotation of phases not run are stored as inf (issue 14)."""
 
     @classmethod
     def from_dict(cls, data: dict[str, Any] | None) -> SixAxisConfig:

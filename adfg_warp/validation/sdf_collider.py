@@ -80,7 +80,7 @@ class SdfCollider:
 
     name = "sdf"
 
-    def __init__(self, cfg: SixAxisConfig, model, worlds: int, *, spacing: float | None = None,
+    def __init__(self, cfg: SixAxisConfig, model, worlds: int, *, solver=None, spacing: float | None = None,
                  segment_spacing: float | None = None, grid_res: int | None = None,
                  rows_per_shape: int | None = None):
         import newton
@@ -152,6 +152,13 @@ class SdfCollider:
         self.separation = wp.zeros(shape2d, dtype=float, device=dev)
         self.shape_active = wp.zeros((max(H, 1), W), dtype=int, device=dev)
         """Active samples of each hand shape and world in the last step, before reduction, [H, W]."""
+        self.world_done = wp.zeros(W, dtype=int, device=dev)
+        """1 for a world whose verdict is decided (:meth:`set_decided`): it gets no contacts, [W]."""
+        self.row_overflow = wp.zeros(W, dtype=int, device=dev)
+        """Sticky per-world flag [W]: 1 once a step needed more solver constraint rows than ``njmax``."""
+        mjw = getattr(solver, "mjw_data", None)
+        self.solver_rows = (mjw.nefc, int(mjw.njmax)) if mjw is not None else None
+        """The solver's per-world constraint-row count (MuJoCo Warp's ``nefc``, unclamped) and capacity, or None."""
         self.model = model
 
     def _build_grids(self, model, res: int) -> None:
@@ -187,13 +194,16 @@ class SdfCollider:
     def collide(self, state) -> None:
         """Contacts of ``state`` into :attr:`contacts` and the overflow flags; kernel launches only."""
         m, c, W = self.model, self.contacts, self.worlds
+        if self.solver_rows is not None:  # the rows of the step before this one
+            wp.launch(kern.note_row_overflow_kernel, dim=W, inputs=[self.solver_rows[1], self.solver_rows[0]],
+                      outputs=[self.row_overflow], device=self.device)
         c.clear()
         if self.slots:
             wp.launch(kern.sdf_slot_contacts_kernel, dim=(self.slots, W),
                       inputs=[m.shape_body, m.shape_transform, m.shape_margin, m.shape_gap, m.shape_source_ptr,
                               self.shapes_per_world, self.object_shape, self.slot_shape, self.slot_point,
                               self.slot_radius, self.world_grid, self.grid_values, self.grid_origin, self.grid_cell,
-                              self.grid_res, state.body_q],
+                              self.grid_res, state.body_q, self.world_done],
                       outputs=[self.active, self.point0, self.point1, self.normal, self.margin0, self.margin1,
                                self.separation],
                       device=self.device)
@@ -210,10 +220,19 @@ class SdfCollider:
         wp.launch(kern.set_contact_count_kernel, dim=1, inputs=[W * self.rows_per_world],
                   outputs=[c.rigid_contact_count], device=self.device)
 
-    def dropped(self) -> bool:
-        """Always False: every hand shape has fixed rows for all the contacts it can make (``nconmax`` is checked
-        against them when the collider is built)."""
-        return False
+    def dropped(self) -> np.ndarray:
+        """Per world [W] bool (host sync): whether any step so far needed more solver constraint rows than
+        ``njmax`` (MuJoCo Warp then drops the excess rows). Contact rows cannot overflow: every hand shape has fixed
+        rows for all the contacts it keeps (``nconmax`` is checked against them when the collider is built)."""
+        flag = self.row_overflow.numpy() != 0
+        if self.solver_rows is not None:
+            flag |= self.solver_rows[0].numpy()[: self.worlds] > self.solver_rows[1]  # the last step
+        return flag
+
+    def set_decided(self, decided: np.ndarray) -> None:
+        """Worlds whose verdict is decided (``decided [W]`` bool) get no more contacts: their constraint rows
+        leave the solve (host → device copy, outside the captured step)."""
+        self.world_done.assign(np.asarray(decided, dtype=np.int32))
 
     def load(self) -> dict[str, int]:
         """Collision load of the last step (host sync): ``slots`` (samples tested per world), ``active_samples``

@@ -70,7 +70,7 @@ class Simulation:
             model, use_mujoco_contacts=False, solver="newton", integrator="implicitfast", cone=cfg.cone,
             impratio=cfg.impratio, iterations=cfg.solver_iterations, ls_iterations=cfg.ls_iterations,
             njmax=cfg.njmax, nconmax=cfg.nconmax)
-        self.collider = make_collider(cfg, model, W)
+        self.collider = make_collider(cfg, model, W, solver)
         self.contacts = self.collider.contacts
         self.observables = solver.observables(contacts=self.contacts, kinds={solver.ObservableKind.CONTACT_F})
 
@@ -185,8 +185,14 @@ def simulate(hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_obje
     R0 = quat_to_matrix(quat0)
     disp = np.zeros((W, 6))
     rot = np.zeros((W, 6))
+    decided = np.zeros(W, dtype=bool)  # six_axis.stop_decided: the object is already beyond a threshold
     with stage("push"):
         for k, axis in enumerate(AXES):
+            if cfg.stop_decided and decided.all():  # every verdict is known: the other phases are not run
+                disp[:, k:] = rot[:, k:] = np.inf
+                if progress is not None:
+                    progress(share * cfg.phase_steps * (len(AXES) - k), AXIS_NAMES[k])
+                break
             report(AXIS_NAMES[k])
             if cfg.force_frame == "object":
                 force = cfg.force * np.einsum("wij,j->wi", R0, axis)
@@ -196,6 +202,9 @@ def simulate(hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_obje
             com, quat = sim.object_pose()
             disp[:, k] = np.linalg.norm(com - com0, axis=1)
             rot[:, k] = quat_angle(quat0, quat)
+            if cfg.stop_decided:
+                decided |= ~((disp[:, k] < cfg.max_displacement) & (rot[:, k] < np.deg2rad(cfg.max_rotation_deg)))
+                sim.collider.set_decided(decided)
     success, failed, disp, rot = phase_verdicts(disp, rot, cfg)
     func_force = grasp_func_force(func, finger, len(func_links))
     return {"success": success, "displacement": disp.astype(np.float32), "rotation": rot.astype(np.float32),

@@ -118,3 +118,27 @@ def test_concave_object_collides_with_its_triangles():
         s0, s1 = s1, s0
     z = float(s0.body_q.numpy()[ball, 2])
     assert abs(z - 0.013) < 0.002, z
+
+
+def test_stop_decided_keeps_verdicts_and_skips_decided_phases(spec, batch):
+    """``stop_decided``: the open hand and the pinch get the same verdicts, failed phases and per-phase pose change
+    up to their failed phase; once both are decided the other phases are not run (stored as inf)."""
+    got = validate_grasps(spec, [_box("far")], np.stack([OPEN, PINCH]), np.array([0, 0]),
+                          replace(CFG, stop_decided=True), "cpu")
+    for i, ref in ((0, 1), (1, 2)):
+        assert got.success[i] == batch.success[ref] and got.failed_phase[i] == batch.failed_phase[ref]
+        k = int(got.failed_phase[i])
+        np.testing.assert_array_equal(got.displacement[i, :k + 1], batch.displacement[ref, :k + 1])
+        np.testing.assert_array_equal(got.func_force[i], batch.func_force[ref])
+    last = int(got.failed_phase.max())
+    assert last < 5 and np.all(np.isinf(got.displacement[:, last + 1:]))
+
+
+def test_solver_row_overflow_is_flagged(spec):
+    """Constraint rows beyond ``njmax`` (MuJoCo Warp drops them) set ``contact_overflow`` for that grasp."""
+    short = replace(CFG, settle_time=0.02, phase_time=0.002)
+    full = validate_grasps(spec, [_box("far")], np.stack([ENCLOSE, OPEN]), np.zeros(2, int), short, "cpu")
+    assert not full.contact_overflow.any()
+    small = validate_grasps(spec, [_box("far")], np.stack([ENCLOSE, OPEN]), np.zeros(2, int),
+                            replace(short, njmax=12), "cpu")
+    assert small.contact_overflow.tolist() == [True, False]
