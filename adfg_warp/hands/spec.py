@@ -107,5 +107,8 @@ def spec_to_dict(spec: HandSpec) -> dict:
 def save_hand_spec(spec: HandSpec, path: str | Path) -> Path:
     """Write ``spec`` as YAML (loadable with :func:`load_hand_spec`)."""
     path = Path(path)
-    path.write_text(yaml.safe_dump(spec_to_dict(spec), sort_keys=False, default_flow_style=None, width=120))
+    data = spec_to_dict(spec)
+    if spec.synthesis:  # not part of spec_to_dict: datasets record the merged synthesis config instead
+        data["synthesis"] = spec.synthesis
+    path.write_text(yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=120))
     return path

@@ -186,7 +186,7 @@ def _joint(r: _Reader, index: int, data: Any) -> JointSpec:
 
 
 _TOP_KEYS = {"name", "description", "root", "links", "joints", "surface", "collision_ignore", "anchors",
-             "functional", "contacts", "flexion", "interop"}
+             "functional", "contacts", "flexion", "interop", "synthesis"}
 
 
 def spec_from_dict(data: dict, *, source: str = "<memory>") -> HandSpec:
@@ -254,7 +254,8 @@ def spec_from_dict(data: dict, *, source: str = "<memory>") -> HandSpec:
     spec = HandSpec(name=name, root=root, links=spec[0], joints=spec[1], surface=sampling,
                     collision_ignore=tuple(ignore),
                     anchor_grasp=anchor_grasp, functional=tuple(functional), contacts=contacts, flexion=tuple(flexion),
-                    interop=_interop(r, data.get("interop")), source=source,
+                    interop=_interop(r, data.get("interop")), synthesis=r.mapping(data.get("synthesis"), "synthesis"),
+                    source=source,
                     description=str(data.get("description", "")))
     validate(spec)
     return spec

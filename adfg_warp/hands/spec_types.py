@@ -180,6 +180,9 @@ class HandSpec:
     """Inward-flexion joints and the sign (+1/−1) of the angle change that closes the hand."""
     interop: tuple[Interop, ...] = ()
     """Conversions to other tools' hand models, one per export format."""
+    synthesis: dict = field(default_factory=dict, compare=False, hash=False)
+    """The hand's ``synthesis:`` section: a partial ``configs/synth.yaml`` merged over it for this hand (init posture,
+    weights, filters); empty: the defaults."""
     source: str = "<memory>"
     """File the spec came from (used in error messages)."""
     description: str = ""
