@@ -1,11 +1,13 @@
-"""CLI sub-commands of the hands stage: ``hands list | show | export | import``."""
+"""CLI sub-commands of the hands stage: ``hands list | show | export | import | preview``."""
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 
 from adfg_warp.device import resolve_device
+from adfg_warp.errors import HandSpecError
 
 
 def _list(args: argparse.Namespace) -> dict:
@@ -64,16 +66,39 @@ def _import(args: argparse.Namespace) -> dict:
     from adfg_warp.hands.importer import import_hand
     from adfg_warp.hands.spec import save_hand_spec
 
-    spec = import_hand(args.file, args.anchors, seed=args.seed)
+    if args.anchors is None and not args.auto_anchors:
+        raise HandSpecError("hands import: give --anchors ANCHORS.yaml, --auto-anchors, or both (the YAML's sets "
+                            "then win over the derived ones)")
+    warnings: list[str] = []
+    anchors = args.anchors
+    if args.name:
+        from adfg_warp.hands.importer import read_anchor_yaml
+
+        anchors = {**read_anchor_yaml(anchors)[0], "name": args.name}
+    spec = import_hand(args.file, anchors, seed=args.seed, auto_anchors=args.auto_anchors, warnings=warnings)
+    for w in warnings:
+        print(f"warning: {w}", file=sys.stderr)
     path = save_hand_spec(spec, args.out)
-    print(f"wrote {path}: {spec.name}, {len(spec.links)} links, dof {spec.dof_count}")
+    print(f"wrote {path}: {spec.name}, {len(spec.links)} links, dof {spec.dof_count}"
+          + (f", {len(warnings)} warning(s)" if warnings else ""))
     return {"command": "hands import", "hand": spec.name, "dof": spec.dof_count, "links": len(spec.links),
-            "out": str(path)}
+            "out": str(path), "warnings": warnings}
+
+
+def _preview(args: argparse.Namespace) -> dict:
+    from adfg_warp.hands.preview import render_hand_preview
+    from adfg_warp.hands.spec import load_hand_spec
+
+    spec = load_hand_spec(args.hand)
+    paths = render_hand_preview(spec, args.out, seed=args.seed)
+    for p in paths:
+        print(f"wrote {p}")
+    return {"command": "hands preview", "hand": spec.name, "out": [str(p) for p in paths]}
 
 
 def register(subparsers, common: argparse.ArgumentParser) -> None:
     """Add ``hands`` and its sub-commands to the top-level parser."""
-    hands = subparsers.add_parser("hands", help="hand specs: list, show, export, import")
+    hands = subparsers.add_parser("hands", help="hand specs: list, show, export, import, preview")
     sub = hands.add_subparsers(dest="hands_command", metavar="SUBCOMMAND", parser_class=type(hands))
     sub.required = True
 
@@ -94,6 +119,16 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p = sub.add_parser("import", parents=[common],
                        help="build a hand spec YAML from a URDF/MJCF file and an anchor YAML")
     p.add_argument("file", metavar="HAND.urdf|HAND.xml")
-    p.add_argument("--anchors", required=True, metavar="ANCHORS.yaml")
+    p.add_argument("--anchors", metavar="ANCHORS.yaml", help="named sets and importer options (file frames)")
+    p.add_argument("--auto-anchors", action="store_true",
+                   help="derive pads, palm patch, GF/FA axes, contacts, flexion, closed posture and ignore pairs "
+                        "from the geometry (a spec .yaml is accepted too: its sets are derived anew)")
+    p.add_argument("--name", help="the hand's name (default: the anchor YAML's name, else the file name)")
     p.add_argument("--out", required=True, metavar="SPEC.yaml")
     p.set_defaults(handler=_import)
+
+    p = sub.add_parser("preview", parents=[common],
+                       help="picture of a hand at rest and closed with its pads, anchors and flexion arrows")
+    p.add_argument("hand", metavar="NAME|PATH.yaml")
+    p.add_argument("--out", required=True, metavar="HAND.png", help="PNG; a USD stage HAND.usda is written beside")
+    p.set_defaults(handler=_preview)

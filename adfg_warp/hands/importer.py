@@ -67,7 +67,8 @@ def fit_box(vertices: np.ndarray) -> tuple[list[float], list[float], list[float]
     return [float(max(c, 1e-4)) for c in (hi - lo) / 2], [float(c) for c in (hi + lo) / 2], [0.0, 0.0, 0.0, 1.0]
 
 
-def _read_anchor_yaml(anchors: str | Path | dict | None) -> tuple[dict, str]:
+def read_anchor_yaml(anchors: str | Path | dict | None) -> tuple[dict, str]:
+    """The anchor YAML as a mapping and the name errors use for it (``{}`` when there is none)."""
     if anchors is None:
         return {}, "<no anchors>"
     if isinstance(anchors, dict):
@@ -92,6 +93,8 @@ class _Links:
         self.joints: list[dict] = []
         self.shift: dict[str, np.ndarray] = {}
         self.meshes: dict[str, list[np.ndarray]] = {}
+        self.excludes: list[tuple[str, str]] = []  # the file's own contact exclusions (MJCF <exclude>)
+        self.warnings: list[str] = []  # zero-mass links, joints without limits
 
     def add_primitive(self, link: str, kind: str, size, xyz, quat):
         n = {"sphere": 1, "capsule": 2, "box": 3}[kind]
@@ -150,7 +153,10 @@ def _sample_mesh_surface(links: _Links, count: int, seed: int) -> None:
                                         "normals": np.asarray(mesh.face_normals[face]).tolist()}
 
 
-def _finish(links: _Links, root: str, data: dict, source: str, name: str, seed: int, options: dict) -> HandSpec:
+def _finish(links: _Links, root: str, data: dict, source: str, name: str, seed: int, options: dict,
+            auto: bool) -> HandSpec:
+    """The spec from the collected links/joints and the anchor YAML's sets; with ``auto`` the sets the YAML leaves
+    out are derived (:mod:`adfg_warp.hands.auto_anchors`) and its warnings added to ``links.warnings``."""
     if options.get("surface", "primitives") == "mesh":
         _sample_mesh_surface(links, int(options.get("mesh_points_per_link", 64)), seed)
     elif options.get("surface", "primitives") != "primitives":
@@ -159,6 +165,14 @@ def _finish(links: _Links, root: str, data: dict, source: str, name: str, seed: 
     spec_data = {"name": name, "root": root, "links": links.links, "joints": links.joints, **sets}
     if "description" in data:
         spec_data["description"] = data["description"]
+    if auto:
+        from adfg_warp.hands.auto_anchors import derive_sets
+
+        bare = {k: v for k, v in spec_data.items() if k not in _SET_KEYS or k == "surface"}
+        derived, warnings = derive_sets(spec_from_dict(bare, source=source), file_excludes=tuple(links.excludes),
+                                        seed=seed)
+        links.warnings += warnings
+        spec_data = {**derived, **spec_data}  # what the anchor YAML gives wins, key by key
     return spec_from_dict(spec_data, source=source)
 
 
@@ -169,7 +183,7 @@ def _prefix_stripper(prefix: str):
     return strip
 
 
-def _import_mjcf(path: Path, data: dict, anchor_source: str, seed: int) -> HandSpec:
+def _import_mjcf(path: Path, data: dict, anchor_source: str, seed: int, auto: bool, warnings: list) -> HandSpec:
     import mujoco
 
     options = data.get("importer", {}) or {}
@@ -190,6 +204,7 @@ def _import_mjcf(path: Path, data: dict, anchor_source: str, seed: int) -> HandS
         if m.body_parentid[b] in in_tree:
             in_tree.add(b)
     out = _Links()
+    out.warnings = warnings
     groups = options.get("geom_groups")
     mesh_mode = options.get("meshes", "capsule")
     for b in sorted(in_tree):
@@ -218,6 +233,9 @@ def _import_mjcf(path: Path, data: dict, anchor_source: str, seed: int) -> HandS
                                         "root")
                 shift = np.asarray(m.jnt_pos[j], dtype=np.float64)
                 pos = pos + body_rot @ shift
+                if not m.jnt_limited[j]:
+                    out.warnings.append(f"{path}: joint {jname!r} has no limits; imported as [-pi, pi] (give it a "
+                                        "range, or the optimizer may bend it anywhere)")
                 lo, hi = (m.jnt_range[j] if m.jnt_limited[j] else (-math.pi, math.pi))
                 joint.update(name=jname, type=kinds[jtype], axis=[float(c) for c in m.jnt_axis[j]],
                              limits=[float(lo), float(hi)])
@@ -256,9 +274,16 @@ def _import_mjcf(path: Path, data: dict, anchor_source: str, seed: int) -> HandS
             elif gtype == int(mujoco.mjtGeom.mjGEOM_MESH):
                 out.add_mesh_primitive(link, out.meshes[link][-1][0], mesh_mode, where)
             # planes and height fields are not hand geometry: skipped
+    for b in sorted(in_tree):
+        if m.body_mass[b] <= 0 and out.links[names[b]].get("collision"):
+            out.warnings.append(f"{path}: body {names[b]!r} has zero mass; the validation simulation needs one")
+    for sig in m.exclude_signature[: m.nexclude]:
+        b1, b2 = int(sig) >> 16, int(sig) & 0xFFFF
+        if b1 in in_tree and b2 in in_tree:
+            out.excludes.append((names[b1], names[b2]))
     _mimic_from_equalities(m, out, strip)
     name = data.get("name") or path.stem
-    return _finish(out, root, data, f"{path} + {anchor_source}", name, seed, options)
+    return _finish(out, root, data, f"{path} + {anchor_source}", name, seed, options, auto)
 
 
 def _mimic_from_equalities(m, out: _Links, strip) -> None:
@@ -304,7 +329,7 @@ def _resolve_mesh(filename: str, base: Path) -> Path:
     return p if p.is_absolute() else base / p
 
 
-def _import_urdf(path: Path, data: dict, anchor_source: str, seed: int) -> HandSpec:
+def _import_urdf(path: Path, data: dict, anchor_source: str, seed: int, auto: bool, warnings: list) -> HandSpec:
     import trimesh
 
     options = data.get("importer", {}) or {}
@@ -315,10 +340,14 @@ def _import_urdf(path: Path, data: dict, anchor_source: str, seed: int) -> HandS
     except ET.ParseError as exc:
         raise HandSpecError(f"{path}: not valid XML ({exc})") from None
     out = _Links()
+    out.warnings = warnings
     for link in robot.findall("link"):
         name = strip(link.get("name", ""))
         out.links[name] = {}
         out.shift[name] = np.zeros(3)
+        mass = link.find("inertial/mass")
+        if link.findall("collision") and (mass is None or float(mass.get("value", 0.0)) <= 0):
+            out.warnings.append(f"{path}: link {name!r} has no mass; the validation simulation needs one")
         for c, col in enumerate(link.findall("collision")):
             where = f"{path}: link {name!r} collision[{c}]"
             xyz, quat = _origin(col, where)
@@ -366,6 +395,8 @@ def _import_urdf(path: Path, data: dict, anchor_source: str, seed: int) -> HandS
             limit = joint.find("limit")
             if jtype == "continuous" or limit is None:
                 entry["limits"] = [-math.pi, math.pi]
+                out.warnings.append(f"{where}: no limits; imported as [-pi, pi] (give it a range, or the optimizer "
+                                    "may bend it anywhere)")
             else:
                 entry["limits"] = [float(limit.get("lower", 0.0)), float(limit.get("upper", 0.0))]
             mimic = joint.find("mimic")
@@ -389,16 +420,36 @@ def _import_urdf(path: Path, data: dict, anchor_source: str, seed: int) -> HandS
     out.joints = [j for j in out.joints if j["child"] in keep and j["parent"] in keep]
     out.meshes = {n: v for n, v in out.meshes.items() if n in keep}
     name = data.get("name") or path.stem
-    return _finish(out, root, data, f"{path} + {anchor_source}", name, seed, options)
+    return _finish(out, root, data, f"{path} + {anchor_source}", name, seed, options, auto)
 
 
-def import_hand(path: str | Path, anchors: str | Path | dict | None = None, *, seed: int = 0) -> HandSpec:
+def _rederive(path: Path, data: dict, anchor_source: str, seed: int, warnings: list) -> HandSpec:
+    """A hand spec YAML with its named sets replaced by derived ones (the anchor YAML's sets still win)."""
+    from adfg_warp.hands.spec import load_hand_spec, spec_to_dict
+
+    spec_data = spec_to_dict(load_hand_spec(path))
+    out = _Links()
+    out.warnings = warnings
+    out.links = spec_data["links"]
+    out.joints = spec_data["joints"]
+    surface = {"surface": spec_data["surface"]} if "surface" not in data else {}
+    name = data.get("name") or spec_data["name"]
+    data = {**surface, "description": spec_data["description"], **data}
+    return _finish(out, spec_data["root"], data, f"{path} + {anchor_source}", name, seed, {}, True)
+
+
+def import_hand(path: str | Path, anchors: str | Path | dict | None = None, *, seed: int = 0,
+                auto_anchors: bool = False, warnings: list[str] | None = None) -> HandSpec:
     """Build a validated :class:`HandSpec` from a URDF (``.urdf``) or MJCF (``.xml``/``.mjcf``) file and an anchor
-    YAML (path or mapping; see the module docstring). ``seed`` drives mesh surface sampling."""
+    YAML (path or mapping; see the module docstring). ``seed`` drives mesh surface sampling. ``auto_anchors``:
+    derive every named set the YAML does not give from the geometry (:mod:`adfg_warp.hands.auto_anchors`).
+    ``warnings`` (a list) receives what looked suspicious: zero-mass links, joints without limits, misplaced
+    primitives."""
+    warnings = [] if warnings is None else warnings
     path = Path(path)
     if not path.is_file():
         raise HandSpecError(f"{path}: hand description file not found")
-    data, anchor_source = _read_anchor_yaml(anchors)
+    data, anchor_source = read_anchor_yaml(anchors)
     unknown = set(data) - set(_SET_KEYS) - {"name", "root", "description", "importer"}
     if unknown:
         raise HandSpecError(f"{anchor_source}: unknown key(s) {', '.join(sorted(unknown))}; allowed: name, root, "
@@ -408,8 +459,11 @@ def import_hand(path: str | Path, anchors: str | Path | dict | None = None, *, s
         raise HandSpecError(f"{anchor_source}: importer: unknown key(s) {', '.join(sorted(bad))}; allowed: "
                             f"{', '.join(sorted(_IMPORTER_KEYS))}")
     suffix = path.suffix.lower()
+    if suffix in (".yaml", ".yml") and auto_anchors:  # a spec whose named sets are derived anew
+        return _rederive(path, data, anchor_source, seed, warnings)
     if suffix == ".urdf":
-        return _import_urdf(path, data, anchor_source, seed)
+        return _import_urdf(path, data, anchor_source, seed, auto_anchors, warnings)
     if suffix in (".xml", ".mjcf"):
-        return _import_mjcf(path, data, anchor_source, seed)
-    raise HandSpecError(f"{path}: unknown hand format {suffix!r}; use a .urdf or an MJCF .xml file")
+        return _import_mjcf(path, data, anchor_source, seed, auto_anchors, warnings)
+    raise HandSpecError(f"{path}: unknown hand format {suffix!r}; use a .urdf or an MJCF .xml file (or a spec .yaml "
+                        "with --auto-anchors)")

@@ -1,0 +1,470 @@
+"""Derive a hand's named sets (anchors, pads, GF/FA axes, contacts, flexion, ignore pairs) from its kinematics and
+collision primitives — what ``adfg-warp hands import --auto-anchors`` writes (docs/hands.md, "Automatic anchors").
+
+The derivation, all on the host in float64 in the root (wrist) frame:
+
+1. **Finger chains**: every root → leaf path with at least two movable joints; its *distal link* is the deepest
+   link with collision primitives.
+2. **Palm normal** ``n``: each finger joint moves its chain's tip with velocity ``axis × (tip − joint)``; the joints
+   whose range extends further one way (``|upper|`` vs ``|lower|``) vote with that velocity, the dominant direction is
+   ``n``. A joint is an *inward-flexion* joint when its tip velocity lies within ``FLEX_COS`` of ``±n`` (abduction
+   joints move the tip sideways); its sign is the one that moves the tip along ``n``.
+3. **Thumb**: the chain whose rest direction (first joint → tip) differs most from the others'; its flexion joints
+   move its tip along ``n`` (opposition) or towards the index tip (pinch); a joint whose axis runs through the tip
+   at rest (a roll) counts by its range's asymmetry. The other chains are named index, middle, ring, little from
+   the thumb's side. Joints with less than ``MIN_FLEX_RANGE`` of range never count.
+4. **Pads**: on each distal link, the surface patch facing the closing direction of its last flexion joint
+   (``sign · axis × finger direction`` in the link frame) — the side that faces the palm in a closed posture; nine
+   anchors on a 3 × 3 grid around its centre, the FA point at the centre with the pad normal as push direction.
+5. **Palm patch** (A_H_G and the palm contacts): a 3 × 3 grid on the root link's face pointing along ``n``, centred
+   below the middle of the finger bases; the *grasp centre* (GF start) lies ``GRASP_CENTRE_DEPTH`` in front of it.
+6. **Closed posture** (``synthesis.init.axes_flex``): the smallest flexion fraction at which the index pad normal
+   turns at least ``CLOSED_PAD_ANGLE`` away from the finger's open direction, i.e. the pad faces across the palm.
+7. **Self-collision ignore pairs**: non-adjacent links whose primitives interpenetrate at rest, plus the file's own
+   contact exclusions between links at most two joints apart.
+
+Warnings name suspicious inputs: primitives far from where the same primitive sits on the sibling fingers, and the
+importer adds zero-mass links and joints without limits.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from adfg_warp.errors import HandSpecError
+from adfg_warp.hands.sampling import primitive_sdf, sample_surface
+from adfg_warp.hands.spec_types import HandSpec
+from adfg_warp.rotations import matrix_from_axis_angle, quat_to_matrix
+
+FLEX_COS = 0.7
+"""A finger joint flexes when its tip velocity is within acos(0.7) ≈ 46° of the palm normal."""
+THUMB_FLEX_COS = 0.5
+"""A thumb joint flexes when it moves the thumb tip within 60° of the direction to the index tip."""
+MIN_FLEX_RANGE = 0.5
+"""Joints with less range than this [rad] are not used for flexion."""
+PAD_COS = 0.8
+"""Surface samples whose normal is within acos(0.8) ≈ 37° of the pad direction form the pad."""
+PAD_SPACING = 0.003
+"""Spacing of the 3 × 3 pad-anchor grid [m]."""
+GRASP_CENTRE_DEPTH = 0.035
+"""Distance of the grasp centre (GF start) in front of the palm face [m]."""
+CLOSED_PAD_ANGLE = 2.7
+"""Closed posture: the index pad normal has turned this far [rad] from its rest direction."""
+SIBLING_TOLERANCE = 0.005
+"""A primitive farther than this [m] from the same primitive on the sibling fingers is reported."""
+SAMPLE_DENSITY = 3.0e5
+"""Surface samples per m² used for pads and the palm patch."""
+
+
+class Kinematics:
+    """Host FK of a spec (float64): link rotations/positions in the root frame for joint angles by name."""
+
+    def __init__(self, spec: HandSpec):
+        self.spec = spec
+        self.index = {n: i for i, n in enumerate(spec.link_names)}
+        self.parent = [-1] + [self.index[spec.parent_joint(link.name).parent] for link in spec.links[1:]]
+        self.joint = [None] + [spec.parent_joint(link.name) for link in spec.links[1:]]
+
+    def rest(self) -> dict[str, float]:
+        """0 clamped into every independent joint's limits."""
+        return {n: float(np.clip(0.0, self.spec.joint(n).lower, self.spec.joint(n).upper)) for n in self.spec.dof_names}
+
+    def poses(self, angles: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """``(R [L, 3, 3], p [L, 3])`` of every link frame."""
+        L = len(self.spec.links)
+        rot, pos = np.zeros((L, 3, 3)), np.zeros((L, 3))
+        rot[0] = np.eye(3)
+        for li in range(1, L):
+            j, pi = self.joint[li], self.parent[li]
+            r = rot[pi] @ quat_to_matrix(j.quat)
+            p = pos[pi] + rot[pi] @ np.asarray(j.xyz)
+            if j.movable:
+                q = angles[j.mimic.joint] * j.mimic.scale + j.mimic.offset if j.mimic else angles[j.name]
+                if j.type == "revolute":
+                    r = r @ matrix_from_axis_angle(j.axis, q)
+                else:
+                    p = p + r @ (np.asarray(j.axis) * q)
+            rot[li], pos[li] = r, p
+        return rot, pos
+
+    def subtree(self, link: str) -> list[str]:
+        """``link`` and every link below it."""
+        out, frontier = [link], [link]
+        while frontier:
+            node = frontier.pop()
+            kids = [j.child for j in self.spec.joints if j.parent == node]
+            out += kids
+            frontier += kids
+        return out
+
+    def chain(self, link: str) -> list[int]:
+        """Link indices from the root's child down to ``link``."""
+        out, li = [], self.index[link]
+        while li > 0:
+            out.append(li)
+            li = self.parent[li]
+        return out[::-1]
+
+
+def flexed_angles(spec: HandSpec, rest: dict[str, float], frac: float,
+                  flexion: list[tuple[str, float]] | None = None) -> dict[str, float]:
+    """``rest`` with every flexion joint (the spec's, or ``flexion``) moved ``frac`` of the way to its closing limit
+    (the posture ``synthesis.init.pregrasp_joints`` builds on the device)."""
+    angles = dict(rest)
+    for name, sign in spec.flexion if flexion is None else flexion:
+        j = spec.joint(name)
+        target = j.upper if sign > 0 else j.lower
+        angles[name] += frac * (target - angles[name])
+    return angles
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / max(float(np.linalg.norm(v)), 1e-12)
+
+
+class _Finger:
+    def __init__(self, links: list[int], distal: int, joints: list[int]):
+        self.links, self.distal, self.joints = links, distal, joints  # joints: link indices with a movable joint
+        self.name = ""
+        self.flex: dict[int, float] = {}  # link index of the joint → sign
+
+
+def _fingers(kin: Kinematics) -> list[_Finger]:
+    spec = kin.spec
+    children = {j.parent for j in spec.joints}
+    out = []
+    for link in spec.links:
+        if link.name in children:
+            continue
+        path = kin.chain(link.name)
+        movable = [li for li in path if kin.joint[li].movable and kin.joint[li].mimic is None]
+        with_geometry = [li for li in path if spec.links[li].collision]
+        if len(movable) >= 2 and with_geometry:
+            out.append(_Finger(path, with_geometry[-1], movable))
+    return out
+
+
+def _geometry_centre(spec: HandSpec, li: int) -> np.ndarray:
+    """Mean primitive origin of link ``li`` in its own frame."""
+    return np.mean([np.asarray(p.xyz) for p in spec.links[li].collision], axis=0)
+
+
+class Derivation:
+    """Everything derived for one spec; :meth:`sets` gives the YAML mapping, ``warnings`` what looked wrong."""
+
+    def __init__(self, spec: HandSpec, *, file_excludes: tuple[tuple[str, str], ...] = (), seed: int = 0):
+        self.spec, self.kin = spec, Kinematics(spec)
+        self.warnings: list[str] = []
+        self.rest = self.kin.rest()
+        self.rot, self.pos = self.kin.poses(self.rest)
+        self.fingers = _fingers(self.kin)
+        if len(self.fingers) < 2:
+            raise HandSpecError(f"{spec.source}: found {len(self.fingers)} finger chain(s) (root-to-leaf paths with "
+                                "two or more movable joints and collision geometry); a hand needs a thumb and a finger")
+        self.samples = sample_surface(spec, point_density=SAMPLE_DENSITY, seed=seed)
+        self._tips = {id(f): self._world(f.distal, _geometry_centre(spec, f.distal)) for f in self.fingers}
+        self._palm_normal()
+        self._thumb()
+        self._name_fingers()
+        self.pads = {f.name: self._pad(f) for f in self.fingers}
+        self._palm_patch()
+        self.axes_flex = self._closed_fraction()
+        self.ignore = self._ignore_pairs(file_excludes)
+        self._sibling_check()
+
+    # -- geometry helpers -------------------------------------------------------------------------------------
+    def _world(self, li: int, local: np.ndarray, rot=None, pos=None) -> np.ndarray:
+        rot = self.rot if rot is None else rot
+        pos = self.pos if pos is None else pos
+        return rot[li] @ local + pos[li]
+
+    def _tip_velocity(self, li_joint: int, tip: np.ndarray) -> np.ndarray:
+        """Tip velocity per unit positive angle of the joint whose child is ``li_joint`` (at rest)."""
+        j = self.kin.joint[li_joint]
+        axis = self.rot[li_joint] @ np.asarray(j.axis)
+        if j.type == "prismatic":
+            return axis
+        return np.cross(axis, tip - self.pos[li_joint])
+
+    # -- steps ------------------------------------------------------------------------------------------------
+    def _palm_normal(self) -> None:
+        votes = []
+        for f in self.fingers:
+            tip = self._tips[id(f)]
+            for li in f.joints:
+                j = self.kin.joint[li]
+                v = self._tip_velocity(li, tip)
+                if np.linalg.norm(v) > 1e-6 and abs(j.upper) != abs(j.lower):
+                    votes.append(_unit(v) * (1.0 if abs(j.upper) > abs(j.lower) else -1.0))
+        votes = np.asarray(votes)
+        n = _unit(votes.sum(0))
+        for _ in range(3):  # refine on the joints that agree with the current estimate
+            n = _unit(votes[votes @ n > FLEX_COS].sum(0))
+        self.normal = n
+
+    def _thumb(self) -> None:
+        dirs = np.array([_unit(self._tips[id(f)] - self.pos[f.joints[0]]) for f in self.fingers])
+        spread = [np.mean([np.arccos(np.clip(d @ e, -1, 1)) for e in np.delete(dirs, i, 0)])
+                  for i, d in enumerate(dirs)]
+        self.thumb = self.fingers[int(np.argmax(spread))]
+        others = [f for f in self.fingers if f is not self.thumb]
+        self.along = _unit(np.mean([dirs[self.fingers.index(f)] for f in others], axis=0))  # finger direction
+        self.along = _unit(self.along - self.normal * (self.along @ self.normal))
+        for f in others:
+            tip = self._tips[id(f)]
+            for li in f.joints:
+                v = self._tip_velocity(li, tip)
+                c = float(_unit(v) @ self.normal) if np.linalg.norm(v) > 1e-6 else 0.0
+                j = self.kin.joint[li]
+                if abs(c) > FLEX_COS and j.upper - j.lower >= MIN_FLEX_RANGE:
+                    f.flex[li] = float(np.sign(c))
+
+    def _name_fingers(self) -> None:
+        others = [f for f in self.fingers if f is not self.thumb]
+        side = _unit(np.cross(self.normal, self.along))
+        base = {id(f): float(self.pos[f.joints[0]] @ side) for f in others}
+        thumb_side = float(self.pos[self.thumb.joints[0]] @ side) > np.mean(list(base.values()))
+        others.sort(key=lambda f: -base[id(f)] if thumb_side else base[id(f)])
+        names = ["index", "middle", "ring", "little"]
+        for i, f in enumerate(others):
+            f.name = names[i] if i < len(names) else f"finger{i}"
+        self.thumb.name = "thumb"
+        self.side = side if thumb_side else -side  # points from the little finger towards the thumb/index side
+
+    def _pad_direction(self, f: _Finger) -> tuple[np.ndarray, np.ndarray]:
+        """Pad normal and finger direction of ``f`` in its distal link frame."""
+        flex = [li for li in f.joints if li in f.flex]
+        last = flex[-1] if flex else f.joints[-1]
+        sign = f.flex.get(last, 1.0)
+        r_d = self.rot[f.distal]
+        axis = r_d.T @ (self.rot[last] @ np.asarray(self.kin.joint[last].axis))
+        joint_in_d = r_d.T @ (self.pos[last] - self.pos[f.distal])
+        along = _unit(_geometry_centre(self.spec, f.distal) - joint_in_d)
+        return _unit(sign * np.cross(axis, along)), along
+
+    def _pad(self, f: _Finger) -> dict:
+        if f is self.thumb:
+            self._thumb_flexion()
+        u, along = self._pad_direction(f)
+        link, local, normal = self.samples
+        mine = link == f.distal
+        pts, nrm = local[mine], normal[mine]
+        facing = nrm @ u > PAD_COS
+        if not facing.any():
+            raise HandSpecError(f"{self.spec.source}: link {self.spec.links[f.distal].name!r} has no surface facing "
+                                "its closing direction; give its pad by hand (functional/anchors)")
+        pts, nrm = pts[facing], nrm[facing]
+        centroid = pts.mean(0)
+        centre = pts[np.argmin(np.linalg.norm(pts - centroid, axis=1))]
+        across = _unit(np.cross(u, along))
+        grid = [centre + a * along * PAD_SPACING + b * across * PAD_SPACING for a in (-1, 0, 1) for b in (-1, 0, 1)]
+        anchors = [pts[np.argmin(np.linalg.norm(pts - g, axis=1))] for g in grid]
+        contacts = [pts[np.argmin(np.linalg.norm(pts - (centre + s * 0.004 * along), axis=1))] for s in (-1, 1)]
+        return {"link": f.distal, "centre": centre, "normal": u, "along": along, "anchors": anchors,
+                "contacts": contacts}
+
+    def _thumb_flexion(self) -> None:
+        """A thumb joint flexes when it moves the tip along the palm normal (opposition) or towards the index tip
+        (closing the pinch); a joint whose axis runs through the tip at rest (a roll) counts by its range's
+        asymmetry."""
+        tip = self._tips[id(self.thumb)]
+        index = next(f for f in self.fingers if f is not self.thumb and f.name == "index")
+        to_index = _unit(self._tips[id(index)] - tip)
+        for li in self.thumb.joints:
+            j = self.kin.joint[li]
+            if j.upper - j.lower < MIN_FLEX_RANGE:
+                continue
+            v = self._tip_velocity(li, tip)
+            if np.linalg.norm(v) < 0.01:  # a roll at rest
+                if max(abs(j.upper), abs(j.lower)) > 2.0 * min(abs(j.upper), abs(j.lower)):
+                    self.thumb.flex[li] = 1.0 if abs(j.upper) > abs(j.lower) else -1.0
+                continue
+            v = _unit(v)
+            if abs(v @ self.normal) > FLEX_COS:
+                self.thumb.flex[li] = float(np.sign(v @ self.normal))
+            elif abs(v @ to_index) > THUMB_FLEX_COS:
+                self.thumb.flex[li] = float(np.sign(v @ to_index))
+
+    def grasp_centre_guess(self) -> np.ndarray:
+        """Before the palm patch exists: the mean finger-base position moved along ``n``."""
+        bases = np.mean([self.pos[f.joints[0]] for f in self.fingers if f is not self.thumb], axis=0)
+        return bases + self.normal * GRASP_CENTRE_DEPTH
+
+    def _palm_patch(self) -> None:
+        link, local, normal = self.samples
+        rigid = [0] + [li for li in range(1, len(self.spec.links)) if self._rigid_to_root(li)]
+        mine = np.isin(link, rigid)
+        pts = np.array([self._world(li, p) for li, p in zip(link[mine], local[mine])])
+        nrm = np.array([self.rot[li] @ v for li, v in zip(link[mine], normal[mine])])
+        facing = nrm @ self.normal > 0.9
+        pts = pts[facing]
+        front = pts @ self.normal >= (pts @ self.normal).max() - 0.003
+        face = pts[front]
+        a, b = face @ self.along, face @ self.side
+        middle = np.mean([self.pos[f.joints[0]] @ self.side for f in self.fingers if f is not self.thumb])
+        centre = face[np.argmin(np.hypot(a - np.median(a), b - middle))]  # below the middle of the finger bases
+        sa, sb = (min(0.02, 0.25 * float(np.ptp(x))) for x in (a, b))
+        grid = [centre + i * sa * self.along + k * sb * self.side for i in (-1, 0, 1) for k in (-1, 0, 1)]
+        self.palm_points = [face[np.argmin(np.linalg.norm(face - g, axis=1))] for g in grid]
+        self.grasp_centre = centre + self.normal * GRASP_CENTRE_DEPTH
+
+    def _rigid_to_root(self, li: int) -> bool:
+        while li > 0:
+            if self.kin.joint[li].movable:
+                return False
+            li = self.kin.parent[li]
+        return True
+
+    def _closed_fraction(self) -> float:
+        index = next(f for f in self.fingers if f.name == "index")
+        u = self.pads["index"]["normal"]
+        start = self.rot[index.distal] @ u
+        for frac in np.arange(0.3, 0.951, 0.05):
+            rot, _ = self.kin.poses(self.flexed(frac))
+            if np.arccos(np.clip((rot[index.distal] @ u) @ start, -1, 1)) >= CLOSED_PAD_ANGLE:
+                return round(float(frac), 2)
+        return 0.95
+
+    def flexed(self, frac: float) -> dict[str, float]:
+        """Joint angles with every derived flexion joint ``frac`` of the way from rest to its closing limit."""
+        return flexed_angles(self.spec, self.rest, frac, self.flexion())
+
+    def flexion(self) -> list[tuple[str, float]]:
+        out = []
+        for f in self.fingers:
+            out += [(self.kin.joint[li].name, s) for li, s in sorted(f.flex.items())]
+        order = {n: i for i, n in enumerate(self.spec.dof_names)}
+        return sorted(dict(out).items(), key=lambda kv: order[kv[0]])
+
+    def _ignore_pairs(self, file_excludes) -> list[list[str]]:
+        spec, kin = self.spec, self.kin
+        link, local, _ = sample_surface(spec, point_density=2.0e4, seed=1)
+        world = np.einsum("nij,nj->ni", self.rot[link], local) + self.pos[link]
+        adjacent = {frozenset((li, kin.parent[li])) for li in range(1, len(spec.links))}
+        out = set()
+        for a in range(len(spec.links)):
+            for b in range(a + 1, len(spec.links)):
+                if frozenset((a, b)) in adjacent or not spec.links[a].collision or not spec.links[b].collision:
+                    continue
+                if self._penetrates(world[link == a], b) or self._penetrates(world[link == b], a):
+                    out.add((spec.links[a].name, spec.links[b].name))
+        index = kin.index
+        for a, b in file_excludes:
+            if a in index and b in index and self._tree_distance(index[a], index[b]) in (2,):
+                out.add(tuple(sorted((a, b), key=index.get)))
+        return [list(p) for p in sorted(out, key=lambda p: (index[p[0]], index[p[1]]))]
+
+    def _tree_distance(self, a: int, b: int) -> int:
+        up_a = [a]
+        while up_a[-1] > 0:
+            up_a.append(self.kin.parent[up_a[-1]])
+        steps = 0
+        while b not in up_a:
+            b, steps = self.kin.parent[b], steps + 1
+        return steps + up_a.index(b)
+
+    def _penetrates(self, points: np.ndarray, li: int, depth: float = 0.001) -> bool:
+        if not len(points):
+            return False
+        local = (points - self.pos[li]) @ self.rot[li]
+        for prim in self.spec.links[li].collision:
+            r = quat_to_matrix(prim.quat)
+            if (primitive_sdf(prim.type, prim.size, (local - np.asarray(prim.xyz)) @ r) < -depth).any():
+                return True
+        return False
+
+    def _sibling_check(self) -> None:
+        others = [f for f in self.fingers if f is not self.thumb]
+        depth = min(len(f.links) for f in others)
+        for k in range(depth):
+            links = [self.spec.links[f.links[-depth + k]] for f in others]
+            shapes = {tuple((p.type, tuple(np.round(p.size, 4))) for p in link.collision) for link in links}
+            if len(shapes) != 1 or not links[0].collision:
+                continue
+            xyz = np.array([[p.xyz for p in link.collision] for link in links])  # [fingers, prims, 3]
+            median = np.median(xyz, axis=0)
+            for fi, link in enumerate(links):
+                for pi, off in enumerate(np.linalg.norm(xyz[fi] - median, axis=1)):
+                    if off > SIBLING_TOLERANCE:
+                        peers = ", ".join(x.name for x in links if x is not link)
+                        self.warnings.append(
+                            f"link {link.name!r}: collision[{pi}] sits {off * 1e3:.1f} mm from where the same "
+                            f"primitive sits on {peers}; check the file (a misplaced fingertip?)")
+
+    # -- output -----------------------------------------------------------------------------------------------
+    def _point(self, li: int, world: np.ndarray | None = None, local: np.ndarray | None = None) -> dict:
+        if local is None:
+            local = self.rot[li].T @ (world - self.pos[li])
+        return {"link": self.spec.links[li].name, "xyz": [round(float(c), 6) for c in local]}
+
+    def _side_point(self, f: _Finger, li: int) -> tuple[dict, list[float]] | None:
+        """The palm-side surface point in the middle of link ``li`` of finger ``f`` and its normal (link frame)."""
+        ups = [x for x in f.joints if x in f.flex and f.links.index(x) <= f.links.index(li)]
+        if not ups or not self.spec.links[li].collision:
+            return None
+        up = ups[-1]
+        axis = self.rot[li].T @ (self.rot[up] @ np.asarray(self.kin.joint[up].axis))
+        centre = _geometry_centre(self.spec, li)
+        joint_local = self.rot[li].T @ (self.pos[up] - self.pos[li])
+        along = centre - joint_local
+        if np.linalg.norm(along) < 1e-4:
+            return None
+        u = _unit(f.flex[up] * np.cross(axis, _unit(along)))
+        link, local, normal = self.samples
+        mine = (link == li) & (normal @ u > PAD_COS)
+        if not mine.any():
+            return None
+        pts = local[mine]
+        p = pts[np.argmin(np.linalg.norm(pts - centre - u * (pts - centre) @ u[:, None], axis=1))]
+        return self._point(li, local=p), [round(float(c), 6) for c in u]
+
+    def sets(self) -> dict:
+        """The named sets as the hand-spec YAML keys (``anchors``, ``functional``, ``contacts``, ``flexion``,
+        ``collision_ignore``) plus ``synthesis: {init: {axes_flex}}``."""
+        root = 0
+        palm = [self._point(root, world=p) for p in self.palm_points]
+        n_root = [round(float(c), 6) for c in self.normal]
+        grasp = list(palm)
+        contacts = [{**p, "normal": n_root} for p in palm]
+        functional_names = ("index", "middle", "thumb")
+        pad_point = {}
+        functional = {}
+        for f in self.fingers:
+            pad = self.pads[f.name]
+            link = f.distal
+            centre = self._point(link, local=pad["centre"])
+            pad_point[f.name] = centre
+            for li in f.links:
+                if li == link:
+                    continue
+                side = self._side_point(f, li)
+                if side is None:
+                    continue
+                contacts.append({**side[0], "normal": side[1]})
+                if f.name not in functional_names or (f is self.thumb and li != f.links[0]):
+                    grasp.append(side[0])
+            normal = [round(float(c), 6) for c in pad["normal"]]
+            contacts += [{**self._point(link, local=p), "normal": normal} for p in pad["contacts"]]
+            if f.name not in functional_names:
+                grasp.append(centre)
+        start = self._point(root, world=self.grasp_centre)
+        for name in functional_names:
+            f = next(x for x in self.fingers if x.name == name)
+            pad = self.pads[name]
+            gf = [{"name": name if name != "thumb" else "thumb_palm", "from": start, "to": pad_point[name]}]
+            if name == "thumb":
+                gf += [{"name": f"thumb_{o}", "from": pad_point[o], "to": pad_point[name]} for o in ("index", "middle")]
+            functional[name] = {
+                "anchors": [self._point(f.distal, local=p) for p in pad["anchors"]], "gf": gf,
+                "fa": {**pad_point[name], "dir": [round(float(c), 6) for c in pad["normal"]]}}
+        return {"collision_ignore": self.ignore, "anchors": {"grasp": grasp}, "functional": functional,
+                "contacts": contacts, "flexion": dict(self.flexion()),
+                "synthesis": {"init": {"axes_flex": self.axes_flex}}}
+
+
+def derive_sets(spec: HandSpec, *, file_excludes: tuple[tuple[str, str], ...] = (),
+                seed: int = 0) -> tuple[dict, list[str]]:
+    """The named sets of ``spec`` derived from its kinematics and primitives (see the module docstring) and the
+    warnings about suspicious inputs."""
+    d = Derivation(spec, file_excludes=file_excludes, seed=seed)
+    return d.sets(), d.warnings

@@ -1,0 +1,136 @@
+"""Automatic anchors (``hands import --auto-anchors``): on the built-in hands the derived pads lie on the distal
+links' palm side and the flexion signs agree with the hand-written specs; suspicious inputs are reported."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from adfg_warp.cli import main
+from adfg_warp.hands.auto_anchors import Derivation, derive_sets
+from adfg_warp.hands.importer import import_hand
+from adfg_warp.hands.sampling import primitive_sdf
+from adfg_warp.hands.spec import load_hand_spec, spec_from_dict, spec_to_dict
+from adfg_warp.rotations import quat_to_matrix
+
+
+def _surface_distance(spec, link: str, xyz) -> float:
+    """Unsigned distance [m] of a link-frame point to the link's primitives."""
+    best = np.inf
+    for prim in spec.link(link).collision:
+        local = (np.asarray(xyz)[None] - np.asarray(prim.xyz)) @ quat_to_matrix(prim.quat)
+        best = min(best, abs(float(primitive_sdf(prim.type, prim.size, local)[0])))
+    return best
+
+
+@pytest.mark.parametrize("hand", ["shadow", "allegro"])
+def test_derived_pads_and_flexion_agree_with_the_hand_written_spec(hand):
+    spec = load_hand_spec(hand)
+    sets, warnings = derive_sets(spec)
+    assert warnings == []
+    written = {f.name: f for f in spec.functional}
+    for name, f in sets["functional"].items():
+        ref = written[name]
+        assert f["fa"]["link"] == ref.fa.link  # the distal (pad) link of that finger
+        assert np.dot(f["fa"]["dir"], ref.fa.normal) > 0.95, name  # the same (palm) side of the link
+        assert np.linalg.norm(np.subtract(f["fa"]["xyz"], ref.fa.xyz)) < 0.006, name
+        for p in f["anchors"]:
+            assert p["link"] == ref.fa.link and _surface_distance(spec, p["link"], p["xyz"]) < 1e-4
+        assert [g["name"] for g in f["gf"]] == [g.name for g in ref.gf]
+    ours, theirs = sets["flexion"], dict(spec.flexion)
+    assert all(ours.get(j) == s for j, s in theirs.items()), (ours, theirs)
+    # Shadow's little-finger metacarpal joint (cupping) closes the hand too; the hand-written spec leaves it out.
+    assert set(ours) - set(theirs) <= {"LFJ5"}
+    assert 0.4 <= sets["synthesis"]["init"]["axes_flex"] <= 0.7
+    derived = spec_from_dict({**spec_to_dict(spec), **sets}, source=f"{hand}+auto")
+    assert derived.synthesis == sets["synthesis"]
+
+
+@pytest.mark.parametrize("hand", ["shadow", "allegro", "leap"])
+def test_pads_face_the_palm_in_the_closed_posture(hand):
+    d = Derivation(load_hand_spec(hand))
+    rot, pos = d.kin.poses(d.flexed(d.axes_flex))
+    palm = np.mean(d.palm_points, axis=0)
+    for name, pad in d.pads.items():
+        li = pad["link"]
+        centre, normal = rot[li] @ pad["centre"] + pos[li], rot[li] @ pad["normal"]
+        towards_palm = (palm + d.normal * 0.03) - centre
+        assert normal @ towards_palm > 0, name
+    assert {f.name for f in d.fingers} >= {"index", "middle", "thumb"}
+
+
+def test_misplaced_primitive_is_reported():
+    data = spec_to_dict(load_hand_spec("allegro"))
+    data["links"]["ff_tip"]["collision"][0]["xyz"][1] += 0.018
+    _, warnings = derive_sets(spec_from_dict(data, source="moved.yaml"))
+    assert len(warnings) == 1 and "'ff_tip'" in warnings[0] and "18.0 mm" in warnings[0]
+
+
+_MJCF = """<mujoco><compiler angle="radian"/><worldbody><body name="palm">
+  <geom type="box" size="0.04 0.01 0.04" mass="0.2"/>
+  {fingers}
+</body></worldbody></mujoco>"""
+_FINGER = """<body name="{n}1" pos="{x} 0 0.04"><joint name="{n}_a" axis="1 0 0" range="-0.2 1.5"/>
+  <geom type="capsule" fromto="0 0 0 0 0 0.03" size="0.008" mass="0.02"/>
+  <body name="{n}2" pos="0 0 0.03"><joint name="{n}_b" axis="1 0 0" range="-0.1 1.6"/>
+    <geom type="capsule" fromto="0 0 0 0 0 0.025" size="0.008" mass="0.01"/></body></body>"""
+
+
+def _toy_mjcf(tmp_path):
+    fingers = "".join(_FINGER.format(n=n, x=x) for n, x in (("f1", 0.03), ("f2", 0.0), ("f3", -0.03)))
+    # a thumb: from the side of the palm, pointing sideways (+x); t_a swings it up towards the fingertips (-angle)
+    thumb = ('<body name="t1" pos="0.045 -0.015 0" euler="0 1.5708 0"><joint name="t_a" axis="0 1 0" '
+             'range="-1.5 0.2"/><geom type="capsule" fromto="0 0 0 0 0 0.03" size="0.009" mass="0.02"/>'
+             '<body name="t2" pos="0 0 0.03"><joint name="t_b" axis="1 0 0" range="-0.1 1.4"/>'
+             '<geom type="capsule" fromto="0 0 0 0 0 0.025" size="0.009" mass="0.01"/></body></body>')
+    path = tmp_path / "toy.xml"
+    path.write_text(_MJCF.format(fingers=fingers + thumb))
+    return path
+
+
+_URDF = """<robot name="r">
+  <link name="base"><inertial><mass value="0.1"/></inertial>
+    <collision><geometry><box size="0.02 0.02 0.02"/></geometry></collision></link>
+  <link name="arm"><collision><geometry><sphere radius="0.01"/></geometry></collision></link>
+  <link name="tip"><inertial><mass value="0.01"/></inertial>
+    <collision><geometry><sphere radius="0.01"/></geometry></collision></link>
+  <joint name="spin" type="continuous"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/></joint>
+  <joint name="bend" type="revolute"><parent link="arm"/><child link="tip"/><origin xyz="0 0 0.03"/>
+    <axis xyz="1 0 0"/><limit lower="-1" upper="1"/></joint>
+</robot>"""
+
+
+def test_import_warns_on_zero_mass_and_missing_limits(tmp_path):
+    path = tmp_path / "r.urdf"
+    path.write_text(_URDF)
+    warnings: list[str] = []
+    import_hand(path, {}, warnings=warnings)
+    assert len(warnings) == 2, warnings
+    assert "link 'arm' has no mass" in warnings[0] and "joint 'spin'" in warnings[1] and "no limits" in warnings[1]
+    clean: list[str] = []
+    import_hand(_toy_mjcf(tmp_path), auto_anchors=True, warnings=clean)
+    assert clean == []
+
+
+def test_cli_import_auto_anchors_and_preview(tmp_path, capsys):
+    out = tmp_path / "toy.yaml"
+    assert main(["hands", "import", str(_toy_mjcf(tmp_path)), "--auto-anchors", "--name", "toy",
+                 "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["warnings"] == [] and summary["hand"] == "toy"
+    spec = load_hand_spec(out)
+    assert dict(spec.flexion) == {"f1_a": 1.0, "f1_b": 1.0, "f2_a": 1.0, "f2_b": 1.0, "f3_a": 1.0, "f3_b": 1.0,
+                                  "t_a": -1.0, "t_b": 1.0}
+    assert "axes_flex" in spec.synthesis["init"]
+    png = tmp_path / "toy.png"
+    assert main(["hands", "preview", str(out), "--out", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    from pxr import Usd, UsdGeom
+
+    stage = Usd.Stage.Open(str(png.with_suffix(".usda")))
+    pads = UsdGeom.Points(stage.GetPrimAtPath("/preview/closed/pads"))
+    assert len(pads.GetPointsAttr().Get()) == sum(len(f.anchors) for f in spec.functional)
+    assert main(["hands", "import", str(tmp_path / "toy.xml"), "--out", str(tmp_path / "x.yaml")]) == 2
+    assert "--auto-anchors" in capsys.readouterr().err and not (tmp_path / "x.yaml").exists()
