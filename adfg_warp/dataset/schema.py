@@ -39,7 +39,10 @@ def grasp_fields(dof_count: int, joint_count: int) -> dict[str, Field]:
         "functional_finger": Field("i2", (), -1, "index into attr functional_fingers of the finger used for d_f"),
         "d_g": Field("f4", (), np.nan, "grasp-part distance [m]: mean over A_H_G of nearest A_O_G point distance"),
         "d_f": Field("f4", (), np.nan, "functional distance [m]: mean over A_H_F of nearest A_O_F distance"),
-        "d_ip": Field("f4", (), np.nan, "max depth of hand surface points inside the object [m] (exact mesh query)"),
+        "d_ip": Field("f4", (), np.nan, "max depth of the hand's collision-primitive surfaces inside the object [m] "
+                      "(exact mesh SDF, branch and bound: at most 0.1 mm below the truth)"),
+        "d_ip_surface": Field("f4", (), np.nan, "max depth of the hand surface samples inside the object [m] (exact "
+                              "mesh query; misses edges and corners between samples, for comparison)"),
         "d_sp": Field("f4", (), np.nan, "max depth between different hand parts [m]"),
         "loss": Field("f4", (), np.nan, "final total loss"),
         "loss_terms": Field("f4", ("term_count",), np.nan, "final weighted loss terms, order = attr loss_terms"),

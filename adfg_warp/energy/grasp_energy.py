@@ -40,6 +40,7 @@ from adfg_warp.energy.config import (
     term_column,
 )
 from adfg_warp.energy.geometry import HandBatch, HandGeometry
+from adfg_warp.energy.penetration import primitive_penetration_depth
 from adfg_warp.energy.queries import check_array, exact_penetration_depth
 from adfg_warp.errors import KernelInputError
 from adfg_warp.kernels import chamfer as chamfer_kernels
@@ -373,8 +374,10 @@ class GraspEnergy:
         """Filter metrics per grasp (host arrays; runs every term with unit weights, outside any tape is fine).
 
         Keys: ``d_F [B, F]`` and ``d_G [B]`` (mean hand→object nearest distance [m], see kernels/chamfer.py),
-        ``d_IP [B]`` (max depth [m] of hand surface points inside the object, exact BVH + winding number),
-        ``d_IP_grid [B]`` (the same from the grid), ``d_IP_object [B]`` (max depth of object points inside any
+        ``d_IP [B]`` (max depth [m] of the hand's collision-primitive surfaces inside the object, exact SDF, within
+        :data:`~adfg_warp.energy.penetration.D_IP_TOLERANCE` below the truth), ``d_IP_surface [B]`` (the same over
+        the hand surface samples only, exact BVH + winding number), ``d_IP_grid [B]`` (the surface samples on the
+        grid), ``d_IP_object [B]`` (max depth of object points inside any
         hand primitive), ``d_SP [B]`` (max depth of a hand surface point inside another link's primitive),
         ``L_F [B, F]``, and every term's unweighted value under its :data:`TERM_NAMES` name. Overwrites the
         buffers of the last :meth:`evaluate` (``energy`` then holds the unweighted values).
@@ -387,8 +390,10 @@ class GraspEnergy:
         out["d_IP_grid"] = self.pen_depth.numpy().max(axis=1) if self.hand.surface_count else np.zeros(self.grasp_count)
         out["d_IP_object"] = self.ip_depth.numpy().max(axis=1)
         out["d_SP"] = self.sp_depth.numpy().max(axis=1) if self.hand.sp_pair.shape[0] else np.zeros(self.grasp_count)
-        out["d_IP"] = exact_penetration_depth(self.objects, batch.grasp_object, batch.surface_points,
-                                              max_dist_scale=self.options.exact_max_dist_scale)
+        out["d_IP_surface"] = exact_penetration_depth(self.objects, batch.grasp_object, batch.surface_points,
+                                                      max_dist_scale=self.options.exact_max_dist_scale)
+        out["d_IP"] = primitive_penetration_depth(self.objects, self.hand, batch.grasp_object, batch.link_X_world,
+                                                  max_dist_scale=self.options.exact_max_dist_scale)
         return out
 
 

@@ -4,7 +4,7 @@ Data flow of one batch (all grasps at once, every grasp with its own object entr
 
     q0 = initialize(...)                     axis alignment + approach search (grid SDF) + jitter     (init.py)
     for step in range(steps):                FK → HandBatch → GraspEnergy (tape) → grads → Adam   (optimize.py)
-    metrics = GraspEnergy.metrics(batch)     d_F, d_G, d_IP (exact), d_SP
+    metrics = GraspEnergy.metrics(batch)     d_F, d_G, d_IP (collision primitives, exact SDF), d_SP
     filter → records                         dict of per-grasp arrays (the dataset's /grasps fields)
 """
 
@@ -70,6 +70,7 @@ def _records(ctx: SynthContext, init: InitialGrasps, result: OptimizeResult) -> 
         "init_option": init.option.astype(np.int16),
         "functional_finger": init.finger.astype(np.int16),
         **{k: np.asarray(v, np.float32) for k, v in values.items()},
+        "d_ip_surface": np.asarray(metrics["d_IP_surface"], np.float32),
         "loss": weighted.sum(axis=1).astype(np.float32),
         "loss_terms": weighted.astype(np.float32),
         "steps": np.full(B, int(ctx.config["optimize"]["steps"]), np.int32),
