@@ -16,7 +16,8 @@ A grasp file holds ``obj_path`` (the object folder, absolute: DexGraspBench open
 its joints in its order and signs, from the hand's ``interop.dexgraspbench``), and our results as ``adfg_row``,
 ``adfg_object``, ``adfg_scale_index``, ``adfg_d_g`` … ``adfg_valid_func_success``, ``adfg_joint_names`` (the tool's),
 ``adfg_pregrasp_back_off`` and ``adfg_pregrasp_penetration`` [m], ``adfg_obj_dir`` (the object folder relative to
-the file's folder). DexGraspBench copies every input key into its evaluation file.
+the file's folder). DexGraspBench writes its evaluation of a file under the same relative path (and copies only
+its own keys), so the file name, our row, links the two.
 """
 
 from __future__ import annotations
