@@ -165,7 +165,7 @@ def test_contacts_match_analytic_sdf(prim, obj):
     sdf, tol, point_tol = OBJECTS[obj][1:]
     rows = col.rows_per_world
     assert c["count"] == rows * len(poses)
-    assert not col.dropped()
+    assert not col.dropped().any()
     checked = 0
     for w, pose in enumerate(poses):
         d, n_out, ok = sdf(world_pts[w])
@@ -278,7 +278,7 @@ def test_box_flat_on_a_plane_keeps_its_corners():
     col, c, world_pts, _, _ = _run("box", "plane", poses)
     live = c["shape0"] >= 0
     assert col.rows_per_world == 16 and 4 <= live.sum() <= 16
-    assert col.load()["active_samples"] > 16 and not col.dropped()  # so the reduction runs
+    assert col.load()["active_samples"] > 16 and not col.dropped().any()  # so the reduction runs
     got = np.round(c["point0"][live], 6)
     for corner in np.array(np.meshgrid([-0.01, 0.01], [-0.006, 0.006], [-0.004])).reshape(3, -1).T:
         assert np.isclose(got, corner, atol=1e-6).all(axis=1).any(), corner
