@@ -215,7 +215,7 @@ def import_dataset(folder: str | Path, fmt: str, hand: str, out: str | Path, *, 
                               loss_terms=list(LOSS_TERMS), scale_count=scale_count, config=config,
                               plan_hash=plan_hash, overwrite=overwrite)
     try:
-        store.commit_unit(0, records, rows, synthesized=np.zeros(len(grasps), np.uint8))
+        store.commit_unit(0, records, rows)
         store.mark_complete()
     finally:
         store.close()
