@@ -362,8 +362,9 @@ def run_synth(req: SynthRequest, *, results: UnitResults | None = None) -> dict:
     job = _SynthJob(req=req, config=config, spec=spec, hand=hand, plan=plan, store=store,
                     cache=_ObjectCache(req.device, req.seed), bases=BaseCache(config, req.device),
                     times=StageTimes(req.device))
-    first_use = dict.fromkeys(o for u in todo for o in np.unique(plan.entries_of(u)[0]).tolist())
-    job.cache.prefetch([plan.objects[o] for o in first_use])
+    if results is None:  # elsewhere (``results``), the executor makes or ships the objects itself
+        first_use = dict.fromkeys(o for u in todo for o in np.unique(plan.entries_of(u)[0]).tolist())
+        job.cache.prefetch([plan.objects[o] for o in first_use])
     tally = _Tally()
     bar = tqdm(total=plan.grasp_count, initial=plan.grasp_count - sum(u.grasp_stop - u.grasp_start for u in todo),
                desc="synth", unit="grasp", disable=not req.progress)

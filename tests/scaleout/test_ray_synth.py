@@ -28,6 +28,21 @@ def test_ray_run_equals_local_run(ray_address, local_dataset, tmp_path, capsys):
     assert not (tmp_path / "ray.h5.parts").exists()  # complete: checked against the journal, journal removed
 
 
+def test_ray_run_of_stored_assets_equals_local_run(ray_address, tmp_path, capsys):
+    """Assets of a --mesh-dir are read by the driver and reach the workers through Ray's object store."""
+    from adfg_warp.objects.generators import generate
+    from adfg_warp.objects.store import save_assets
+
+    save_assets([generate("stapler", 3), generate("drill", 4)], tmp_path / "assets")
+    args = ["synth", "--device", "cpu", "--mesh-dir", str(tmp_path / "assets"), "--category", "stapler,drill",
+            "--scale-subset", "2", "--grasps", "2", "--steps", "10", "--keep-rejected", "--no-progress",
+            "--set", "batch.unit_grasps_cpu=2", "--json"]
+    run_cli(capsys, [*args, "--out", str(tmp_path / "local.h5")])
+    summary = run_cli(capsys, [*args, "--out", str(tmp_path / "ray.h5"), "--ray"])
+    assert summary["units_run"] == 2
+    assert_same_dataset(tmp_path / "local.h5", tmp_path / "ray.h5")
+
+
 def test_worker_lost_mid_unit_is_retried(ray_address, crash_marker, local_dataset, tmp_path, capsys):
     crash_marker.unlink()  # armed: the first worker to finish unit CRASH_UNIT dies before returning it
     out = tmp_path / "ray.h5"

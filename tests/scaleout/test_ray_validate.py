@@ -4,9 +4,12 @@ from __future__ import annotations
 
 from conftest import assert_same_dataset, run_cli
 
-VALIDATE = ["--device", "cpu", "--all", "--limit", "2", "--set", "six_axis.worlds_per_batch=1",
-            "--set", "six_axis.settle_time=0.1", "--set", "six_axis.phase_time=0.04", "--json"]
-"""2 grasps, one simulation each (so the cluster runs 2 tasks), short phases."""
+VALIDATE = ["--device", "cpu", "--all", "--limit", "2", "--set", "six_axis.settle_time=0.1",
+            "--set", "six_axis.phase_time=0.04", "--json"]
+"""2 grasps, short phases: one simulation in one process."""
+
+ONE_WORLD = ["--set", "six_axis.worlds_per_batch=1"]
+"""One simulation per grasp, so the cluster runs 2 tasks (a grasp's result does not depend on its batch)."""
 
 
 def test_ray_validation_equals_local_validation(ray_address, local_dataset, tmp_path, capsys):
@@ -14,10 +17,10 @@ def test_ray_validation_equals_local_validation(ray_address, local_dataset, tmp_
     for path in (local, remote):
         path.write_bytes(local_dataset.read_bytes())
     ran = run_cli(capsys, ["validate", str(local), *VALIDATE])
-    summary = run_cli(capsys, ["validate", str(remote), *VALIDATE, "--ray"])
+    summary = run_cli(capsys, ["validate", str(remote), *VALIDATE, *ONE_WORLD, "--ray"])
     assert ran["validated"] == summary["validated"] == 2
     assert_same_dataset(local, remote)
     workers = summary["ray"]["workers"]
     assert sum(w["units"] for w in workers) == 2 and sum(w["grasps"] for w in workers) == 2
-    again = run_cli(capsys, ["validate", str(remote), *VALIDATE, "--ray"])  # resumes: nothing left to simulate
+    again = run_cli(capsys, ["validate", str(remote), *VALIDATE, *ONE_WORLD, "--ray"])  # resumes: nothing left
     assert again["validated"] == 0 and again["already_validated"] == 2 and again["ray"]["workers"] == []
