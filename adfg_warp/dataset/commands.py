@@ -92,8 +92,11 @@ def _repair(args: argparse.Namespace) -> dict:
 
 def _export(args: argparse.Namespace) -> dict:
     if args.format in ("usd", "html"):  # viewers of selected grasps (adfg_warp/usd/grasp_stage.py, grasp_view.py)
+        from adfg_warp.errors import DatasetError
         from adfg_warp.usd.grasp_stage import export_view
 
+        if args.hand is not None:
+            raise DatasetError(f"--hand applies to --format dexgraspbench or dexgraspnet, not {args.format}")
         summary = export_view(args.file, args.format, args.out, select=args.select,
                               include_rejected=args.include_rejected)
     else:  # other tools' formats (adfg_warp/interop/)
@@ -104,9 +107,9 @@ def _export(args: argparse.Namespace) -> dict:
             raise DatasetError(f"--select applies to --format usd or html, not {args.format}")
         if args.format == "dexgraspbench":
             summary = dexgraspbench.export(args.file, args.out, accepted_only=not args.include_rejected,
-                                           progress=not args.json)
+                                           progress=not args.json, hand=args.hand)
         else:
-            summary = dexgraspnet.export(args.file, args.out, accepted_only=not args.include_rejected)
+            summary = dexgraspnet.export(args.file, args.out, accepted_only=not args.include_rejected, hand=args.hand)
     if not args.json:
         print(f"wrote {summary['grasps']} grasps in {summary['files']} files to {summary['out']}")
     return summary
@@ -135,6 +138,9 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p.add_argument("--include-rejected", action="store_true", help="export rejected grasps too")
     p.add_argument("--select", default=None, metavar="ROWS",
                    help="usd/html: grasp rows (0:10,42) and/or accepted, validated, success (default: accepted)")
+    p.add_argument("--hand", default=None, metavar="HAND",
+                   help="dexgraspbench/dexgraspnet: the hand YAML whose interop: section converts (default: the "
+                        "packaged hand of the dataset's hand name)")
     p.set_defaults(handler=_export)
     p = sub.add_parser("import", parents=[common],
                        help="read DexGraspBench or DexGraspNet grasps into a dataset (validate, stats, viewers)")

@@ -95,12 +95,13 @@ def qpos(position: np.ndarray, rotation: np.ndarray, joints: np.ndarray) -> np.n
     return np.concatenate([position, quat, joints], axis=1).astype(np.float64)
 
 
-def export(path: str | Path, out: str | Path, *, accepted_only: bool = True, progress: bool = True) -> dict:
+def export(path: str | Path, out: str | Path, *, accepted_only: bool = True, progress: bool = True,
+           hand: str | Path | None = None) -> dict:
     """Write the dataset's grasps (accepted ones unless ``accepted_only`` is False) for DexGraspBench; returns a
     summary (files written, grasps, objects made / reused)."""
     from tqdm import tqdm
 
-    sel = Selection.read(path, accepted_only=accepted_only)
+    sel = Selection.read(path, accepted_only=accepted_only, hand=hand)
     conv = conversion(sel.spec, FORMAT)
     out = Path(out)
     g, rows, objects = sel.grasps, sel.rows, sel.objects

@@ -53,12 +53,12 @@ def euler_sxyz_to_matrix(euler: np.ndarray) -> np.ndarray:
     return rz @ ry @ rx
 
 
-def export(path: str | Path, out: str | Path, *, accepted_only: bool = True) -> dict:
+def export(path: str | Path, out: str | Path, *, accepted_only: bool = True, hand: str | Path | None = None) -> dict:
     """Write the dataset's grasps (accepted ones unless ``accepted_only`` is False) for DexGraspNet; returns a
     summary."""
     import trimesh
 
-    sel = Selection.read(path, accepted_only=accepted_only)
+    sel = Selection.read(path, accepted_only=accepted_only, hand=hand)
     conv = conversion(sel.spec, FORMAT)
     g, rows, objects = sel.grasps, sel.rows, sel.objects
     out = Path(out)

@@ -41,10 +41,17 @@ def conversion(spec: HandSpec, fmt: str) -> Interop:
     return Interop(fmt, spec.name, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), movable)
 
 
-def dataset_spec(attrs: dict, path: str | Path) -> HandSpec:
-    """The dataset's stored hand spec, with the ``interop:`` section of the packaged hand of that name when the stored
-    one has none (``spec_to_dict`` does not write it) and the packaged kinematics are the same."""
+def dataset_spec(attrs: dict, path: str | Path, hand: str | Path | None = None) -> HandSpec:
+    """The dataset's stored hand spec with the ``interop:`` section of ``hand`` (a hand name or YAML path; it must
+    have the same kinematics), else of the packaged hand of the stored name when it has the same kinematics
+    (the stored spec does not carry the section), else none (the hand's own frame and joint names)."""
     stored = spec_from_dict(json.loads(attrs["hand_spec"]), source=f"{path}:/hand_spec")
+    if hand is not None:
+        given = load_hand_spec(hand)
+        if not _same_kinematics(given, stored):
+            raise DatasetError(f"--hand {hand}: its joints differ from the hand {stored.name!r} of {path}; give the "
+                               "YAML the dataset was synthesized with")
+        return replace(stored, interop=given.interop)
     if stored.interop:
         return stored
     try:
@@ -133,15 +140,15 @@ class Selection:
     store: object
 
     @classmethod
-    def read(cls, path: str | Path, *, accepted_only: bool) -> Selection:
+    def read(cls, path: str | Path, *, accepted_only: bool, hand: str | Path | None = None) -> Selection:
         from adfg_warp.dataset.store import GraspStore
 
         store = GraspStore.open(path)
         attrs = store.attrs()
+        spec = dataset_spec(attrs, path, hand)
         g = store.read_grasps(list(GRASP_FIELDS))
         keep = g["accepted"].astype(bool) if accepted_only else np.ones(len(g["accepted"]), bool)
-        return cls(dataset_spec(attrs, path), list(attrs["joint_names"]), np.flatnonzero(keep), g,
-                   store.read_objects(), store)
+        return cls(spec, list(attrs["joint_names"]), np.flatnonzero(keep), g, store.read_objects(), store)
 
     def results(self, row: int) -> dict:
         """The grasp's metrics and validation results as plain Python values."""

@@ -114,3 +114,28 @@ def test_second_export_reuses_the_object_folders(tmp_path):
                  "--json"]) == 0
     assert json.loads((out / "export.json").read_text())["objects_reused"] == 2
     assert (out / "objects" / "box_a" / "info" / "adfg.json").stat().st_mtime_ns == stamp
+
+
+def test_hand_option_takes_the_interop_section_of_a_yaml(tmp_path, capsys):
+    """A hand YAML's interop: section is not in the dataset's stored spec; --hand names the YAML to convert with."""
+    import yaml
+
+    from adfg_warp.hands.spec import load_hand_spec, spec_to_dict
+
+    path, q, _ = make_dataset(tmp_path / "d.h5", "allegro")
+    data = spec_to_dict(load_hand_spec("allegro"))
+    data["interop"] = {"dexgraspbench": {"hand": "allegro", "root": {"xyz": [0, 0, 0.05]},
+                                         "joints": {f"x{n}": n for n in ALLEGRO_ORDER}}}
+    custom = tmp_path / "mine.yaml"
+    custom.write_text(yaml.safe_dump(data))
+    out = tmp_path / "o"
+    assert main(["dataset", "export", str(path), str(out), "--format", "dexgraspbench", "--hand", str(custom),
+                 "--json"]) == 0
+    rec = _files(out)[0]
+    r_wrist = rot6d_to_matrix(np.asarray(q[0, 3:9], np.float64)[None])[0]
+    np.testing.assert_allclose(rec["grasp_qpos"][:3], q[0, :3] - r_wrist @ [0, 0, 0.05], atol=1e-6)
+    assert rec["adfg_joint_names"][0] == "xffj0"
+    capsys.readouterr()
+    assert main(["dataset", "export", str(path), str(tmp_path / "p"), "--format", "dexgraspbench", "--hand",
+                 "shadow"]) == 2
+    assert "joints differ" in capsys.readouterr().err and not (tmp_path / "p").exists()
