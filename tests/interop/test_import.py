@@ -100,3 +100,31 @@ def test_bad_input_is_one_clear_error(tmp_path, capsys):
                  str(out)]) == 2
     assert "0.npy" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_foreign_dexgraspnet_layout(tmp_path):
+    """DexGraspNet's own layout: data/dataset/<code>.npy beside data/meshdata/<code>/coacd/decomposed.obj."""
+    import trimesh
+
+    from adfg_warp.hands.spec import load_hand_spec
+    from adfg_warp.interop.dexgraspnet import euler_sxyz_to_matrix
+
+    (tmp_path / "data" / "meshdata" / "sem-Cup" / "coacd").mkdir(parents=True)
+    (tmp_path / "data" / "dataset").mkdir()
+    trimesh.creation.box(extents=(1, 2, 3)).export(tmp_path / "data" / "meshdata" / "sem-Cup" / "coacd" /
+                                                    "decomposed.obj")
+    names = [j.name for j in load_hand_spec("shadow").joints if j.movable]
+    qpos = {"WRJTx": 0.1, "WRJTy": -0.2, "WRJTz": 0.3, "WRJRx": 0.4, "WRJRy": -0.5, "WRJRz": 0.6,
+            **{f"robot0:{n[:-1]}{int(n[-1]) - 1}": 0.01 * k for k, n in enumerate(names)}}
+    np.save(tmp_path / "data" / "dataset" / "sem-Cup.npy", np.array([{"scale": 0.08, "qpos": qpos}] * 2),
+            allow_pickle=True)
+    back = tmp_path / "b.h5"
+    assert main(["dataset", "import", str(tmp_path / "data" / "dataset"), "--format", "dexgraspnet", "--hand",
+                 "shadow", "--out", str(back), "--json"]) == 0
+    g = GraspStore.open(back).read_grasps(["q", "joint_angles", "scale_factor"])
+    np.testing.assert_allclose(g["q"][0, :3], [0.1, -0.2, 0.3], atol=1e-6)
+    np.testing.assert_allclose(rot6d_to_matrix(g["q"][:1, 3:9].astype(float))[0],
+                               euler_sxyz_to_matrix(np.array([[0.4, -0.5, 0.6]]))[0], atol=1e-6)
+    np.testing.assert_allclose(g["joint_angles"][0], 0.01 * np.arange(22), atol=1e-6)
+    assert g["scale_factor"][0] == pytest.approx(0.08)
+    assert str(GraspStore.open(back).read_objects()["name"][0]) == "sem-Cup"
