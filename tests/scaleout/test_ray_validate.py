@@ -24,3 +24,16 @@ def test_ray_validation_equals_local_validation(ray_address, local_dataset, tmp_
     assert sum(w["units"] for w in workers) == 2 and sum(w["grasps"] for w in workers) == 2
     again = run_cli(capsys, ["validate", str(remote), *VALIDATE, *ONE_WORLD, "--ray"])  # resumes: nothing left
     assert again["validated"] == 0 and again["already_validated"] == 2 and again["ray"]["workers"] == []
+
+
+def test_ray_refuses_workers_and_record(local_dataset, tmp_path, capsys):
+    from adfg_warp.cli import main
+
+    target = tmp_path / "v.h5"
+    target.write_bytes(local_dataset.read_bytes())
+    for extra in (["--workers", "2"], ["--record", str(tmp_path / "run.usd")]):
+        capsys.readouterr()
+        assert main(["validate", str(target), "--device", "cpu", "--ray", *extra]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--ray" in err[0] and extra[0] in err[0], err
+    assert target.read_bytes() == local_dataset.read_bytes() and not (tmp_path / "run.usd").exists()
