@@ -18,8 +18,9 @@ The derivation, all on the host in float64 in the root (wrist) frame:
    anchors on a 3 × 3 grid around its centre, the FA point at the centre with the pad normal as push direction.
 5. **Palm patch** (A_H_G and the palm contacts): a 3 × 3 grid on the root link's face pointing along ``n``, centred
    below the middle of the finger bases; the *grasp centre* (GF start) lies ``GRASP_CENTRE_DEPTH`` in front of it.
-6. **Closed posture** (``synthesis.init.axes_flex``): the smallest flexion fraction at which the index pad normal
-   turns at least ``CLOSED_PAD_ANGLE`` away from the finger's open direction, i.e. the pad faces across the palm.
+6. **Postures** (``synthesis.init``): the closed posture the GF/FA axes are measured in (``axes_flex``) is the
+   smallest flexion fraction at which the index pad normal has turned ``CLOSED_PAD_ANGLE`` (it faces the palm); the
+   pre-grasp (``flex``) the one at which it has turned ``PREGRASP_PAD_ANGLE``.
 7. **Self-collision ignore pairs**: non-adjacent links whose primitives interpenetrate at rest, plus the file's own
    contact exclusions between links at most two joints apart.
 
@@ -49,7 +50,11 @@ PAD_SPACING = 0.003
 GRASP_CENTRE_DEPTH = 0.035
 """Distance of the grasp centre (GF start) in front of the palm face [m]."""
 CLOSED_PAD_ANGLE = 2.7
-"""Closed posture: the index pad normal has turned this far [rad] from its rest direction."""
+"""Closed posture (``init.axes_flex``): the index pad normal has turned this far [rad] from its rest direction, so
+that it faces back towards the palm (Shadow 0.58, Allegro 0.55 of the flexion ranges)."""
+PREGRASP_PAD_ANGLE = 1.4
+"""Pre-grasp (``init.flex``): the index pad normal has turned this far [rad], the fingers half curled (0.3 of the
+ranges on Shadow and Allegro; less on a hand with larger ranges such as LEAP)."""
 SIBLING_TOLERANCE = 0.005
 """A primitive farther than this [m] from the same primitive on the sibling fingers is reported."""
 SAMPLE_DENSITY = 3.0e5
@@ -168,7 +173,8 @@ class Derivation:
         self._name_fingers()
         self.pads = {f.name: self._pad(f) for f in self.fingers}
         self._palm_patch()
-        self.axes_flex = self._closed_fraction()
+        self.axes_flex = self._pad_turn_fraction(CLOSED_PAD_ANGLE)
+        self.flex = self._pad_turn_fraction(PREGRASP_PAD_ANGLE)
         self.ignore = self._ignore_pairs(file_excludes)
         self._sibling_check()
 
@@ -315,13 +321,14 @@ class Derivation:
             li = self.kin.parent[li]
         return True
 
-    def _closed_fraction(self) -> float:
+    def _pad_turn_fraction(self, angle: float) -> float:
+        """The smallest flexion fraction (0.01 steps) at which the index pad normal has turned ``angle`` [rad]."""
         index = next(f for f in self.fingers if f.name == "index")
         u = self.pads["index"]["normal"]
         start = self.rot[index.distal] @ u
-        for frac in np.arange(0.3, 0.951, 0.05):
+        for frac in np.arange(0.05, 0.951, 0.01):
             rot, _ = self.kin.poses(self.flexed(frac))
-            if np.arccos(np.clip((rot[index.distal] @ u) @ start, -1, 1)) >= CLOSED_PAD_ANGLE:
+            if np.arccos(np.clip((rot[index.distal] @ u) @ start, -1, 1)) >= angle:
                 return round(float(frac), 2)
         return 0.95
 
@@ -420,7 +427,7 @@ class Derivation:
 
     def sets(self) -> dict:
         """The named sets as the hand-spec YAML keys (``anchors``, ``functional``, ``contacts``, ``flexion``,
-        ``collision_ignore``) plus ``synthesis: {init: {axes_flex}}``."""
+        ``collision_ignore``) plus ``synthesis: {init: {flex, axes_flex}}``."""
         root = 0
         palm = [self._point(root, world=p) for p in self.palm_points]
         n_root = [round(float(c), 6) for c in self.normal]
@@ -459,7 +466,7 @@ class Derivation:
                 "fa": {**pad_point[name], "dir": [round(float(c), 6) for c in pad["normal"]]}}
         return {"collision_ignore": self.ignore, "anchors": {"grasp": grasp}, "functional": functional,
                 "contacts": contacts, "flexion": dict(self.flexion()),
-                "synthesis": {"init": {"axes_flex": self.axes_flex}}}
+                "synthesis": {"init": {"flex": self.flex, "axes_flex": self.axes_flex}}}
 
 
 def derive_sets(spec: HandSpec, *, file_excludes: tuple[tuple[str, str], ...] = (),

@@ -392,13 +392,28 @@ def load_synth_config(user_file=None, overrides=None) -> dict:
 
 
 def config_for_hand(config: dict, hand: str | HandSpec) -> dict:
-    """The config with the hand spec's ``synthesis:`` section merged in, then the config's own
-    ``hand_overrides[name]`` (a user's per-hand setting wins); unchanged when there is neither. ``hand``: a spec or
-    a built-in hand name."""
+    """The synthesis config for ``hand`` (a spec or a built-in name): the packaged defaults, then the hand spec's
+    ``synthesis:`` section, then ``config``'s own ``hand_overrides[name]``, then every value in which ``config``
+    differs from the packaged defaults (the user's file and ``--set``, so they win over the hand's settings)."""
     spec = hand if isinstance(hand, HandSpec) else load_hand_spec(hand)
+    base = load_stage_config("synth")
+    out = base
     for section, source in ((spec.synthesis, f"{spec.source}: synthesis"),
                             ((config.get("hand_overrides") or {}).get(spec.name),
                              f"synth config: hand_overrides.{spec.name}")):
         if section:
-            config = merge(config, section, source=source)
-    return config
+            out = merge(out, section, source=source)
+    return merge(out, _changed(config, base), source="synth config")
+
+
+def _changed(config: dict, base: dict) -> dict:
+    """The entries of ``config`` whose values differ from ``base`` (nested mappings compared key by key)."""
+    out = {}
+    for key, value in config.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            sub = _changed(value, base[key])
+            if sub:
+                out[key] = sub
+        elif base.get(key) != value:
+            out[key] = value
+    return out

@@ -701,4 +701,4 @@ contacts:
 flexion: {if_mcp: 1.0, if_pip: 1.0, if_dip: 1.0, mf_mcp: 1.0, mf_pip: 1.0, mf_dip: 1.0, rf_mcp: 1.0, rf_pip: 1.0, rf_dip: 1.0,
   th_cmc: 1.0, th_axl: 1.0, th_mcp: 1.0, th_ipl: 1.0}
 synthesis:
-  init: {axes_flex: 0.45}
+  init: {flex: 0.23, axes_flex: 0.44}
