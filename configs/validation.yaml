@@ -7,6 +7,8 @@ six_axis:
   force_frame: object       # object: axes of the object's canonical frame at the settled pose; world: wrist frame
   max_displacement: 0.02    # success: COM displacement from the settled pose below this at every phase end [m]
   max_rotation_deg: 15.0    # success: rotation from the settled pose below this at every phase end [deg]
+  max_settle_displacement: 0.01 # success also needs the settle phase (closing, squeeze) to move the COM less [m]
+  max_settle_rotation_deg: 10.0 # ... and to turn the object less than this from its grasp pose [deg]
   flex_extra: 0.5           # added to every inward-flexion joint target [rad] (ScaleADFG)
   joint_ke: 5.0             # finger PD stiffness [N m/rad]
   joint_kd: 0.1             # finger PD damping [N m s/rad]

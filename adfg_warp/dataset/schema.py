@@ -50,11 +50,20 @@ def grasp_fields(dof_count: int, joint_count: int) -> dict[str, Field]:
         "accepted": Field("?", (), False, "passed every synthesis filter"),
         "reject_mask": Field("u1", (), 0, "bit i set = failed filter REJECT_REASONS[i]"),
         "validated": Field("?", (), False, "the six-axis test has run on this grasp"),
-        "valid_success": Field("?", (), False, "held through all six force phases"),
+        "valid_success": Field("?", (), False, "held through all six force phases, and the settle phase moved the "
+                               "object less than six_axis.max_settle_displacement / max_settle_rotation_deg"),
         "valid_func_success": Field("?", (), False, "held and the functional finger pressed the functional part"),
         "valid_displacement": Field("f4", (6,), np.nan, "object displacement at the end of each phase [m]"),
         "valid_rotation": Field("f4", (6,), np.nan, "object rotation at the end of each phase [rad]"),
         "valid_func_force": Field("f4", (), np.nan, "functional finger contact force on the functional part [N]"),
+        "valid_success_unbounded": Field("?", (), False, "held through all six force phases, whatever the settle "
+                                         "motion (valid_success also bounds it)"),
+        "valid_failed_phase": Field("i1", (), -1, "first failed force phase (0..5 = +x, -x, +y, -y, +z, -z), -1 "
+                                    "when held through all six (or not validated)"),
+        "valid_settle_displacement": Field("f4", (), np.nan, "object COM motion during the settle phase (closing "
+                                           "and squeeze, no force), from the grasp pose [m]"),
+        "valid_settle_rotation": Field("f4", (), np.nan, "object rotation during the settle phase, from the grasp "
+                                       "pose [rad]"),
     }
 
 

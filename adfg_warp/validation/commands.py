@@ -214,11 +214,10 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
     bar = _Progress(len(shown.rows), disable=args.json, batches=len(batches),
                     desc="record" if record_only else "validate")
 
+    in_file = set(store.read_grasps(rows=slice(0, 0)))  # a file written before issue 15 lacks the settle fields
+
     def write(idx, result) -> None:
-        store.update_grasps(rows[idx], {
-            "validated": np.ones(len(idx), dtype=bool), "valid_success": result.success,
-            "valid_func_success": result.func_success, "valid_displacement": result.displacement,
-            "valid_rotation": result.rotation, "valid_func_force": result.func_force})
+        store.update_grasps(rows[idx], {k: v for k, v in result.dataset_fields().items() if k in in_file})
         counts["success"] += int(result.success.sum())
         counts["func_success"] += int(result.func_success.sum())
         counts["overflow"] += int(result.contact_overflow.sum())

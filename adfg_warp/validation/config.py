@@ -39,6 +39,11 @@ class SixAxisConfig:
     """Success threshold on the centre-of-mass displacement from the settled pose [m]."""
     max_rotation_deg: float = 15.0
     """Success threshold on the rotation from the settled pose [deg]."""
+    max_settle_displacement: float = 0.01
+    """Success also needs the settle phase (closing and squeeze, no force) to move the object's centre of mass less
+    than this from its grasp pose [m]: a grasp whose closing shoves the object is not the stored grasp (issue 15)."""
+    max_settle_rotation_deg: float = 10.0
+    """... and to turn the object less than this [deg]."""
     flex_extra: float = 0.5
     """Added to every inward-flexion joint's target [rad]."""
     joint_ke: float = 5.0
@@ -123,7 +128,8 @@ class SixAxisConfig:
 
     def check(self) -> None:
         """Raise :class:`~adfg_warp.errors.ConfigError` naming the first key whose value is out of range."""
-        positive = ("dt", "settle_time", "phase_time", "max_displacement", "max_rotation_deg", "object_mass",
+        positive = ("dt", "settle_time", "phase_time", "max_displacement", "max_rotation_deg",
+                    "max_settle_displacement", "max_settle_rotation_deg", "object_mass",
                     "link_density", "worlds_per_batch", "worlds_per_batch_cuda", "njmax", "nconmax",
                     "func_sample_every", "triangle_pairs_per_world")
         for key in positive:
@@ -174,7 +180,7 @@ class SixAxisResult:
     """Per-grasp outcome of :func:`validate_grasps` (all arrays have leading dimension ``grasp_count``)."""
 
     success: np.ndarray
-    """Held at the end of all six phases, [B] bool (SR)."""
+    """Held at the end of all six phases and the settle phase within the settle bound, [B] bool (SR)."""
     func_success: np.ndarray
     """``success`` and functional force above threshold, [B] bool (SR_func)."""
     displacement: np.ndarray
@@ -184,17 +190,41 @@ class SixAxisResult:
     func_force: np.ndarray
     """Mean contact force of the functional finger on the functional part during settling [N], [B] float32."""
     failed_phase: np.ndarray
-    """Index of the first failed phase (0..5 in :data:`AXIS_NAMES` order), −1 when held throughout, [B] int32."""
+    """Index of the first failed force phase (0..5 in :data:`AXIS_NAMES` order), −1 when held throughout (whatever
+    the settle motion), [B] int32."""
     settle_displacement: np.ndarray
-    """How far the object moved during settling, from its grasp pose [m], [B] float32."""
+    """How far the object's centre of mass moved during settling, from its grasp pose [m], [B] float32."""
+    settle_rotation: np.ndarray
+    """How far the object turned during settling, from its grasp pose [rad], [B] float32."""
+    success_unbounded: np.ndarray
+    """Held at the end of all six phases, whatever the settle motion, [B] bool (SR without the settle bound)."""
     contact_overflow: np.ndarray
     """The grasp's simulation dropped contacts at some step (Newton's triangle-pair or contact-reduction buffer was
     full: raise ``triangle_pairs_per_world``), [B] bool."""
 
+    @classmethod
+    def empty(cls, count: int) -> SixAxisResult:
+        """A result of ``count`` grasps before any simulation: failed, NaN motions."""
+        nan1, nan6 = np.full(count, np.nan, np.float32), np.full((count, 6), np.nan, np.float32)
+        false = np.zeros(count, dtype=bool)
+        return cls(success=false.copy(), func_success=false.copy(), displacement=nan6, rotation=nan6.copy(),
+                   func_force=np.zeros(count, np.float32), failed_phase=np.zeros(count, np.int32),
+                   settle_displacement=nan1, settle_rotation=nan1.copy(), success_unbounded=false.copy(),
+                   contact_overflow=false.copy())
+
     def as_dict(self) -> dict[str, np.ndarray]:
-        return {k: getattr(self, k) for k in ("success", "func_success", "displacement", "rotation", "func_force",
-                                              "failed_phase", "settle_displacement", "contact_overflow")}
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
     def take(self, indices: np.ndarray) -> SixAxisResult:
         """The rows ``indices`` of every array, as a result of ``len(indices)`` grasps."""
         return SixAxisResult(**{k: v[indices] for k, v in self.as_dict().items()})
+
+    def dataset_fields(self) -> dict[str, np.ndarray]:
+        """The ``/grasps`` fields the validate command writes (adfg_warp/dataset/schema.py), ``validated`` included."""
+        return {"validated": np.ones(len(self.success), dtype=bool), "valid_success": self.success,
+                "valid_func_success": self.func_success, "valid_displacement": self.displacement,
+                "valid_rotation": self.rotation, "valid_func_force": self.func_force,
+                "valid_success_unbounded": self.success_unbounded,
+                "valid_failed_phase": self.failed_phase.astype(np.int8),
+                "valid_settle_displacement": self.settle_displacement,
+                "valid_settle_rotation": self.settle_rotation}

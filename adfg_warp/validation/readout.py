@@ -33,6 +33,14 @@ def phase_verdicts(disp: np.ndarray, rot: np.ndarray, cfg) -> tuple[np.ndarray, 
     return success, failed, disp, rot
 
 
+def settle_verdict(settle_disp: np.ndarray, settle_rot: np.ndarray, cfg) -> np.ndarray:
+    """Did the settle phase (closing and squeeze, no force) leave the object near its grasp pose? ``[W]`` bool from
+    the centre-of-mass displacement [m] and rotation [rad] of settling, against ``max_settle_displacement`` and
+    ``max_settle_rotation_deg`` (non-finite motion: no)."""
+    return (np.asarray(settle_disp) < cfg.max_settle_displacement) & (
+        np.asarray(settle_rot) < np.deg2rad(cfg.max_settle_rotation_deg))
+
+
 def grasp_func_force(func: np.ndarray, finger: np.ndarray, finger_count: int) -> np.ndarray:
     """Per world, the functional force [N] that counts: that of the grasp's functional finger ``finger [W]``, or
     the strongest of the ``finger_count`` functional fingers where ``finger`` is −1. ``func [W, F]`` from

@@ -15,7 +15,13 @@ from adfg_warp.rotations import quat_to_matrix
 from adfg_warp.usd.convert import HandArrays
 from adfg_warp.validation.colliders import make_collider
 from adfg_warp.validation.config import AXES, AXIS_NAMES, SixAxisConfig
-from adfg_warp.validation.readout import functional_force, grasp_func_force, phase_verdicts, quat_angle
+from adfg_warp.validation.readout import (
+    functional_force,
+    grasp_func_force,
+    phase_verdicts,
+    quat_angle,
+    settle_verdict,
+)
 from adfg_warp.validation.world import ObjectInputs, WorldLayout, set_grasp_state, world_template
 
 
@@ -177,11 +183,12 @@ def simulate(hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_obje
 
     report("settle")
     with stage("settle"):
-        com_start, _ = sim.object_pose()
+        com_start, quat_start = sim.object_pose()
         func = sim.advance(cfg.settle_steps, None, sample_func=True)
         com0, quat0 = sim.object_pose()
     W = len(q)
     settle_disp = np.linalg.norm(com0 - com_start, axis=1)
+    settle_rot = quat_angle(quat_start, quat0)
     R0 = quat_to_matrix(quat0)
     disp = np.zeros((W, 6))
     rot = np.zeros((W, 6))
@@ -205,9 +212,10 @@ def simulate(hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_obje
             if cfg.stop_decided:
                 decided |= ~((disp[:, k] < cfg.max_displacement) & (rot[:, k] < np.deg2rad(cfg.max_rotation_deg)))
                 sim.collider.set_decided(decided)
-    success, failed, disp, rot = phase_verdicts(disp, rot, cfg)
+    held, failed, disp, rot = phase_verdicts(disp, rot, cfg)
     func_force = grasp_func_force(func, finger, len(func_links))
-    return {"success": success, "displacement": disp.astype(np.float32), "rotation": rot.astype(np.float32),
+    return {"success": held & settle_verdict(settle_disp, settle_rot, cfg), "success_unbounded": held,
+            "displacement": disp.astype(np.float32), "rotation": rot.astype(np.float32),
             "func_force": func_force.astype(np.float32), "failed_phase": failed,
-            "settle_displacement": settle_disp.astype(np.float32),
+            "settle_displacement": settle_disp.astype(np.float32), "settle_rotation": settle_rot.astype(np.float32),
             "contact_overflow": np.full(W, sim.contacts_dropped(), dtype=bool)}

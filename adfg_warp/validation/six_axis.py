@@ -5,8 +5,10 @@ articulation, wrist fixed at the world origin) and the grasp's object (from our 
 collider is the triangle mesh, placed at the inverse of the grasp's wrist pose). Finger joints are PD-driven to the
 grasp's angles plus ``flex_extra`` rad on every inward-flexion joint (signs from the hand spec, clamped to limits).
 After a settle phase the object receives ``force`` N along each of the six axes in turn (one phase each). A grasp
-succeeds when, at the end of every phase, the object's centre of mass is within ``max_displacement`` of its settled
-position and its orientation within ``max_rotation_deg``. SR_func additionally needs the functional finger's contact
+succeeds when the settle phase moved the object less than ``max_settle_displacement`` / ``max_settle_rotation_deg``
+from its grasp pose and, at the end of every phase, the object's centre of mass is within ``max_displacement`` of its
+settled position and its orientation within ``max_rotation_deg`` (``success_unbounded``: the same without the settle
+bound). SR_func additionally needs the functional finger's contact
 force on the object's functional part, averaged over the second half of the settle phase, above
 ``func_force_threshold``. Physics: SolverMuJoCo on mujoco_warp (the same code path on CPU and CUDA), contacts from
 the collider that ``collider`` names (``mesh``: Newton's collision pipeline, primitives against the object's
@@ -102,11 +104,7 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
     if finger.shape != (B,):
         raise SimulationError(f"grasp_finger has shape {finger.shape}; expected [{B}]")
 
-    result = SixAxisResult(
-        success=np.zeros(B, dtype=bool), func_success=np.zeros(B, dtype=bool),
-        displacement=np.full((B, 6), np.nan, dtype=np.float32), rotation=np.full((B, 6), np.nan, dtype=np.float32),
-        func_force=np.zeros(B, dtype=np.float32), failed_phase=np.zeros(B, dtype=np.int32),
-        settle_displacement=np.full(B, np.nan, dtype=np.float32), contact_overflow=np.zeros(B, dtype=bool))
+    result = SixAxisResult.empty(B)
     if B == 0:
         return result
     hand_usd = hand_stage(hand, cfg)
