@@ -1,4 +1,4 @@
-"""CLI sub-commands ``adfg-warp dataset stats|export|import|verify|repair``.
+"""CLI sub-commands ``adfg-warp dataset stats|report|export|import|verify|repair``.
 
 ``verify`` exits 0 when every committed unit reads back as written (an unfinished run's journal may still hold
 units to append: that is said, not counted as damage), 1 when something is damaged, 2 on bad input."""
@@ -30,6 +30,15 @@ def _stats(args: argparse.Namespace) -> dict:
             print(f"{key:40s} {cell['grasps']:7d} {cell['accepted']:9d} {cell['validated']:9d} {cell['success']:6d}"
                   + rates)
     return stats
+
+
+def _report(args: argparse.Namespace) -> dict:
+    from adfg_warp.dataset.report import dataset_report, report_lines
+
+    report = dataset_report(args.file, per_scale=args.per_scale)
+    if not args.json:
+        print("\n".join(report_lines(report)))
+    return report
 
 
 def _store(path: str):
@@ -131,6 +140,11 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p = sub.add_parser("stats", parents=[common], help="counts, filter pass rates, metric means, SR")
     p.add_argument("file", help="HDF5 dataset written by `adfg-warp synth`")
     p.set_defaults(handler=_stats)
+    p = sub.add_parser("report", parents=[common], help="per category and scale bucket: accepted, failures per "
+                       "filter, SR with and without the settle bound, SR_func, failed phases, settle motion")
+    p.add_argument("file", help="HDF5 dataset written by `adfg-warp synth` (and validated)")
+    p.add_argument("--per-scale", action="store_true", help="one row per scale index instead of per bucket of 5")
+    p.set_defaults(handler=_report)
     p = sub.add_parser("export", parents=[common], help="write DexGraspNet or DexGraspBench files")
     p.add_argument("file", help="HDF5 dataset")
     p.add_argument("out", help="output directory")
