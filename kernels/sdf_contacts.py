@@ -183,7 +183,6 @@ def sdf_reduce_contacts_kernel(
     shape_slot_start: wp.array(dtype=int),
     slot_point: wp.array(dtype=wp.vec3),
     rows_per_shape: int,
-    copies: int,
     # Data in:
     body_q_in: wp.array(dtype=wp.transform),
     active_in: wp.array2d(dtype=int),
@@ -236,8 +235,8 @@ def sdf_reduce_contacts_kernel(
     b = w * shapes_per_world + object_shape
     R_a_inv = wp.quat_inverse(wp.transform_get_rotation(body_q_in[shape_body[a]]))
     R_b_inv = wp.quat_inverse(wp.transform_get_rotation(body_q_in[shape_body[b]]))
-    row = (w * hand_shape.shape[0] + h) * rows_per_shape * copies
-    end_row = row + rows_per_shape * copies
+    row = (w * hand_shape.shape[0] + h) * rows_per_shape
+    end_row = row + rows_per_shape
     # Up to rows_per_shape active samples: all of them, or the picks plus every stride-th other one.
     stride = int(1)
     if count > rows_per_shape:
@@ -261,18 +260,17 @@ def sdf_reduce_contacts_kernel(
                 n = normal_in[k, w]
                 m0 = margin0_in[k, w]
                 m1 = margin1_in[k, w]
-                for _c in range(copies):
-                    shape0_out[row] = a
-                    shape1_out[row] = b
-                    point0_out[row] = point0_in[k, w]
-                    point1_out[row] = point1_in[k, w]
-                    offset0_out[row] = wp.quat_rotate(R_a_inv, m0 * n)
-                    offset1_out[row] = wp.quat_rotate(R_b_inv, -m1 * n)
-                    normal_out[row] = n
-                    margin0_out[row] = m0
-                    margin1_out[row] = m1
-                    tids_out[row] = 0
-                    row += 1
+                shape0_out[row] = a
+                shape1_out[row] = b
+                point0_out[row] = point0_in[k, w]
+                point1_out[row] = point1_in[k, w]
+                offset0_out[row] = wp.quat_rotate(R_a_inv, m0 * n)
+                offset1_out[row] = wp.quat_rotate(R_b_inv, -m1 * n)
+                normal_out[row] = n
+                margin0_out[row] = m0
+                margin1_out[row] = m1
+                tids_out[row] = 0
+                row += 1
     while row < end_row:
         shape0_out[row] = -1
         shape1_out[row] = -1

@@ -30,8 +30,6 @@ SEGMENT_SPACING = 0.005
 """Largest distance between neighbouring sample points along a capsule's segment [m]."""
 ROWS_PER_SHAPE = 16
 """Contact rows of one hand primitive (more active samples are reduced: ``kernels/sdf_contacts.py``)."""
-ROW_COPIES = 1
-"""Rows each kept contact is written to (identical copies act as parallel contacts: a stiffer, less creeping patch)."""
 GRID_RES = 32
 """Samples per axis of the coarse culling grid of each object (only culls: distances come from exact queries)."""
 
@@ -84,13 +82,12 @@ class SdfCollider:
 
     def __init__(self, cfg: SixAxisConfig, model, worlds: int, *, solver=None, spacing: float | None = None,
                  segment_spacing: float | None = None, grid_res: int | None = None,
-                 rows_per_shape: int | None = None, copies: int | None = None):
+                 rows_per_shape: int | None = None):
         import newton
 
         self.device = model.device
         grid_res = GRID_RES if grid_res is None else grid_res
         self.rows_per_shape = ROWS_PER_SHAPE if rows_per_shape is None else int(rows_per_shape)
-        self.copies = ROW_COPIES if copies is None else int(copies)
         if self.rows_per_shape <= kern.PICKS:
             raise SimulationError(f"sdf collider: rows_per_shape = {self.rows_per_shape} must exceed {kern.PICKS}")
         W = int(worlds)
@@ -126,11 +123,11 @@ class SdfCollider:
             counts.append(len(p))
         H = len(hand_shapes)
         S = int(sum(counts))
-        self.rows_per_world = H * self.rows_per_shape * self.copies
+        self.rows_per_world = H * self.rows_per_shape
         """Contact rows of one world: ``rows_per_shape`` per hand shape."""
         if cfg.nconmax < self.rows_per_world:
             raise ConfigError(f"validation config six_axis.nconmax = {cfg.nconmax}: the sdf collider gives every "
-                              f"world {self.rows_per_world} contact rows ({self.rows_per_shape * self.copies} per "
+                              f"world {self.rows_per_world} contact rows ({self.rows_per_shape} per "
                               f"hand shape, {H} shapes) and the solver must take them all; set nconmax >= "
                               f"{self.rows_per_world}")
         self.worlds, self.slots, self.shapes_per_world, self.object_shape = W, S, spw, obj
@@ -213,8 +210,7 @@ class SdfCollider:
                       device=self.device)
             wp.launch(kern.sdf_reduce_contacts_kernel, dim=(self.hand_shape.shape[0], W),
                       inputs=[m.shape_body, self.shapes_per_world, self.object_shape, self.hand_shape,
-                              self.shape_slot_start, self.slot_point, self.rows_per_shape, self.copies,
-                              state.body_q,
+                              self.shape_slot_start, self.slot_point, self.rows_per_shape, state.body_q,
                               self.active, self.point0,
                               self.point1, self.normal, self.margin0, self.margin1, self.separation],
                       outputs=[c.rigid_contact_shape0, c.rigid_contact_shape1, c.rigid_contact_point0,
