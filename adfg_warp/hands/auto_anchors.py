@@ -13,11 +13,12 @@ The derivation, all on the host in float64 in the root (wrist) frame:
    move its tip along ``n`` (opposition) or towards the index tip (pinch); a joint whose axis runs through the tip
    at rest (a roll) counts by its range's asymmetry. The other chains are named index, middle, ring, little from
    the thumb's side. Joints with less than ``MIN_FLEX_RANGE`` of range never count.
-4. **Pads**: on each distal link, the surface patch facing the closing direction of its last flexion joint
+4. **Pads**: on each distal link, the outermost surface patch facing the closing direction of its last flexion joint
    (``sign · axis × finger direction`` in the link frame) — the side that faces the palm in a closed posture; nine
    anchors on a 3 × 3 grid around its centre, the FA point at the centre with the pad normal as push direction.
 5. **Palm patch** (A_H_G and the palm contacts): a 3 × 3 grid on the root link's face pointing along ``n``, centred
-   below the middle of the finger bases; the *grasp centre* (GF start) lies ``GRASP_CENTRE_DEPTH`` in front of it.
+   below the middle of the finger bases, plus the innermost link of each non-functional finger and of the thumb; the
+   *grasp centre* (GF start) lies ``GRASP_CENTRE_DEPTH`` in front of the patch.
 6. **Postures** (``synthesis.init``): the closed posture the GF/FA axes are measured in (``axes_flex``) is the
    smallest flexion fraction at which the index pad normal has turned ``CLOSED_PAD_ANGLE`` (it faces the palm); the
    pre-grasp (``flex``) the one at which it has turned ``PREGRASP_PAD_ANGLE``.
@@ -45,6 +46,11 @@ MIN_FLEX_RANGE = 0.5
 """Joints with less range than this [rad] are not used for flexion."""
 PAD_COS = 0.8
 """Surface samples whose normal is within acos(0.8) ≈ 37° of the pad direction form the pad."""
+PAD_DEPTH = 0.0015
+"""The pad is the facing surface within this depth [m] of the link's outermost point along the pad normal."""
+PAD_ALONG = 0.6
+"""The pad centre sits at this fraction of the pad surface's length towards the fingertip (where the hand-written
+Shadow and Allegro pads sit: 0.56-0.62)."""
 PAD_SPACING = 0.003
 """Spacing of the 3 × 3 pad-anchor grid [m]."""
 GRASP_CENTRE_DEPTH = 0.035
@@ -260,9 +266,12 @@ class Derivation:
             raise HandSpecError(f"{self.spec.source}: link {self.spec.links[f.distal].name!r} has no surface facing "
                                 "its closing direction; give its pad by hand (functional/anchors)")
         pts, nrm = pts[facing], nrm[facing]
-        centroid = pts.mean(0)
-        centre = pts[np.argmin(np.linalg.norm(pts - centroid, axis=1))]
+        front = pts @ u >= (pts @ u).max() - PAD_DEPTH  # the outermost facing surface, not a recessed face behind it
+        pts, nrm = pts[front], nrm[front]
         across = _unit(np.cross(u, along))
+        t, w = pts @ along, pts @ across
+        target = (np.quantile(t, PAD_ALONG), np.median(w))
+        centre = pts[np.argmin(np.hypot(t - target[0], w - target[1]))]
         grid = [centre + a * along * PAD_SPACING + b * across * PAD_SPACING for a in (-1, 0, 1) for b in (-1, 0, 1)]
         anchors = [pts[np.argmin(np.linalg.norm(pts - g, axis=1))] for g in grid]
         contacts = [pts[np.argmin(np.linalg.norm(pts - (centre + s * 0.004 * along), axis=1))] for s in (-1, 1)]
@@ -441,19 +450,16 @@ class Derivation:
             link = f.distal
             centre = self._point(link, local=pad["centre"])
             pad_point[f.name] = centre
-            for li in f.links:
-                if li == link:
-                    continue
-                side = self._side_point(f, li)
-                if side is None:
-                    continue
-                contacts.append({**side[0], "normal": side[1]})
-                if f.name not in functional_names or (f is self.thumb and li != f.links[0]):
-                    grasp.append(side[0])
+            sides = [(li, self._side_point(f, li)) for li in f.links if li != link]
+            sides = [(li, side) for li, side in sides if side is not None]
+            contacts += [{**side[0], "normal": side[1]} for _, side in sides]
+            # grasp anchors off the palm: the innermost link of each non-functional finger and of the thumb (past its
+            # base) — they stay on the grasping part in a power grasp; farther phalanges of long fingers do not
+            inner = [side for li, side in sides if f is not self.thumb or li != f.links[0]]
+            if (f.name not in functional_names or f is self.thumb) and inner:
+                grasp.append(inner[0][0])
             normal = [round(float(c), 6) for c in pad["normal"]]
             contacts += [{**self._point(link, local=p), "normal": normal} for p in pad["contacts"]]
-            if f.name not in functional_names:
-                grasp.append(centre)
         start = self._point(root, world=self.grasp_centre)
         for name in functional_names:
             f = next(x for x in self.fingers if x.name == name)
