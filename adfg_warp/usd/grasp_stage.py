@@ -123,7 +123,7 @@ def usd_assets_dir() -> Path:
     return here / "usd_assets" if (here / "usd_assets").is_dir() else here.parent / "usd_assets"
 
 
-def _hand_asset(spec: HandSpec, out: Path) -> Path:
+def hand_asset(spec: HandSpec, out: Path) -> Path:
     """The hand articulation to reference: the packaged ``usd_assets/<hand>.usda`` when the dataset's spec writes
     exactly that file, else ``out/<hand>.usda`` written from the dataset's spec."""
     from adfg_warp.usd.convert import hand_to_usd
@@ -133,38 +133,40 @@ def _hand_asset(spec: HandSpec, out: Path) -> Path:
     packaged = usd_assets_dir() / f"{spec.name}.usda"
     if packaged.is_file() and packaged.read_text() == text:
         return packaged.resolve()
+    out.mkdir(parents=True, exist_ok=True)
     target = out / f"{spec.name}.usda"
     hand_to_usd(spec, target)
     return target.resolve()
 
 
-def _stage_name(name: str) -> str:
+def stage_name(name: str) -> str:
+    """``name`` with every character a USD prim name or file name may not hold replaced by ``_``."""
     return re.sub(r"[^A-Za-z0-9_.-]", "_", name)
 
 
-def write_grasp_stage(sel: GraspSelection, index: np.ndarray, target: Path, asset: Path):
-    """Write the stage of the selected grasps ``index`` (positions in ``sel``, all of one object) to ``target``."""
-    from pxr import Gf, Sdf, Usd, UsdGeom, Vt
+def new_grasp_stage(target: Path, frames: int, *, per_second: float = 1.0):
+    """A new Z-up, metres stage at ``target`` with ``/World`` (its default prim) and time codes ``0 … frames − 1``
+    played at ``per_second`` time codes a second; returns ``(stage, world prim)``."""
+    from pxr import UsdGeom
 
     from adfg_warp.usd.convert import _new_stage
 
-    g = {k: v[index] for k, v in sel.grasps.items()}
-    obj = int(g["object_index"][0])
     stage = _new_stage(target)
     stage.SetStartTimeCode(0)
-    stage.SetEndTimeCode(max(len(index) - 1, 0))
-    stage.SetTimeCodesPerSecond(1)
-    stage.SetFramesPerSecond(1)
-    world = UsdGeom.Xform.Define(stage, "/World")
-    stage.SetDefaultPrim(world.GetPrim())
-    world.GetPrim().SetCustomDataByKey("adfg:dataset", str(sel.path))
-    world.GetPrim().SetCustomDataByKey("adfg:object", str(sel.objects["name"][obj]))
+    stage.SetEndTimeCode(max(frames - 1, 0))
+    stage.SetTimeCodesPerSecond(per_second)
+    stage.SetFramesPerSecond(per_second)
+    world = UsdGeom.Xform.Define(stage, "/World").GetPrim()
+    stage.SetDefaultPrim(world)
+    return stage, world
 
-    store = GraspStore.open(sel.path)
-    vertices, faces, labels = store.object_mesh(obj)
-    holder = UsdGeom.Xform.Define(stage, "/World/object")
-    scale_op = holder.AddScaleOp(UsdGeom.XformOp.PrecisionDouble)
-    mesh = UsdGeom.Mesh.Define(stage, "/World/object/mesh")
+
+def define_object_mesh(stage, path: str, vertices: np.ndarray, faces: np.ndarray, labels: np.ndarray):
+    """``UsdGeom.Mesh`` at ``path``: triangles, a uniform ``displayColor`` per face from its part label
+    (:data:`PART_COLOURS`) and the labels as ``adfg:faceLabel``."""
+    from pxr import Sdf, UsdGeom, Vt
+
+    mesh = UsdGeom.Mesh.Define(stage, path)
     mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.asarray(vertices, np.float32)))
     mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(len(faces), 3, np.int32)))
     mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(np.asarray(faces, np.int32).reshape(-1)))
@@ -173,11 +175,18 @@ def write_grasp_stage(sel: GraspSelection, index: np.ndarray, target: Path, asse
     mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform).Set(Vt.Vec3fArray.FromNumpy(colours))
     mesh.GetPrim().CreateAttribute("adfg:faceLabel", Sdf.ValueTypeNames.IntArray).Set(
         Vt.IntArray.FromNumpy(np.asarray(labels, np.int32)))
+    return mesh
 
-    hand = UsdGeom.Xform.Define(stage, "/World/hand")
+
+def define_hand(stage, path: str, asset: Path, spec: HandSpec) -> list:
+    """``path`` referencing the hand articulation ``asset``, its colliders translucent (:data:`HAND_OPACITY`);
+    returns the link prims in ``spec.link_names`` order (each with ``xformOp:translate`` / ``xformOp:orient``)."""
+    from pxr import Gf, Usd, UsdGeom, Vt
+
+    hand = UsdGeom.Xform.Define(stage, path)
     hand.GetPrim().GetReferences().AddReference(str(asset))
-    links = [stage.GetPrimAtPath(f"/World/hand/links/{n}") for n in sel.spec.link_names]
-    missing = [n for n, p in zip(sel.spec.link_names, links) if not p.IsValid()]
+    links = [stage.GetPrimAtPath(f"{path}/links/{n}") for n in spec.link_names]
+    missing = [n for n, p in zip(spec.link_names, links) if not p.IsValid()]
     if missing:
         raise DatasetError(f"{asset}: the hand asset has no link(s) {missing}; regenerate it with "
                            "`python tools/convert_usd.py`")
@@ -186,7 +195,33 @@ def write_grasp_stage(sel: GraspSelection, index: np.ndarray, target: Path, asse
             gprim = UsdGeom.Gprim(prim)
             gprim.CreateDisplayColorPrimvar().Set(Vt.Vec3fArray([Gf.Vec3f(*HAND_COLOUR)]))
             gprim.CreateDisplayOpacityPrimvar().Set(Vt.FloatArray([HAND_OPACITY]))
-    hp = hand.GetPrim()
+    return links
+
+
+def set_pose(ops: tuple, p, q_xyzw, time) -> None:
+    """Time-sample ``(translate op, orient op)`` with position ``p`` [m] and quaternion ``q_xyzw``."""
+    from pxr import Gf
+
+    ops[0].Set(Gf.Vec3d(*map(float, p)), time)
+    ops[1].Set(Gf.Quatd(float(q_xyzw[3]), float(q_xyzw[0]), float(q_xyzw[1]), float(q_xyzw[2])), time)
+
+
+def write_grasp_stage(sel: GraspSelection, index: np.ndarray, target: Path, asset: Path):
+    """Write the stage of the selected grasps ``index`` (positions in ``sel``, all of one object) to ``target``."""
+    from pxr import Gf, Sdf, Usd, UsdGeom, Vt
+
+    g = {k: v[index] for k, v in sel.grasps.items()}
+    obj = int(g["object_index"][0])
+    stage, world = new_grasp_stage(target, len(index))
+    world.SetCustomDataByKey("adfg:dataset", str(sel.path))
+    world.SetCustomDataByKey("adfg:object", str(sel.objects["name"][obj]))
+
+    store = GraspStore.open(sel.path)
+    holder = UsdGeom.Xform.Define(stage, "/World/object")
+    scale_op = holder.AddScaleOp(UsdGeom.XformOp.PrecisionDouble)
+    define_object_mesh(stage, "/World/object/mesh", *store.object_mesh(obj))
+    links = define_hand(stage, "/World/hand", asset, sel.spec)
+    hp = stage.GetPrimAtPath("/World/hand")
     hp.CreateAttribute("adfg:jointNames", Sdf.ValueTypeNames.TokenArray).Set(sel.joint_names)
     joints_attr = hp.CreateAttribute("adfg:jointAngles", Sdf.ValueTypeNames.FloatArray)
     wrist_t = hp.CreateAttribute("adfg:wristTranslation", Sdf.ValueTypeNames.Float3)
@@ -202,10 +237,8 @@ def write_grasp_stage(sel: GraspSelection, index: np.ndarray, target: Path, asse
         t = Usd.TimeCode(frame)
         s = float(g["scale_factor"][frame])
         scale_op.Set(Gf.Vec3d(s, s, s), t)
-        for l, (top, oop) in enumerate(ops):
-            p, q = sel.link_pos[k, l], sel.link_quat[k, l]
-            top.Set(Gf.Vec3d(*map(float, p)), t)
-            oop.Set(Gf.Quatd(float(q[3]), float(q[0]), float(q[1]), float(q[2])), t)
+        for l, link_ops in enumerate(ops):
+            set_pose(link_ops, sel.link_pos[k, l], sel.link_quat[k, l], t)
         joints_attr.Set(Vt.FloatArray.FromNumpy(np.asarray(g["joint_angles"][frame], np.float32)), t)
         wrist_t.Set(Gf.Vec3f(*map(float, g["wrist_translation"][frame])), t)
         wq = g["wrist_quat"][frame]
@@ -230,12 +263,12 @@ def export_usd(path: str | Path, out: str | Path, *, select: str | None = None) 
     sel = load_selection(path, select)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    asset = _hand_asset(sel.spec, out)
+    asset = hand_asset(sel.spec, out)
     stages = {}
     for obj in np.unique(sel.grasps["object_index"]):
         index = np.flatnonzero(sel.grasps["object_index"] == obj)
         name = str(sel.objects["name"][obj])
-        target = out / f"{_stage_name(name)}.usda"
+        target = out / f"{stage_name(name)}.usda"
         write_grasp_stage(sel, index, target, asset)
         stages[name] = {"stage": target.name, "rows": [int(r) for r in sel.rows[index]]}
     summary = {"format": "usd", "out": str(out), "files": len(stages), "grasps": int(len(sel.rows)),

@@ -16,10 +16,24 @@ if TYPE_CHECKING:
     from adfg_warp.objects.asset import ObjectAsset
 
 
-def selected_rows(g: dict, *, limit: int | None = None, all_grasps: bool = False) -> np.ndarray:
-    """Rows a validate command covers: accepted ones (all with ``all_grasps``), the first ``limit`` when given."""
-    rows = np.arange(len(g["accepted"])) if all_grasps else np.nonzero(g["accepted"])[0]
+def selected_rows(g: dict, *, limit: int | None = None, all_grasps: bool = False,
+                  select: str | None = None) -> np.ndarray:
+    """Rows a validate command covers: accepted ones (all with ``all_grasps``; those ``select`` picks, in
+    ``dataset export --select``'s grammar, when given), the first ``limit`` of them when given."""
+    if select is not None:
+        from adfg_warp.usd.grasp_stage import select_rows
+
+        rows = select_rows(select, g)
+    else:
+        rows = np.arange(len(g["accepted"])) if all_grasps else np.nonzero(g["accepted"])[0]
     return rows if limit is None else rows[: max(0, int(limit))]
+
+
+def read_flags(path: str) -> dict[str, np.ndarray]:
+    """The flags ``--select`` reads (``accepted``, ``validated``, ``valid_success``), without the writer lock."""
+    from adfg_warp.dataset.store import GraspStore
+
+    return GraspStore.open(path).read_grasps(["accepted", "validated", "valid_success"])
 
 
 class ValidationInputs(NamedTuple):
@@ -42,10 +56,12 @@ class ValidationInputs(NamedTuple):
 
 
 def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: bool = False,
-                           skip_validated: bool = False) -> ValidationInputs:
+                           skip_validated: bool = False, rows: np.ndarray | None = None,
+                           write: bool = True) -> ValidationInputs:
     """Read the :class:`ValidationInputs` of the grasps of an HDF5 grasp store that a validate command covers: only
     accepted grasps unless ``all_grasps``; the first ``limit`` of them when given; of those, only the ones not yet
-    validated when ``skip_validated`` (so the same command resumes where it stopped).
+    validated when ``skip_validated`` (so the same command resumes where it stopped). ``rows`` (dataset rows) replaces
+    that choice when given. ``write``: hold the writer lock (``False`` for a read-only recording).
     """
     import yaml
 
@@ -54,13 +70,13 @@ def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: b
     from adfg_warp.hands.spec import spec_from_dict
     from adfg_warp.objects.asset import ObjectAsset
 
-    store = GraspStore.open(path, write=True)  # the writer lock now: a second validate stops before any work
+    store = GraspStore.open(path, write=write)  # the writer lock now: a second validate stops before any work
     attrs = store.attrs()
     if "hand_spec" not in attrs:
         raise DatasetError(f"{path}: attribute hand_spec missing; the file was not written by `adfg-warp synth`")
     spec = spec_from_dict(yaml.safe_load(attrs["hand_spec"]), source=f"{path}:/hand_spec")
     g = store.read_grasps(["q", "object_index", "scale_factor", "functional_finger", "accepted", "validated"])
-    rows = selected_rows(g, limit=limit, all_grasps=all_grasps)
+    rows = selected_rows(g, limit=limit, all_grasps=all_grasps) if rows is None else np.asarray(rows, np.int64)
     if skip_validated:
         rows = rows[~g["validated"][rows].astype(bool)]
     objects = store.read_objects()
@@ -163,7 +179,7 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
     from adfg_warp.device import resolve_device
     from adfg_warp.errors import ConfigError
     from adfg_warp.timing import StageTimes
-    from adfg_warp.validation.record import UsdRecorder
+    from adfg_warp.validation.record import check_one_batch, recorder_for
     from adfg_warp.validation.six_axis import SixAxisConfig, simulation_batches, validate_grasps
 
     device = resolve_device(args.device)
@@ -186,41 +202,57 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
         from adfg_warp.scaleout.ray_runner import require_ray
 
         require_ray()  # before the file is opened for writing
-    inputs = load_validation_inputs(args.file, limit=args.limit, all_grasps=args.all, skip_validated=not args.redo)
-    store, rows = inputs.store, inputs.rows
-    flags = store.read_grasps(["accepted", "validated"])
-    chosen = selected_rows(flags, limit=args.limit, all_grasps=args.all)
-    already = 0 if args.redo else len(chosen) - len(rows)
-    # --record when every chosen grasp already has results: the first batch of them is simulated for the recording
-    # only (the same simulation that validated them), and nothing is written to the store.
-    record_only = bool(args.record) and len(rows) == 0 and already > 0
-    shown = load_validation_inputs(args.file, limit=args.limit, all_grasps=args.all) if record_only else inputs
-    batches = simulation_batches(shown.grasp_object, cfg, device)
+    if args.select is not None and args.all:
+        raise ConfigError("--select and --all: give one (--select 0: picks every row)")
+    if args.select is not None and args.ray is not None:
+        raise ConfigError("--select is for a local run (--ray validates the accepted rows, or all with --all)")
+    flags = read_flags(args.file)  # before the writer lock: a bad --select stops with the file untouched
+    chosen = selected_rows(flags, limit=args.limit, all_grasps=args.all, select=args.select)
+    todo = chosen if args.redo else chosen[~flags["validated"][chosen].astype(bool)]
+    already = len(chosen) - len(todo)
+    # What is simulated: the grasps without results (all chosen ones with --redo). --record --select records the
+    # chosen grasps, validated or not, in one simulation; --record when every chosen grasp has results simulates the
+    # first batch of them for the recording only. Results are written for the grasps without results only: a
+    # recording never changes stored verdicts (unless --redo asks to validate them again).
+    record_select = bool(args.record) and args.select is not None
+    record_only = bool(args.record) and not record_select and len(todo) == 0 and already > 0
+    if record_select:
+        if len(chosen) == 0:
+            raise ConfigError(f"{args.file}: --select {args.select} picks no grasp to record")
+        check_one_batch(len(chosen), cfg, device)
+    inputs = load_validation_inputs(args.file, rows=chosen if record_select or record_only else todo)
+    batches = simulation_batches(inputs.grasp_object, cfg, device)
     if record_only:
         first = batches[0]
-        shown = shown._replace(q=shown.q[first], grasp_object=shown.grasp_object[first],
-                               grasp_finger=shown.grasp_finger[first], rows=shown.rows[first])
+        inputs = inputs._replace(q=inputs.q[first], grasp_object=inputs.grasp_object[first],
+                                 grasp_finger=inputs.grasp_finger[first], rows=inputs.rows[first])
         batches = [np.arange(len(first))]
+    store, rows = inputs.store, inputs.rows
+    stored = np.isin(rows, todo)  # per simulated grasp: its result is written
     t0 = time.perf_counter()
     times = StageTimes(device)
     recorder = None
-    if args.record:
-        recorder = UsdRecorder(args.record, fps=int(cfg_all.get("record", {}).get("fps", 60)), dt=cfg.dt)
+    if args.record and len(rows):
+        recorder = recorder_for(args.record, inputs.spec, inputs.assets, inputs.grasp_object[batches[0]],
+                                rows[batches[0]], fps=int(cfg_all["record"]["fps"]), dt=cfg.dt)
     # One simulation batch at a time (validate_grasps's batches), each written back at once: an
     # interrupted run keeps its finished batches and the same command continues with the rest. With --workers N
     # (CPU) N processes simulate batches side by side; a grasp's result does not depend on its batch, so the
     # results are the same as with one process.
     counts = {"success": 0, "func_success": 0, "overflow": 0}
-    bar = _Progress(len(shown.rows), disable=args.json, batches=len(batches),
+    bar = _Progress(len(rows), disable=args.json, batches=len(batches),
                     desc="record" if record_only else "validate")
 
     in_file = set(store.read_grasps(rows=slice(0, 0)))  # a file written before issue 15 lacks the settle fields
 
     def write(idx, result) -> None:
-        store.update_grasps(rows[idx], {k: v for k, v in result.dataset_fields().items() if k in in_file})
-        counts["success"] += int(result.success.sum())
-        counts["func_success"] += int(result.func_success.sum())
-        counts["overflow"] += int(result.contact_overflow.sum())
+        keep = stored[idx]
+        if keep.any():
+            fields = result.dataset_fields()
+            store.update_grasps(rows[idx[keep]], {k: v[keep] for k, v in fields.items() if k in in_file})
+            counts["success"] += int(result.success[keep].sum())
+            counts["func_success"] += int(result.func_success[keep].sum())
+            counts["overflow"] += int(result.contact_overflow[keep].sum())
         bar.done(len(idx))
 
     ray_report = None
@@ -230,20 +262,18 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
 
             ray_report = validate_on_ray(args.ray, inputs, batches, cfg, device, times, write)
         elif workers == 1:  # one call: the hand and each object are prepared once, not per batch
-            on_batch = (lambda idx, result: bar.done(len(idx))) if record_only else (
-                lambda idx, result: write(idx, result.take(idx)))
-            validate_grasps(inputs.spec, shown.assets, shown.q, shown.grasp_object, cfg, device,
-                            grasp_finger=shown.grasp_finger, recorder=recorder, times=times, on_batch=on_batch,
-                            progress=bar.step)
+            result = validate_grasps(inputs.spec, inputs.assets, inputs.q, inputs.grasp_object, cfg, device,
+                                     grasp_finger=inputs.grasp_finger, recorder=recorder, times=times,
+                                     on_batch=lambda idx, result: write(idx, result.take(idx)), progress=bar.step)
         else:
             _run_workers(inputs, batches, cfg, device, workers, times, write, bar)
     finally:
         bar.close()
     success, func_success, overflow = counts["success"], counts["func_success"], counts["overflow"]
     if recorder is not None:
-        recorder.close()
+        recorder.close(result.success[batches[0]], result.func_success[batches[0]])
     seconds = time.perf_counter() - t0
-    n = len(rows)
+    n = len(todo)
     summary = {"file": args.file, "validated": n, "already_validated": already, "success": success,
                "func_success": func_success, "sr": success / n if n else None,
                "sr_func": func_success / n if n else None,
@@ -251,7 +281,8 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
                "timings_s": times.rounded(), "objects": len(inputs.assets),
                "contact_overflow": overflow,
                "device": device, "record": args.record, "recorded_frames": recorder.frames if recorder else 0,
-               "recorded_grasps": len(batches[0]) if recorder and batches else 0}
+               "recorded_grasps": len(batches[0]) if recorder and batches else 0,
+               "recorded_rows": [int(r) for r in rows[batches[0]]] if recorder and batches else []}
     if ray_report is not None:
         summary["ray"] = ray_report
     if summary["contact_overflow"]:
@@ -266,6 +297,9 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
         if record_only:
             message += (f"; every grasp had results, so {summary['recorded_grasps']} of them were simulated again "
                         f"for {args.record} (stored results unchanged)")
+        elif record_select:
+            message += (f"; recorded rows {summary['recorded_rows']} to {args.record}"
+                        + (f" ({already} had results: those are unchanged)" if already else ""))
     return summary, message
 
 
@@ -313,6 +347,10 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p.add_argument("--collider", default=None, metavar="mesh|sdf",
                    help="contact model (six_axis.collider): mesh (Newton's triangle contacts, the reference and the "
                         "default) or sdf (hand-primitive samples against the object's signed distance; faster)")
-    p.add_argument("--record", default=None, metavar="RUN.usd",
-                   help="write the simulation of the first batch as a time-sampled USD stage (usdview can play it)")
+    p.add_argument("--select", default=None, metavar="ROWS",
+                   help="grasp rows to cover, as in `dataset export --select` (0:10,42 and/or accepted, validated, "
+                        "success; default: accepted); with --record: the grasps to record, validated or not")
+    p.add_argument("--record", default=None, metavar="RUN.usda",
+                   help="write a simulation as a time-sampled USD stage (usdview plays it): the --select grasps, else "
+                        "the first batch; stored results are written only for grasps that had none (or --redo)")
     p.set_defaults(handler=_validate)
