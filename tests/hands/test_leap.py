@@ -80,12 +80,8 @@ def test_leap_matches_the_vendor_mjcf(spec):
     q = random_q(spec, 24, seed=9, identity=True)
     model = HandModel.from_spec(spec, "cpu", point_count=64)
     pos, rot = link_q_to_numpy(link_transforms(model, wp.array(q, device="cpu")))
-    worst_p = worst_r = 0.0
-    for b in range(len(q)):
-        qpos = {n: float(layout.joints(q[b])[i]) for i, n in enumerate(spec.dof_names)}
-        ref_p, ref_r = mujoco_frames(mj_model, mj_data, qpos, spec.link_names, "palm")
-        worst_p = max(worst_p, float(np.abs(ref_p - pos[b]).max()))
-        worst_r = max(worst_r, float(np.abs(ref_r - rot[b]).max()))
-    assert worst_p < 1e-6, f"link positions differ by {worst_p * 1e3:.4f} mm"
-    assert worst_r < 1e-5
+    frames = [mujoco_frames(mj_model, mj_data, dict(zip(spec.dof_names, layout.joints(row).astype(float))),
+                            spec.link_names, "palm") for row in q]
+    np.testing.assert_allclose(pos, np.stack([f[0] for f in frames]), atol=1e-6)
+    np.testing.assert_allclose(rot, np.stack([f[1] for f in frames]), atol=1e-5)
     assert np.ptp(pos[:, spec.link_names.index("if_ds")], axis=0).max() > 0.02  # the configurations move the hand
