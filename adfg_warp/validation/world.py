@@ -23,14 +23,15 @@ from adfg_warp.validation.config import SixAxisConfig
 from adfg_warp.validation.readout import FaceLabeler
 
 
-def object_pose_in_wrist(q_row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Object canonical frame in the wrist frame for one grasp row: ``(p [3], quat xyzw [4])`` (inverse of the
-    wrist pose, which is given in the object frame). The ``scalar`` arithmetic of :mod:`adfg_warp.rotations` is the
-    one the stored validation results were made with."""
-    R = rot6d_to_matrix(layout.rotation6d(q_row), arithmetic="scalar")
-    p = layout.translation(q_row).astype(np.float64)
-    Rt = R.T
-    return -(Rt @ p), matrix_to_quat(Rt, arithmetic="scalar")
+def object_pose_in_wrist(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Object canonical frame in the wrist frame for grasp rows ``q [..., 9 + dof]``: ``(p [..., 3], quat xyzw
+    [..., 4])`` (inverse of the wrist pose, which is given in the object frame), vectorised. The ``scalar``
+    arithmetic of :mod:`adfg_warp.rotations` and a batched ``matmul`` are the ones the stored validation results were
+    made with (one row at a time before; a batch gives each row's bits)."""
+    R = rot6d_to_matrix(layout.rotation6d(q), arithmetic="scalar")
+    p = layout.translation(q).astype(np.float64)
+    Rt = np.swapaxes(R, -1, -2)
+    return -np.matmul(Rt, p[..., None])[..., 0], matrix_to_quat(Rt, arithmetic="scalar")
 
 
 def hand_stage(hand: HandArrays, cfg: SixAxisConfig):
@@ -152,16 +153,12 @@ def set_grasp_state(model, control, world: WorldLayout, hand: HandArrays, q: np.
     target = model.joint_target_q.numpy().reshape(W, coords) if hasattr(model, "joint_target_q") else None
     dof_q = layout.joints(q).astype(np.float64)
     closed = np.clip(dof_q + cfg.flex_extra * hand.flexion_dof[None, :], hand.joint_lower, hand.joint_upper)
-    for w in range(W):
-        joint_q[w, index.dof_coord] = dof_q[w]
-        p, quat = object_pose_in_wrist(q[w])
-        joint_q[w, obj_coord:obj_coord + 3] = p
-        joint_q[w, obj_coord + 3:obj_coord + 7] = quat
+    joint_q[:, index.dof_coord] = dof_q
+    joint_q[:, obj_coord:obj_coord + 3], joint_q[:, obj_coord + 3:obj_coord + 7] = object_pose_in_wrist(q)
     model.joint_q.assign(joint_q.reshape(-1).astype(np.float32))
     ctrl_target = control.joint_target_q.numpy().reshape(W, coords)
     ctrl_target[:, :] = joint_q
-    for w in range(W):
-        ctrl_target[w, index.dof_coord] = closed[w]
+    ctrl_target[:, index.dof_coord] = closed
     control.joint_target_q.assign(ctrl_target.reshape(-1).astype(np.float32))
     if target is not None:
         model.joint_target_q.assign(ctrl_target.reshape(-1).astype(np.float32))
