@@ -106,14 +106,24 @@ def _export(args: argparse.Namespace) -> dict:
 
         if args.hand is not None:
             raise DatasetError(f"--hand applies to --format dexgraspbench or dexgraspnet, not {args.format}")
+        if args.motion and args.format != "usd":
+            raise DatasetError(f"--motion applies to --format usd, not {args.format}")
+        motion = None
+        if args.motion:  # the six-axis test of the selected grasps, recorded first (adfg_warp/validation/record.py)
+            from adfg_warp.validation.record import record_motion
+
+            motion = record_motion(args.file, args.select, Path(args.out) / "motion.usda", device=args.device,
+                                   include_rejected=args.include_rejected, config=args.config, overrides=args.overrides)
         summary = export_view(args.file, args.format, args.out, select=args.select,
-                              include_rejected=args.include_rejected)
+                              include_rejected=args.include_rejected, motion=motion)
     else:  # other tools' formats (adfg_warp/interop/)
         from adfg_warp.errors import DatasetError
         from adfg_warp.interop import dexgraspbench, dexgraspnet
 
         if args.select is not None:
             raise DatasetError(f"--select applies to --format usd or html, not {args.format}")
+        if args.motion:
+            raise DatasetError(f"--motion applies to --format usd, not {args.format}")
         if args.format == "dexgraspbench":
             summary = dexgraspbench.export(args.file, args.out, accepted_only=not args.include_rejected,
                                            progress=not args.json, hand=args.hand)
@@ -152,6 +162,9 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p.add_argument("--include-rejected", action="store_true", help="export rejected grasps too")
     p.add_argument("--select", default=None, metavar="ROWS",
                    help="usd/html: grasp rows (0:10,42) and/or accepted, validated, success (default: accepted)")
+    p.add_argument("--motion", action="store_true",
+                   help="usd: also simulate the six-axis test of the selected grasps (one batch) and write their "
+                        "motion to OUT/motion.usda (--config/--set: the validation config; the dataset is unchanged)")
     p.add_argument("--hand", default=None, metavar="HAND",
                    help="dexgraspbench/dexgraspnet: the hand YAML whose interop: section converts (default: the "
                         "packaged hand of the dataset's hand name)")

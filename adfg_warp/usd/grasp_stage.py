@@ -104,7 +104,10 @@ def load_selection(path: str | Path, select: str | None) -> GraspSelection:
     if len(rows) == 0:
         raise DatasetError(f"{path}: --select {select or 'accepted (the default)'} picks no grasp out of "
                            f"{len(g['accepted'])}; choose rows with e.g. --select 0:10")
-    spec = spec_from_dict(json.loads(attrs["hand_spec"]), source=f"{path}:/hand_spec")
+    import yaml
+
+    # YAML reads the JSON that synth stores and the YAML hand file some writers store (as validate does)
+    spec = spec_from_dict(yaml.safe_load(attrs["hand_spec"]), source=f"{path}:/hand_spec")
     fk = TorchHandFK.from_spec(spec, point_count=1, dtype=torch.float64)
     sel = {k: v[rows] for k, v in g.items()}
     with torch.no_grad():
@@ -199,11 +202,15 @@ def define_hand(stage, path: str, asset: Path, spec: HandSpec) -> list:
 
 
 def set_pose(ops: tuple, p, q_xyzw, time) -> None:
-    """Time-sample ``(translate op, orient op)`` with position ``p`` [m] and quaternion ``q_xyzw``."""
+    """Time-sample ``(translate op, orient op)`` with position ``p`` [m] and quaternion ``q_xyzw``, normalised in
+    float64 first: USD turns an orient into a rotation angle by ``2 acos(w)``, which a float32 quaternion's tiny norm
+    error moves by up to 1e-3 rad when the angle is small."""
     from pxr import Gf
 
+    q = np.asarray(q_xyzw, np.float64)
+    q = q / np.linalg.norm(q)
     ops[0].Set(Gf.Vec3d(*map(float, p)), time)
-    ops[1].Set(Gf.Quatd(float(q_xyzw[3]), float(q_xyzw[0]), float(q_xyzw[1]), float(q_xyzw[2])), time)
+    ops[1].Set(Gf.Quatd(float(q[3]), float(q[0]), float(q[1]), float(q[2])), time)
 
 
 def write_grasp_stage(sel: GraspSelection, index: np.ndarray, target: Path, asset: Path):
@@ -257,9 +264,10 @@ def write_grasp_stage(sel: GraspSelection, index: np.ndarray, target: Path, asse
     return stage
 
 
-def export_usd(path: str | Path, out: str | Path, *, select: str | None = None) -> dict:
+def export_usd(path: str | Path, out: str | Path, *, select: str | None = None, motion: dict | None = None) -> dict:
     """``dataset export --format usd``: one stage per object under ``out`` plus ``out/index.json`` (object → stage
-    file, dataset rows per frame); returns the summary the CLI prints."""
+    file, dataset rows per frame, and ``motion``'s entries when given: the recorded motion stage of ``--motion``);
+    returns the summary the CLI prints."""
     sel = load_selection(path, select)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -272,19 +280,24 @@ def export_usd(path: str | Path, out: str | Path, *, select: str | None = None) 
         write_grasp_stage(sel, index, target, asset)
         stages[name] = {"stage": target.name, "rows": [int(r) for r in sel.rows[index]]}
     summary = {"format": "usd", "out": str(out), "files": len(stages), "grasps": int(len(sel.rows)),
-               "hand_asset": str(asset), "stages": stages}
+               "hand_asset": str(asset), "stages": stages, **(motion or {})}
     (out / "index.json").write_text(json.dumps(summary, indent=2))
     return summary
 
 
+def view_selection(select: str | None, include_rejected: bool) -> str | None:
+    """The ``--select`` the viewers use: ``select``, else every row with ``include_rejected`` (``None``: accepted)."""
+    return "0:" if select is None and include_rejected else select
+
+
 def export_view(path: str | Path, fmt: str, out: str | Path, *, select: str | None = None,
-                include_rejected: bool = False) -> dict:
+                include_rejected: bool = False, motion: dict | None = None) -> dict:
     """``dataset export --format usd|html``: the selected grasps (default: accepted, or every row with
-    ``include_rejected``) as USD stages (:func:`export_usd`) or one HTML page (``grasp_view.export_html``)."""
-    if select is None and include_rejected:
-        select = "0:"
+    ``include_rejected``) as USD stages (:func:`export_usd`; ``motion``: entries for its index) or one HTML page
+    (``grasp_view.export_html``)."""
+    select = view_selection(select, include_rejected)
     if fmt == "usd":
-        return export_usd(path, out, select=select)
+        return export_usd(path, out, select=select, motion=motion)
     if fmt == "html":
         from adfg_warp.usd.grasp_view import export_html
 

@@ -158,16 +158,20 @@ def check_one_batch(count: int, cfg, device: str) -> None:
                           f"{device} (six_axis.worlds_per_batch{'_cuda' if device != 'cpu' else ''}): select fewer")
 
 
-def record_motion(path: str | Path, select: str | None, target: str | Path, *, device: str = "cpu",
-                  config: str | None = None, overrides: list[str] | None = None) -> dict:
-    """``dataset export --format usd --motion``: simulate the six-axis test of the selected grasps once (one batch,
-    the validation config of ``config`` and ``overrides``) and write their motion to ``target``. Writes nothing into
-    the dataset; returns a summary (frames, rows, this simulation's success per row)."""
+def record_motion(path: str | Path, select: str | None, target: str | Path, *, include_rejected: bool = False,
+                  device: str | None = None, config: str | None = None, overrides: list[str] | None = None) -> dict:
+    """``dataset export --format usd --motion``: simulate the six-axis test of the selected grasps (``--select``, else
+    the accepted ones, every row with ``include_rejected``) once, in one batch, with the validation config of
+    ``config`` and ``overrides``, and write their motion to ``target``. Writes nothing into the dataset; returns the
+    summary entries (stage, frames, rows, this simulation's success per row)."""
     from adfg_warp.config import load_stage_config
-    from adfg_warp.usd.grasp_stage import select_rows
+    from adfg_warp.device import resolve_device
+    from adfg_warp.usd.grasp_stage import select_rows, view_selection
     from adfg_warp.validation.commands import load_validation_inputs, read_flags
     from adfg_warp.validation.six_axis import SixAxisConfig, simulation_batches, validate_grasps
 
+    device = resolve_device(device)
+    select = view_selection(select, include_rejected)
     cfg_all = load_stage_config("validation", config, overrides)
     cfg = SixAxisConfig.from_dict(cfg_all.get("six_axis"))
     rows = select_rows(select, read_flags(path))
