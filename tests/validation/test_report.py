@@ -6,13 +6,11 @@ import json
 
 import numpy as np
 import pytest
-from validation_cases import ENCLOSE
-from validation_cases import box as _box
+from validation_cases import ENCLOSE, allegro_store
 
 from adfg_warp.cli import main
 from adfg_warp.dataset.report import dataset_report
-from adfg_warp.dataset.store import REJECT_REASONS, GraspStore
-from adfg_warp.hands.spec import load_hand_spec, resolve_hand_path
+from adfg_warp.dataset.store import REJECT_REASONS
 
 BIT = {name: 1 << i for i, name in enumerate(REJECT_REASONS)}
 
@@ -21,14 +19,7 @@ def _write(path, *, keep_rejected: bool = True) -> None:
     """8 grasps of one 'test' object at scales 0, 1, 7, 14 of 15 (2 each). Rows: accepted 0, 2, 3, 4, 6, 7; row 1
     fails d_ip, row 5 d_f and d_g. Validated: 0 (held), 2 (held, closing moved it 2 cm: settle failure), 3 (failed
     +y, phase 2), 4 (held, functional), 6 (failed -z), 7 not validated."""
-    spec = load_hand_spec("allegro")
-    box = _box("far")
-    store = GraspStore.create(path, hand="allegro", hand_spec=resolve_hand_path("allegro").read_text(),
-                              joint_names=spec.dof_names, dof_names=spec.dof_names,
-                              functional_fingers=[f.name for f in spec.functional], loss_terms=["total"],
-                              scale_count=15, config={}, plan_hash="test")
-    obj = {"name": box.name, "category": "test", "vertices": box.vertices, "faces": box.faces,
-           "face_labels": box.face_labels, "extent": box.extent, "scale_sizes": [box.extent] * 15}
+    store, obj = allegro_store(path, scale_count=15)
     n = 8
     mask = np.zeros(n, np.uint8)
     mask[1] = BIT["d_ip"]
@@ -36,7 +27,7 @@ def _write(path, *, keep_rejected: bool = True) -> None:
     validated = np.array([1, 0, 1, 1, 1, 0, 1, 0], bool)
     held = np.array([1, 0, 1, 0, 1, 0, 0, 0], bool)
     success = held & (np.arange(n) != 2)
-    grasps = {"object_name": np.array([box.name] * n, dtype=object), "q": np.tile(ENCLOSE, (n, 1)),
+    grasps = {"object_name": np.array([obj["name"]] * n, dtype=object), "q": np.tile(ENCLOSE, (n, 1)),
               "scale_factor": np.ones(n, np.float32), "scale_index": np.array([0, 0, 1, 1, 7, 7, 14, 14], np.int16),
               "accepted": mask == 0, "reject_mask": mask, "functional_finger": np.zeros(n, np.int16),
               "validated": validated, "valid_success": success, "valid_success_unbounded": held,

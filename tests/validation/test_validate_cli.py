@@ -9,12 +9,11 @@ from pathlib import Path
 
 import numpy as np
 from pxr import Usd
-from validation_cases import ENCLOSE, OPEN
-from validation_cases import box as _box
+from validation_cases import ENCLOSE, OPEN, allegro_store
 
 from adfg_warp.cli import main
 from adfg_warp.dataset.store import GraspStore, grasp_fields
-from adfg_warp.hands.spec import load_hand_spec, resolve_hand_path
+from adfg_warp.hands.spec import load_hand_spec
 
 RESULT_FIELDS = ["validated", "valid_success", "valid_func_success", "valid_displacement", "valid_rotation",
                  "valid_func_force"]
@@ -22,14 +21,8 @@ RESULT_FIELDS = ["validated", "valid_success", "valid_func_success", "valid_disp
 
 def _store(path: Path) -> None:
     spec = load_hand_spec("allegro")
-    box = _box("far")
-    store = GraspStore.create(path, hand="allegro", hand_spec=resolve_hand_path("allegro").read_text(),
-                              joint_names=spec.dof_names, dof_names=spec.dof_names,
-                              functional_fingers=[f.name for f in spec.functional], loss_terms=["total"],
-                              scale_count=1, config={}, plan_hash="test")
-    obj = {"name": box.name, "category": "test", "vertices": box.vertices, "faces": box.faces,
-           "face_labels": box.face_labels, "extent": box.extent, "scale_sizes": [box.extent]}
-    grasps = {"object_name": np.array([box.name] * 2, dtype=object), "q": np.stack([ENCLOSE, OPEN]),
+    store, obj = allegro_store(path)
+    grasps = {"object_name": np.array([obj["name"]] * 2, dtype=object), "q": np.stack([ENCLOSE, OPEN]),
               "scale_factor": np.ones(2, np.float32), "accepted": np.ones(2, bool),
               "functional_finger": np.zeros(2, np.int16)}
     assert set(grasps) - {"object_name"} <= set(grasp_fields(spec.dof_count, spec.dof_count))

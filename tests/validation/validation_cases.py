@@ -6,7 +6,9 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
+from adfg_warp.dataset.store import GraspStore
 from adfg_warp.hands import layout
+from adfg_warp.hands.spec import load_hand_spec, resolve_hand_path
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
 
 BOX_CENTER = np.array([0.045, 0.0, 0.04])  # in the palm frame: in front of the palm (+x), level with the fingers
@@ -31,3 +33,16 @@ ENCLOSE = grasp([0, 0.5, 0.5, 0.5] * 3 + [1.2, 0.3, 0.3, 0.3])
 OPEN = grasp([0, -0.19, -0.17, -0.2] * 3 + [0.27, -0.1, -0.18, -0.16])
 # Only the index finger touches (from the far side); the other fingers bend backwards, the thumb stays out.
 PINCH = grasp([0, 0.5, 0.5, 0.5] + [0, -0.19, -0.17, -0.2] * 2 + [0.27, -0.1, -0.18, -0.16])
+
+
+def allegro_store(path, scale_count: int = 1) -> tuple[GraspStore, dict]:
+    """A new Allegro grasp store at ``path`` and the ``box("far")`` object record for its ``commit_unit``."""
+    spec = load_hand_spec("allegro")
+    far = box("far")
+    store = GraspStore.create(path, hand="allegro", hand_spec=resolve_hand_path("allegro").read_text(),
+                              joint_names=spec.dof_names, dof_names=spec.dof_names,
+                              functional_fingers=[f.name for f in spec.functional], loss_terms=["total"],
+                              scale_count=scale_count, config={}, plan_hash="test")
+    obj = {"name": far.name, "category": "test", "vertices": far.vertices, "faces": far.faces,
+           "face_labels": far.face_labels, "extent": far.extent, "scale_sizes": [far.extent] * scale_count}
+    return store, obj
