@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import json
-import shutil
-import subprocess
 from html.parser import HTMLParser
 
 import numpy as np
 import pytest
+import screenshot_html  # tools/ is on pytest's pythonpath
 from grasp_data import make_dataset
 
 from adfg_warp.cli import main as cli_main
@@ -88,25 +87,23 @@ def test_decimate_keeps_labels_and_bounds():
     assert same[1] is faces
 
 
-@pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is not installed (apt-get install chromium)")
-def test_headless_chromium_renders(dataset, tmp_path):
-    import matplotlib.image as mpimg
-
+@pytest.mark.skipif(screenshot_html.chromium() is None,
+                    reason="chromium is not installed (apt-get install chromium)")
+def test_headless_chromium_renders(dataset, tmp_path, capsys):
+    """tools/screenshot_html.py: the viewer's canvas is drawn (grey-level variance, the grasp part's blue, the
+    translucent hand); a page that draws nothing counts as blank (exit 1)."""
     export_html(dataset, tmp_path, select="0")
-    shot = tmp_path / "shot.png"
-    subprocess.run(["chromium", "--headless=new", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
-                    "--enable-unsafe-swiftshader", "--window-size=1000,650", "--virtual-time-budget=5000",
-                    f"--screenshot={shot}", (tmp_path / "grasps.html").as_uri()],
-                   check=True, capture_output=True, timeout=120)
-    image = mpimg.imread(shot)[..., :3]
-    canvas = image[:600, :690]  # the WebGL canvas (the side list is on the right)
-    drawn = np.any(canvas < 0.97, axis=-1).mean()
-    blue = ((canvas[..., 2] > canvas[..., 0] + 0.15) & (canvas[..., 2] > 0.5)).mean()  # the grasp part
-    assert drawn > 0.02, f"the canvas is blank ({drawn:.1%} non-white pixels)"
-    assert blue > 0.001, "no grasp-part (blue) pixels: the object mesh was not drawn with its part colours"
-    r, g, b = canvas[..., 0], canvas[..., 1], canvas[..., 2]
-    skin = ((r > 0.7) & (g > 0.5) & (g < r - 0.04) & (b < g - 0.04)).mean()  # the translucent hand over white
-    assert skin > 0.005, f"the hand was not drawn ({skin:.2%} hand-coloured pixels)"
+    assert screenshot_html.main([str(tmp_path / "grasps.html"), str(tmp_path / "shot.png")]) == 0
+    stats = json.loads(capsys.readouterr().out)
+    assert stats["size"] == [1000, 650] and not stats["blank"]
+    assert stats["canvas_variance"] > 1e-3, stats
+    assert stats["non_white"] > 0.02, f"the canvas is blank ({stats['non_white']:.1%} non-white pixels)"
+    assert stats["grasp_blue"] > 0.001, "no grasp-part (blue) pixels: the object was not drawn with its part colours"
+    assert stats["hand_skin"] > 0.005, f"the hand was not drawn ({stats['hand_skin']:.2%} hand-coloured pixels)"
+    empty = tmp_path / "empty.html"
+    empty.write_text("<!DOCTYPE html><html><body style='background:#fff'></body></html>")
+    assert screenshot_html.main([str(empty), str(tmp_path / "empty.png")]) == 1
+    assert json.loads(capsys.readouterr().out)["blank"]
 
 
 def test_synth_preview_writes_the_page_beside_the_png(tmp_path, capsys):
