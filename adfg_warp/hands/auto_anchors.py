@@ -18,7 +18,8 @@ The derivation, all on the host in float64 in the root (wrist) frame:
    anchors on a 3 × 3 grid around its centre, the FA point at the centre with the pad normal as push direction.
 5. **Palm patch** (A_H_G and the palm contacts): a 3 × 3 grid on the root link's face pointing along ``n``, centred
    below the middle of the finger bases, plus the innermost link of each non-functional finger and of the thumb; the
-   *grasp centre* (GF start) lies ``GRASP_CENTRE_DEPTH`` in front of the patch.
+   *grasp centre* (GF start) lies ``GRASP_CENTRE_DEPTH`` in front of the patch, ``GRASP_CENTRE_LIFT`` of the way
+   towards the finger bases.
 6. **Postures** (``synthesis.init``): the closed posture the GF/FA axes are measured in (``axes_flex``) is the
    smallest flexion fraction at which the index pad normal has turned ``CLOSED_PAD_ANGLE`` (it faces the palm); the
    pre-grasp (``flex``) the one at which it has turned ``PREGRASP_PAD_ANGLE``.
@@ -53,8 +54,11 @@ PAD_ALONG = 0.6
 Shadow and Allegro pads sit: 0.56-0.62)."""
 PAD_SPACING = 0.003
 """Spacing of the 3 × 3 pad-anchor grid [m]."""
-GRASP_CENTRE_DEPTH = 0.035
-"""Distance of the grasp centre (GF start) in front of the palm face [m]."""
+GRASP_CENTRE_DEPTH = 0.032
+"""Distance of the grasp centre (GF start) in front of the palm face [m] (hand-written: Shadow 29, Allegro 34 mm)."""
+GRASP_CENTRE_LIFT = 0.2
+"""The grasp centre sits this fraction of the way from the palm patch centre towards the finger bases (hand-written:
+Shadow 0.21, Allegro 0.22)."""
 CLOSED_PAD_ANGLE = 2.7
 """Closed posture (``init.axes_flex``): the index pad normal has turned this far [rad] from its rest direction, so
 that it faces back towards the palm (Shadow 0.58, Allegro 0.55 of the flexion ranges)."""
@@ -127,6 +131,12 @@ def flexed_angles(spec: HandSpec, rest: dict[str, float], frac: float,
         target = j.upper if sign > 0 else j.lower
         angles[name] += frac * (target - angles[name])
     return angles
+
+
+def _num(x: float) -> float:
+    """A coordinate as written: 6 decimals, below 0.1 mm / 1e-4 snapped to 0 (so that no value prints as ``2e-06``,
+    which a YAML 1.1 reader takes for a string)."""
+    return 0.0 if abs(x) < 1e-4 else round(float(x), 6)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -321,7 +331,9 @@ class Derivation:
         sa, sb = (min(0.02, 0.25 * float(np.ptp(x))) for x in (a, b))
         grid = [centre + i * sa * self.along + k * sb * self.side for i in (-1, 0, 1) for k in (-1, 0, 1)]
         self.palm_points = [face[np.argmin(np.linalg.norm(face - g, axis=1))] for g in grid]
-        self.grasp_centre = centre + self.normal * GRASP_CENTRE_DEPTH
+        bases = np.mean([self.pos[f.joints[0]] for f in self.fingers if f is not self.thumb], axis=0)
+        lift = GRASP_CENTRE_LIFT * float((bases - centre) @ self.along)
+        self.grasp_centre = centre + self.normal * GRASP_CENTRE_DEPTH + self.along * lift
 
     def _rigid_to_root(self, li: int) -> bool:
         while li > 0:
@@ -411,7 +423,7 @@ class Derivation:
     def _point(self, li: int, world: np.ndarray | None = None, local: np.ndarray | None = None) -> dict:
         if local is None:
             local = self.rot[li].T @ (world - self.pos[li])
-        return {"link": self.spec.links[li].name, "xyz": [round(float(c), 6) for c in local]}
+        return {"link": self.spec.links[li].name, "xyz": [_num(c) for c in local]}
 
     def _side_point(self, f: _Finger, li: int) -> tuple[dict, list[float]] | None:
         """The palm-side surface point in the middle of link ``li`` of finger ``f`` and its normal (link frame)."""
@@ -432,14 +444,14 @@ class Derivation:
             return None
         pts = local[mine]
         p = pts[np.argmin(np.linalg.norm(pts - centre - u * (pts - centre) @ u[:, None], axis=1))]
-        return self._point(li, local=p), [round(float(c), 6) for c in u]
+        return self._point(li, local=p), [_num(c) for c in u]
 
     def sets(self) -> dict:
         """The named sets as the hand-spec YAML keys (``anchors``, ``functional``, ``contacts``, ``flexion``,
         ``collision_ignore``) plus ``synthesis: {init: {flex, axes_flex}}``."""
         root = 0
         palm = [self._point(root, world=p) for p in self.palm_points]
-        n_root = [round(float(c), 6) for c in self.normal]
+        n_root = [_num(c) for c in self.normal]
         grasp = list(palm)
         contacts = [{**p, "normal": n_root} for p in palm]
         functional_names = ("index", "middle", "thumb")
@@ -458,7 +470,7 @@ class Derivation:
             inner = [side for li, side in sides if f is not self.thumb or li != f.links[0]]
             if (f.name not in functional_names or f is self.thumb) and inner:
                 grasp.append(inner[0][0])
-            normal = [round(float(c), 6) for c in pad["normal"]]
+            normal = [_num(c) for c in pad["normal"]]
             contacts += [{**self._point(link, local=p), "normal": normal} for p in pad["contacts"]]
         start = self._point(root, world=self.grasp_centre)
         for name in functional_names:
@@ -469,7 +481,7 @@ class Derivation:
                 gf += [{"name": f"thumb_{o}", "from": pad_point[o], "to": pad_point[name]} for o in ("index", "middle")]
             functional[name] = {
                 "anchors": [self._point(f.distal, local=p) for p in pad["anchors"]], "gf": gf,
-                "fa": {**pad_point[name], "dir": [round(float(c), 6) for c in pad["normal"]]}}
+                "fa": {**pad_point[name], "dir": [_num(c) for c in pad["normal"]]}}
         return {"collision_ignore": self.ignore, "anchors": {"grasp": grasp}, "functional": functional,
                 "contacts": contacts, "flexion": dict(self.flexion()),
                 "synthesis": {"init": {"flex": self.flex, "axes_flex": self.axes_flex}}}
