@@ -85,3 +85,16 @@ def test_leap_matches_the_vendor_mjcf(spec):
     np.testing.assert_allclose(pos, np.stack([f[0] for f in frames]), atol=1e-6)
     np.testing.assert_allclose(rot, np.stack([f[1] for f in frames]), atol=1e-5)
     assert np.ptp(pos[:, spec.link_names.index("if_ds")], axis=0).max() > 0.02  # the configurations move the hand
+
+
+def test_spec_survives_the_dataset_attribute(spec):
+    """Datasets store the spec as JSON and read it back as YAML; no LEAP number may turn into a string there
+    (a derived ``2e-06`` did)."""
+    import json
+
+    import yaml
+
+    from adfg_warp.hands.spec import spec_from_dict, spec_to_dict
+
+    back = spec_from_dict(yaml.safe_load(json.dumps(spec_to_dict(spec))), source="attr")
+    assert spec_to_dict(back) == spec_to_dict(spec)
