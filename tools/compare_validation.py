@@ -3,12 +3,17 @@
 For example the CPU and a GPU validating copies of one dataset, or the full mesh and a decimated collider
 (``--set six_axis.collider_max_faces=5000``). The two files must hold the same grasps (same ``q`` rows). Prints one
 JSON line: grasps validated in both, success and functional-success rates of each, how many verdicts agree, and the
-largest difference of the per-phase displacement and rotation. ``--detail`` adds one JSON line per disagreeing grasp
-(row, category, scale index, accepted, each file's first failed phase, largest displacement [mm] and rotation [deg]
-over the phases, functional force [N]) and the agreement per category, so a collider A/B says where and in which
-phase the verdicts part. ``--contacts R1,R2,... --colliders mesh,sdf`` simulates those rows of A with each collider
-and prints, per grasp and collider, the contacts at the end of settling (live rows, rows carrying force, deepest
-penetration, summed contact force, functional force) and the displacement after each phase.
+largest difference of the per-phase displacement and rotation (and, where both files store it, how many verdicts
+without the settle bound of issue 15 agree: ``success_unbounded_agree``). A file validated before issue 15 stores
+the unbounded verdict as ``valid_success``: compare it with a run made with the settle bound lifted (``--set
+six_axis.max_settle_displacement=1e9 --set six_axis.max_settle_rotation_deg=1e9``).
+
+``--detail`` adds one JSON line per disagreeing grasp (row, category, scale index, accepted, each file's first
+failed phase, largest displacement [mm] and rotation [deg] over the phases, functional force [N]) and the agreement
+per category, so a collider A/B says where and in which phase the verdicts part. ``--contacts R1,R2,...
+--colliders mesh,sdf`` simulates those rows of A with each collider and prints, per grasp and collider, the contacts
+at the end of settling (live rows, rows carrying force, deepest penetration, summed contact force, functional force)
+and the displacement after each phase.
 
     python tools/compare_validation.py MESH.h5 SDF.h5 --detail
     python tools/compare_validation.py MESH.h5 SDF.h5 --contacts 12,57 --colliders mesh,sdf
@@ -45,8 +50,15 @@ def compare(path_a: str, path_b: str) -> dict:
     def rate(d, key):
         return round(float(d[key][both].mean()), 4)
 
+    extra = {}
+    try:  # files validated since issue 15 also store SR without the settle bound
+        ua = GraspStore.open(path_a).read_grasps(["valid_success_unbounded"])["valid_success_unbounded"]
+        ub = GraspStore.open(path_b).read_grasps(["valid_success_unbounded"])["valid_success_unbounded"]
+        extra["success_unbounded_agree"] = int((ua == ub)[both].sum())
+    except DatasetError:
+        pass
     return {
-        "a": path_a, "b": path_b, "validated_both": n,
+        "a": path_a, "b": path_b, "validated_both": n, **extra,
         "success_a": rate(a, "valid_success"), "success_b": rate(b, "valid_success"),
         "func_success_a": rate(a, "valid_func_success"), "func_success_b": rate(b, "valid_func_success"),
         "success_agree": int((a["valid_success"] == b["valid_success"])[both].sum()),
