@@ -132,3 +132,14 @@ def test_a_recording_holds_one_batch(tmp_path, capsys):
                  "--set", "six_axis.worlds_per_batch=2"])
     assert code == 2 and "at most 2" in capsys.readouterr().err
     assert not (tmp_path / "r.usda").exists()
+
+
+def test_validate_select_without_record_validates_the_chosen_rows(tmp_path, capsys):
+    """``--select`` alone chooses what is validated: row 2 (rejected, so outside the default) and nothing else."""
+    data = make_box_dataset(tmp_path / "d.h5")
+    assert main(["validate", str(data), "--device", "cpu", "--json", "--select", "1:3,validated", *SHORT]) == 0
+    assert json.loads(capsys.readouterr().out)["validated"] == 0  # no row of 1:3 is validated: nothing picked
+    assert main(["validate", str(data), "--device", "cpu", "--json", "--select", "2", *SHORT]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["validated"] == 1 and summary["recorded_rows"] == []
+    assert GraspStore.open(data).read_grasps(["validated"])["validated"].tolist() == [True, False, True]
