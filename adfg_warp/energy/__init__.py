@@ -4,7 +4,8 @@ that this package needs no torch).
 
 Modules: ``config`` (term names, :class:`LossWeights`, :class:`LossOptions`, :class:`LossConfig`), ``geometry``
 (:class:`HandGeometry`, :class:`HandBatch`), ``grasp_energy`` (:class:`GraspEnergy`), ``queries`` (exact / grid
-SDF, d_IP, primitive SDFs). Floor 3: imports ``hands``, ``objects`` and ``kernels`` only.
+SDF, surface-sample d_IP, primitive SDFs), ``penetration`` (d_IP of the collision primitives, the filter's). Floor 3:
+imports ``hands``, ``objects`` and ``kernels`` only.
 """
 
 from adfg_warp.energy.config import (
