@@ -204,8 +204,6 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
         require_ray()  # before the file is opened for writing
     if args.select is not None and args.all:
         raise ConfigError("--select and --all: give one (--select 0: picks every row)")
-    if args.select is not None and args.ray is not None:
-        raise ConfigError("--select is for a local run (--ray validates the accepted rows, or all with --all)")
     flags = read_flags(args.file)  # before the writer lock: a bad --select stops with the file untouched
     chosen = selected_rows(flags, limit=args.limit, all_grasps=args.all, select=args.select)
     todo = chosen if args.redo else chosen[~flags["validated"][chosen].astype(bool)]
