@@ -80,9 +80,9 @@ def render_png(spec: HandSpec, out: Path, layers: list[tuple[str, dict]]) -> Pat
         ax = fig.add_subplot(1, len(layers), k + 1, projection="3d")
         s = lay["surface"]
         ax.scatter(*s.T, c=lay["surface_link"], cmap="tab20", s=1.5, alpha=0.35, depthshade=False)
-        for key in ("grasp anchors", "pads", "contacts"):
+        for key, size in (("contacts", 8), ("grasp anchors", 16), ("pads", 14)):  # anchors over the contacts they share
             if len(lay[key]):
-                ax.scatter(*lay[key].T, c=COLOURS[key], s=14 if key == "pads" else 10, label=key, depthshade=False)
+                ax.scatter(*lay[key].T, c=COLOURS[key], s=size, label=key, depthshade=False)
         for key in ("gf", "fa", "flexion"):
             for i, (a, b) in enumerate(lay[key]):
                 ax.quiver(*a, *(b - a), color=COLOURS[key], arrow_length_ratio=0.25, linewidth=1.2,
