@@ -5,7 +5,7 @@ hundreds of triangle contacts. This collider tests a fixed set of sample points 
 (:func:`primitive_samples`): far samples are culled with a coarse SDF grid of the object, the rest get the exact
 closest point and winding-number sign from the object's mesh BVH (``kernels/sdf_contacts.py``), so a contact's
 depth, normal and points are those of the triangle mesh itself and concave parts stay concave. Each primitive keeps
-at most 16 contacts (always its deepest sample and the extremes of its contact patch), in fixed rows: deterministic
+at most ``ROWS_PER_SHAPE`` contacts (always its deepest sample and the extremes of its contact patch), in fixed rows: deterministic
 by construction, whatever the batch or the thread order, and no buffer can overflow. docs/validation.md ("The sdf
 collider") has the design and the measured A/B against ``mesh``.
 """
@@ -26,10 +26,14 @@ if TYPE_CHECKING:
 
 SAMPLE_SPACING = 0.005
 """Largest distance between neighbouring sample points on a box's faces [m]."""
-SEGMENT_SPACING = 0.005
-"""Largest distance between neighbouring sample points along a capsule's segment [m]."""
-ROWS_PER_SHAPE = 16
-"""Contact rows of one hand primitive (more active samples are reduced: ``kernels/sdf_contacts.py``)."""
+SEGMENT_SPACING = 0.002
+"""Largest distance between neighbouring sample points along a capsule's segment [m] (5 mm until session 6: 2 mm
+with up to 24 rows agreed with the mesh test on 3 SR and 5 SR_func verdicts more of 40 Shadow grasps,
+docs/validation.md)."""
+ROWS_PER_SHAPE = 24
+"""Most contact rows of one hand primitive (more active samples are reduced: ``kernels/sdf_contacts.py``); fewer when
+``nconmax`` // hand shapes is smaller, because the solver must take every row (Shadow 22, Allegro 19 at
+``nconmax = 400``)."""
 GRID_RES = 32
 """Samples per axis of the coarse culling grid of each object (only culls: distances come from exact queries)."""
 
@@ -87,9 +91,8 @@ class SdfCollider:
 
         self.device = model.device
         grid_res = GRID_RES if grid_res is None else grid_res
-        self.rows_per_shape = ROWS_PER_SHAPE if rows_per_shape is None else int(rows_per_shape)
-        if self.rows_per_shape <= kern.PICKS:
-            raise SimulationError(f"sdf collider: rows_per_shape = {self.rows_per_shape} must exceed {kern.PICKS}")
+        if rows_per_shape is not None and int(rows_per_shape) <= kern.PICKS:
+            raise SimulationError(f"sdf collider: rows_per_shape = {rows_per_shape} must exceed {kern.PICKS}")
         W = int(worlds)
         if W < 1 or model.shape_count % W:
             raise SimulationError(f"sdf collider: {model.shape_count} shapes do not split into {W} equal worlds")
@@ -123,13 +126,16 @@ class SdfCollider:
             counts.append(len(p))
         H = len(hand_shapes)
         S = int(sum(counts))
+        fit = cfg.nconmax // max(H, 1)
+        self.rows_per_shape = min(ROWS_PER_SHAPE, fit) if rows_per_shape is None else int(rows_per_shape)
+        """Contact rows of one hand shape."""
         self.rows_per_world = H * self.rows_per_shape
         """Contact rows of one world: ``rows_per_shape`` per hand shape."""
-        if cfg.nconmax < self.rows_per_world:
+        if cfg.nconmax < self.rows_per_world or self.rows_per_shape <= kern.PICKS:
+            need = H * max(self.rows_per_shape, kern.PICKS + 1)
             raise ConfigError(f"validation config six_axis.nconmax = {cfg.nconmax}: the sdf collider gives every "
-                              f"world {self.rows_per_world} contact rows ({self.rows_per_shape} per "
-                              f"hand shape, {H} shapes) and the solver must take them all; set nconmax >= "
-                              f"{self.rows_per_world}")
+                              f"world {self.rows_per_shape} contact rows per hand shape ({H} shapes, at least "
+                              f"{kern.PICKS + 1} each) and the solver must take them all; set nconmax >= {need}")
         self.worlds, self.slots, self.shapes_per_world, self.object_shape = W, S, spw, obj
         dev = self.device
         self.hand_shape = wp.array(hand_shapes.astype(np.int32), dtype=int, device=dev)

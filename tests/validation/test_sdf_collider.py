@@ -173,14 +173,14 @@ def test_contacts_match_analytic_sdf(prim, obj):
         R = _quat_matrix(pose[3:])
         block = slice(w * rows, (w + 1) * rows)
         live = c["shape0"][block] >= 0
-        # Rows are active samples, each once, in sample order (ambiguous ones: at the reach limit); at most 16,
+        # Rows are active samples, each once, in sample order (ambiguous ones: at the reach limit); at most the rows,
         # holding the deepest active sample and the extremes of the active ones along the eight diagonals.
         expect = sep <= 2 * GAP
         clear = np.abs(sep - 2 * GAP) > 10 * tol + 1e-6
         got_pts = c["point0"][block][live] @ R.T + pose[:3]
         got_idx = [int(np.argmin(np.linalg.norm(world_pts[w] - p, axis=1))) for p in got_pts]
         np.testing.assert_array_equal(np.unique(got_idx), got_idx)
-        assert np.all(expect[got_idx] | ~clear[got_idx]) and len(got_idx) <= 16
+        assert np.all(expect[got_idx] | ~clear[got_idx]) and len(got_idx) <= col.rows_per_shape
         sure = expect & clear
         assert sure.any() == live.any() or not sure.any()
         if sure.any():
@@ -275,7 +275,7 @@ def test_box_flat_on_a_plane_keeps_its_corners():
     """A box pressed 0.5 mm into the plane activates its whole bottom face (15 samples): the reduction keeps the four
     bottom corners, within the 16 rows of the shape."""
     poses = np.array([[0.0, 0.0, 0.0035, 0, 0, 0, 1]])
-    col, c, world_pts, _, _ = _run("box", "plane", poses)
+    col, c, world_pts, _, _ = _run("box", "plane", poses, rows=16)  # nconmax 16: 16 rows for the one shape
     live = c["shape0"] >= 0
     assert col.rows_per_world == 16 and 4 <= live.sum() <= 16
     assert col.load()["active_samples"] > 16 and not col.dropped().any()  # so the reduction runs
@@ -287,7 +287,7 @@ def test_box_flat_on_a_plane_keeps_its_corners():
 
 
 def test_too_few_solver_contacts_is_a_config_error():
-    with pytest.raises(ConfigError, match="nconmax = 8.*nconmax >= 16"):
+    with pytest.raises(ConfigError, match="nconmax = 8.*nconmax >= 10"):
         _run("box", "plane", np.array([[0.0, 0.0, 0.0035, 0, 0, 0, 1]]), rows=8)
     with pytest.raises(SimulationError, match="rows_per_shape = 9 must exceed 9"):
         SdfCollider(SixAxisConfig(), _model("box", "plane", 1), 1, rows_per_shape=9)

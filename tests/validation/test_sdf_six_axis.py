@@ -84,7 +84,7 @@ def test_batch_independence_is_bit_identical(spec, batch):
 
 def test_too_few_solver_contacts_is_a_config_error(spec):
     """The sdf collider cannot overflow: every hand shape has fixed rows, and the solver must have room for them."""
-    with pytest.raises(ConfigError, match="nconmax >= 336"):  # 21 Allegro shapes x 16 rows
+    with pytest.raises(ConfigError, match="nconmax >= 210"):  # 21 Allegro shapes x at least 10 rows
         validate_grasps(spec, [_box("far")], np.stack([ENCLOSE]), np.zeros(1, int), replace(CFG, nconmax=64), "cpu")
 
 
