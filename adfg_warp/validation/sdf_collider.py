@@ -5,8 +5,9 @@ hundreds of triangle contacts. This collider tests a fixed set of sample points 
 (:func:`primitive_samples`): far samples are culled with a coarse SDF grid of the object, the rest get the exact
 closest point and winding-number sign from the object's mesh BVH (``kernels/sdf_contacts.py``), so a contact's
 depth, normal and points are those of the triangle mesh itself and concave parts stay concave. Each primitive keeps
-at most ``ROWS_PER_SHAPE`` contacts (always its deepest sample and the extremes of its contact patch), in fixed rows: deterministic
-by construction, whatever the batch or the thread order, and no buffer can overflow. docs/validation.md ("The sdf
+at most ``ROWS_PER_SHAPE`` contacts (always its deepest sample and the extremes of its contact patch), in fixed
+rows: deterministic by construction, whatever the batch or the thread order, and no contact buffer can overflow
+(solver rows beyond ``njmax`` are flagged). docs/validation.md ("The sdf
 collider") has the design and the measured A/B against ``mesh``.
 """
 
