@@ -66,7 +66,8 @@ def data_case(path: str, count: int):
 
 def kernel_profile(spec, asset, q, cfg, device: str, steps: int, after: int) -> dict:
     """Per-step time of one simulation of ``q`` (one world each) on ``asset``: ``after`` steps of settling, then
-    ``steps`` eager steps timed as collide + solve, then (CUDA) ``steps`` more under Warp's kernel timing."""
+    ``steps`` eager steps, ``steps`` collides of the last state (solve = step − collide), then (CUDA) ``steps``
+    more steps under Warp's kernel timing."""
     import warp as wp
 
     from adfg_warp.usd.convert import hand_arrays_from_spec
@@ -79,21 +80,20 @@ def kernel_profile(spec, asset, q, cfg, device: str, steps: int, after: int) -> 
                      functional_links(spec, hand), q, cfg, device, None)
     build = time.perf_counter() - t0
     sim.advance(max(1, after), None)
-    collide = solve = 0.0
-    for _ in range(steps):
+
+    def per_step(fn) -> float:  # ms per call, device synchronised
         wp.synchronize_device(device)
-        t0 = time.perf_counter()
-        sim.collider.collide(sim.state_0)
+        t = time.perf_counter()
+        for _ in range(steps):
+            fn()
         wp.synchronize_device(device)
-        t1 = time.perf_counter()
-        sim.solver.step(sim.state_0, sim.state_1, sim.control, sim.contacts, cfg.dt)
-        sim.state_0.assign(sim.state_1)
-        wp.synchronize_device(device)
-        collide += t1 - t0
-        solve += time.perf_counter() - t1
+        return 1e3 * (time.perf_counter() - t) / steps
+
+    step_ms = per_step(lambda: sim._step(False))  # eager: collide + solve + state copy
+    collide_ms = per_step(lambda: sim.collider.collide(sim.state_0))  # the same state again: same contacts
     out = {"worlds": len(q), "collider": sim.collider.name, "build_s": round(build, 3),
-           "collide_ms_per_step": round(1e3 * collide / steps, 3), "solve_ms_per_step": round(1e3 * solve / steps, 3),
-           **sim.collider.load(), "kernels": None}
+           "step_ms": round(step_ms, 3), "collide_ms_per_step": round(collide_ms, 3),
+           "solve_ms_per_step": round(step_ms - collide_ms, 3), **sim.collider.load(), "kernels": None}
     if wp.get_device(device).is_cuda:
         wp.timing_begin(cuda_filter=wp.TIMING_KERNEL | wp.TIMING_MEMCPY | wp.TIMING_MEMSET)
         for _ in range(steps):
