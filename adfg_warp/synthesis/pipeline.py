@@ -21,7 +21,7 @@ from adfg_warp.dataset.store import REJECT_REASONS, GraspStore
 from adfg_warp.energy.config import OPTIONS_SECTION
 from adfg_warp.errors import AssetError, ConfigError
 from adfg_warp.hands.model import HandModel
-from adfg_warp.hands.spec import HandSpec, load_hand_spec, spec_to_dict
+from adfg_warp.hands.spec import HandSpec, list_builtin_hands, load_hand_spec, spec_to_dict
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
 from adfg_warp.objects.categories import CATEGORIES
 from adfg_warp.objects.model import ObjectBase, ObjectModel
@@ -395,12 +395,14 @@ def config_for_hand(config: dict, hand: str | HandSpec) -> dict:
     """The synthesis config for ``hand`` (a spec or a built-in name): the packaged defaults, then the hand spec's
     ``synthesis:`` section, then ``config``'s own ``hand_overrides[name]``, then every value in which ``config``
     differs from the packaged defaults (the user's file and ``--set``, so they win over the hand's settings)."""
-    spec = hand if isinstance(hand, HandSpec) else load_hand_spec(hand)
+    if not isinstance(hand, HandSpec) and hand in list_builtin_hands():
+        hand = load_hand_spec(hand)
+    name = hand.name if isinstance(hand, HandSpec) else str(hand)  # a name that is no built-in: no spec section
+    own = (hand.synthesis, f"{hand.source}: synthesis") if isinstance(hand, HandSpec) else (None, "")
     base = load_stage_config("synth")
     out = base
-    for section, source in ((spec.synthesis, f"{spec.source}: synthesis"),
-                            ((config.get("hand_overrides") or {}).get(spec.name),
-                             f"synth config: hand_overrides.{spec.name}")):
+    for section, source in (own, ((config.get("hand_overrides") or {}).get(name),
+                                  f"synth config: hand_overrides.{name}")):
         if section:
             out = merge(out, section, source=source)
     return merge(out, _changed(config, base), source="synth config")
