@@ -237,7 +237,7 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
     # interrupted run keeps its finished batches and the same command continues with the rest. With --workers N
     # (CPU) N processes simulate batches side by side; a grasp's result does not depend on its batch, so the
     # results are the same as with one process.
-    counts = {"success": 0, "func_success": 0, "overflow": 0}
+    counts = {"success": 0, "func_success": 0, "overflow": 0, "success_unbounded": 0}
     bar = _Progress(len(rows), disable=args.json, batches=len(batches),
                     desc="record" if record_only else "validate")
 
@@ -250,6 +250,7 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
             store.update_grasps(rows[idx[keep]], {k: v[keep] for k, v in fields.items() if k in in_file})
             counts["success"] += int(result.success[keep].sum())
             counts["func_success"] += int(result.func_success[keep].sum())
+            counts["success_unbounded"] += int(result.success_unbounded[keep].sum())
             counts["overflow"] += int(result.contact_overflow[keep].sum())
         bar.done(len(idx))
 
@@ -275,6 +276,7 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
     summary = {"file": args.file, "validated": n, "already_validated": already, "success": success,
                "func_success": func_success, "sr": success / n if n else None,
                "sr_func": func_success / n if n else None,
+               "sr_unbounded": counts["success_unbounded"] / n if n else None,  # without the settle bound
                "seconds": round(seconds, 3), "grasps_per_s": round(n / seconds, 4) if n and seconds > 0 else None,
                "timings_s": times.rounded(), "objects": len(inputs.assets),
                "contact_overflow": overflow,
@@ -291,7 +293,7 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
     message = None
     if not args.json:
         message = (f"{args.file}: validated {n} grasps on {device} in {seconds:.1f} s; SR {summary['sr']}, "
-                   f"SR_func {summary['sr_func']}")
+                   f"SR_func {summary['sr_func']} (SR without the settle bound {summary['sr_unbounded']})")
         if record_only:
             message += (f"; every grasp had results, so {summary['recorded_grasps']} of them were simulated again "
                         f"for {args.record} (stored results unchanged)")
