@@ -11,7 +11,6 @@ import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-BUILTIN_HANDS = ("shadow", "allegro")
 
 
 def convert(hands: list[str], out_dir: Path) -> list[Path]:
@@ -30,7 +29,10 @@ def convert(hands: list[str], out_dir: Path) -> list[Path]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--hands", nargs="+", default=list(BUILTIN_HANDS), help="built-in hand names or spec paths")
+    from adfg_warp.hands.spec import list_builtin_hands
+
+    parser.add_argument("--hands", nargs="+", default=list_builtin_hands(),
+                        help="built-in hand names or spec paths (default: every built-in hand)")
     parser.add_argument("--out", default=str(REPO / "usd_assets"), help="output directory (default: usd_assets/)")
     args = parser.parse_args(argv)
     for path in convert(args.hands, Path(args.out)):

@@ -173,7 +173,7 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
                        help="read DexGraspBench or DexGraspNet grasps into a dataset (validate, stats, viewers)")
     p.add_argument("dir", help="DexGraspBench grasp folder (searched recursively) or DexGraspNet result folder")
     p.add_argument("--format", required=True, choices=["dexgraspbench", "dexgraspnet"])
-    p.add_argument("--hand", required=True, help="shadow, allegro or PATH.yaml (its interop: section maps the joints)")
+    p.add_argument("--hand", required=True, help="built-in hand or PATH.yaml (its interop: section maps the joints)")
     p.add_argument("--out", required=True, help="HDF5 dataset to write")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
     p.set_defaults(handler=_import)

@@ -56,17 +56,16 @@ class DatasetGrasps:
     """Grasps of an HDF5 dataset (``adfg-warp synth``): accepted ones, those that passed validation first."""
 
     def __init__(self, path: str | Path):
-        import yaml
 
         from adfg_warp.dataset.store import GraspStore
-        from adfg_warp.hands.spec import spec_from_dict
+        from adfg_warp.hands.spec import spec_from_attrs
 
         self.path = Path(path)
         self.store = GraspStore.open(self.path)
         attrs = self.store.attrs()
         if "hand_spec" not in attrs:
             raise DatasetError(f"{path}: attribute hand_spec missing; the file was not written by `adfg-warp synth`")
-        self.spec = spec_from_dict(yaml.safe_load(attrs["hand_spec"]), source=f"{path}:/hand_spec")
+        self.spec = spec_from_attrs(attrs, path)
         self.g = self.store.read_grasps(["q", "object_index", "object_scale", "scale_factor", "accepted",
                                          "valid_success", "functional_finger"])
         self.objects = self.store.read_objects()

@@ -6,6 +6,7 @@ importable from here. The YAML schema is documented in ``docs/hands.md``.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +20,7 @@ from adfg_warp.hands.spec_types import HandSpec, LinkPoint
 from adfg_warp.hands.spec_types import __all__ as _types
 
 __all__ = [*_types, "list_builtin_hands", "load_hand_spec", "resolve_hand_path", "save_hand_spec", "spec_from_dict",
-           "spec_to_dict", "validate"]
+           "spec_from_attrs", "spec_to_dict", "validate"]
 
 
 def list_builtin_hands() -> list[str]:
@@ -55,6 +56,18 @@ def load_hand_spec(name_or_path: str | Path) -> HandSpec:
     if not isinstance(data, dict):
         raise HandSpecError(f"{path}: expected a YAML mapping at the top level")
     return spec_from_dict(data, source=str(path))
+
+
+def spec_from_attrs(attrs, path: str | Path) -> HandSpec:
+    """The hand spec a dataset records in its root attribute ``hand_spec``: JSON as ``synth`` writes it (read as
+    JSON, so a number such as ``2e-06`` stays a number; YAML 1.1 would read it as a string), else YAML (a file
+    written with a YAML spec)."""
+    text = attrs["hand_spec"]
+    try:
+        data = json.loads(text)
+    except ValueError:
+        data = yaml.safe_load(text)
+    return spec_from_dict(data, source=f"{path}:/hand_spec")
 
 
 def _point_dict(p: LinkPoint, normal_key: str = "normal") -> dict:

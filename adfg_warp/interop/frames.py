@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from adfg_warp.errors import DatasetError
-from adfg_warp.hands.spec import HandSpec, Interop, load_hand_spec, spec_from_dict
+from adfg_warp.hands.spec import HandSpec, Interop, load_hand_spec, spec_from_attrs
 from adfg_warp.rotations import quat_to_matrix
 
 GRASP_FIELDS = ("q", "object_index", "scale_index", "scale_factor", "wrist_translation", "wrist_quat", "joint_angles",
@@ -45,7 +45,7 @@ def dataset_spec(attrs: dict, path: str | Path, hand: str | Path | None = None) 
     """The dataset's stored hand spec with the ``interop:`` section of ``hand`` (a hand name or YAML path; it must
     have the same kinematics), else of the packaged hand of the stored name when it has the same kinematics
     (the stored spec does not carry the section), else none (the hand's own frame and joint names)."""
-    stored = spec_from_dict(json.loads(attrs["hand_spec"]), source=f"{path}:/hand_spec")
+    stored = spec_from_attrs(attrs, path)
     if hand is not None:
         given = load_hand_spec(hand)
         if not _same_kinematics(given, stored):

@@ -65,7 +65,7 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p = subparsers.add_parser("synth", parents=[common], help="synthesize functional grasps into an HDF5 dataset",
                               description="Synthesize functional grasps (axis-alignment init, batched Warp "
                                           "optimization, filters) into a resumable HDF5 dataset.")
-    p.add_argument("--hand", default="shadow", help="shadow, allegro or PATH.yaml (default: shadow)")
+    p.add_argument("--hand", default="shadow", help="shadow, allegro, leap or PATH.yaml (default: shadow)")
     p.add_argument("--category", default="all", help="category, comma list, or 'all' (default: all five; with "
                                                         "--mesh-dir: the assets of these categories)")
     p.add_argument("--objects", type=flag_arg("synth", "objects"), default=1,

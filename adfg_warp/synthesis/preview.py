@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from adfg_warp.dataset.store import GraspStore
 from adfg_warp.errors import DatasetError
-from adfg_warp.hands.spec import spec_from_dict
+from adfg_warp.hands.spec import spec_from_attrs
 from adfg_warp.kernels.enums import PrimType
 from adfg_warp.objects.asset import PartLabel
 from adfg_warp.rotations import quat_to_matrix
@@ -81,7 +80,7 @@ def render_preview(path: str | Path, out: str | Path, *, count: int = 6, device:
     groups = [order[g["object_index"][order] == o] for o in np.unique(g["object_index"][order])]
     order = np.array([grp[k] for k in range(max(len(x) for x in groups)) for grp in groups if k < len(grp)])
     order = order[:count]
-    spec = spec_from_dict(json.loads(attrs["hand_spec"]), source=f"{path}:/hand_spec")
+    spec = spec_from_attrs(attrs, path)
     hand = HandModel.from_spec(spec, device)
     fk = HandFK(hand, len(order), requires_grad=False)
     fk.forward(wp.array(g["q"][order], dtype=float, device=device))

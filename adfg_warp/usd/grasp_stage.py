@@ -30,7 +30,7 @@ import numpy as np
 
 from adfg_warp.dataset.store import GraspStore
 from adfg_warp.errors import DatasetError
-from adfg_warp.hands.spec import HandSpec, spec_from_dict
+from adfg_warp.hands.spec import HandSpec, spec_from_attrs
 from adfg_warp.objects.asset import PartLabel
 
 PART_COLOURS = {int(PartLabel.OTHER): (0.75, 0.75, 0.75), int(PartLabel.GRASP): (0.35, 0.55, 0.85),
@@ -104,10 +104,9 @@ def load_selection(path: str | Path, select: str | None) -> GraspSelection:
     if len(rows) == 0:
         raise DatasetError(f"{path}: --select {select or 'accepted (the default)'} picks no grasp out of "
                            f"{len(g['accepted'])}; choose rows with e.g. --select 0:10")
-    import yaml
 
     # YAML reads the JSON that synth stores and the YAML hand file some writers store (as validate does)
-    spec = spec_from_dict(yaml.safe_load(attrs["hand_spec"]), source=f"{path}:/hand_spec")
+    spec = spec_from_attrs(attrs, path)
     fk = TorchHandFK.from_spec(spec, point_count=1, dtype=torch.float64)
     sel = {k: v[rows] for k, v in g.items()}
     with torch.no_grad():

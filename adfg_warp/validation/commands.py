@@ -63,18 +63,17 @@ def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: b
     validated when ``skip_validated`` (so the same command resumes where it stopped). ``rows`` (dataset rows) replaces
     that choice when given. ``write``: hold the writer lock (``False`` for a read-only recording).
     """
-    import yaml
 
     from adfg_warp.dataset.store import GraspStore
     from adfg_warp.errors import DatasetError
-    from adfg_warp.hands.spec import spec_from_dict
+    from adfg_warp.hands.spec import spec_from_attrs
     from adfg_warp.objects.asset import ObjectAsset
 
     store = GraspStore.open(path, write=write)  # the writer lock now: a second validate stops before any work
     attrs = store.attrs()
     if "hand_spec" not in attrs:
         raise DatasetError(f"{path}: attribute hand_spec missing; the file was not written by `adfg-warp synth`")
-    spec = spec_from_dict(yaml.safe_load(attrs["hand_spec"]), source=f"{path}:/hand_spec")
+    spec = spec_from_attrs(attrs, path)
     g = store.read_grasps(["q", "object_index", "scale_factor", "functional_finger", "accepted", "validated"])
     rows = selected_rows(g, limit=limit, all_grasps=all_grasps) if rows is None else np.asarray(rows, np.int64)
     if skip_validated:

@@ -46,6 +46,9 @@ class SixAxisConfig:
     """... and to turn the object less than this [deg]."""
     flex_extra: float = 0.5
     """Added to every inward-flexion joint's target [rad]."""
+    squeeze_ramp_time: float = 0.0
+    """Closing ramp [s]: the finger targets move linearly from the grasp's angles to the closed ones over this time
+    at the start of the settle phase (0: a step to the closed targets at t = 0; at most ``settle_time``)."""
     joint_ke: float = 5.0
     """Finger PD stiffness [N·m/rad]."""
     joint_kd: float = 0.1
@@ -135,6 +138,9 @@ class SixAxisConfig:
         for key in positive:
             if not getattr(self, key) > 0:
                 raise ConfigError(f"validation config six_axis.{key} = {getattr(self, key)!r}: must be > 0")
+        if not 0.0 <= self.squeeze_ramp_time <= self.settle_time:
+            raise ConfigError(f"validation config six_axis.squeeze_ramp_time = {self.squeeze_ramp_time!r}: must be "
+                              f"in [0, settle_time = {self.settle_time}]")
         if self.force_frame not in ("object", "world"):
             raise ConfigError(f"validation config six_axis.force_frame = {self.force_frame!r}: use object or world")
         if self.cone not in ("elliptic", "pyramidal"):

@@ -69,6 +69,8 @@ class Simulation:
         self.model = model = builder.finalize(device)
         self.control = model.control()
         set_grasp_state(model, self.control, world, hand, q, cfg)
+        # six_axis.squeeze_ramp_time: targets go linearly from the grasp's angles to the closed ones (issue 15).
+        self.ramp = (model.joint_q.numpy(), self.control.joint_target_q.numpy()) if cfg.squeeze_ramp_time > 0 else None
 
         self.state_0, self.state_1 = model.state(), model.state()
         newton.eval_fk(model, model.joint_q, model.joint_qd, self.state_0)
@@ -144,6 +146,12 @@ class Simulation:
             body_f[self.obj_rows, :3] = force
         self.body_f.assign(body_f)
         for i in range(n):
+            if self.ramp is not None:  # closing ramp: this step's targets (host copy, before the step or its graph)
+                alpha = min(1.0, (self.step_count + 1) * cfg.dt / cfg.squeeze_ramp_time)
+                start, end = self.ramp
+                self.control.joint_target_q.assign((start + alpha * (end - start)).astype(np.float32))
+                if alpha >= 1.0:
+                    self.ramp = None
             sample = sample_func and (i >= n // 2) and (i % cfg.func_sample_every == 0)
             if sample:
                 self._step(True)

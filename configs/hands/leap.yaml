@@ -696,3 +696,17 @@ flexion: {if_mcp: 1.0, if_pip: 1.0, if_dip: 1.0, mf_mcp: 1.0, mf_pip: 1.0, mf_di
   th_cmc: 1.0, th_axl: 1.0, th_mcp: 1.0, th_ipl: 1.0}
 synthesis:
   init: {flex: 0.23, axes_flex: 0.44}
+# Not produced by the importer (added by hand; keep it when regenerating this file): how DexGraspBench's LEAP model
+# (its assets/hand/leap, the same Menagerie MJCF this spec was imported from) relates to ours. Its palm body sits at
+# pos="0 0 0.1" in the model root; names, axes and signs are the file's own, so the maps are identities
+# (docs/dataset.md: every body within 0.001 mm of our FK through MuJoCo).
+interop:
+  dexgraspbench:
+    hand: leap
+    root: {xyz: [0, 0, 0.1], quat: [1, 0, 0, 0]}
+    joints: {if_mcp: if_mcp, if_rot: if_rot, if_pip: if_pip, if_dip: if_dip, mf_mcp: mf_mcp, mf_rot: mf_rot,
+        mf_pip: mf_pip, mf_dip: mf_dip, rf_mcp: rf_mcp, rf_rot: rf_rot, rf_pip: rf_pip,
+        rf_dip: rf_dip, th_cmc: th_cmc, th_axl: th_axl, th_mcp: th_mcp, th_ipl: th_ipl}
+    links: {palm: palm, if_bs: if_bs, if_px: if_px, if_md: if_md, if_ds: if_ds, mf_bs: mf_bs, mf_px: mf_px,
+        mf_md: mf_md, mf_ds: mf_ds, rf_bs: rf_bs, rf_px: rf_px, rf_md: rf_md, rf_ds: rf_ds,
+        th_mp: th_mp, th_bs: th_bs, th_px: th_px, th_ds: th_ds}

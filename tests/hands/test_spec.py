@@ -116,3 +116,22 @@ def test_unknown_builtin_and_missing_file(tmp_path):
 def test_spec_to_dict_is_loadable(allegro_spec):
     again = spec_from_dict(spec_to_dict(allegro_spec), source="again")
     assert again.link_names == allegro_spec.link_names and again.flexion == allegro_spec.flexion
+
+
+def test_spec_from_attrs_reads_the_datasets_json_exactly():
+    """A dataset's hand_spec attribute is JSON: a small number such as 2e-06 stays a number (YAML 1.1 reads it as a
+    string, and validate then failed on a LEAP dataset); a YAML attribute still reads."""
+    import json
+
+    from adfg_warp.hands.spec import load_hand_spec, spec_from_attrs, spec_from_dict, spec_to_dict
+
+    data = spec_to_dict(load_hand_spec("allegro"))
+    link = next(iter(data["links"].values()))
+    link["collision"][0]["xyz"] = [2e-06, 0.0, 0.0]
+    spec = spec_from_attrs({"hand_spec": json.dumps(data)}, "d.h5")
+    first = spec.links[0] if isinstance(spec.links, (list, tuple)) else next(iter(spec.links.values()))
+    assert first.collision[0].xyz[0] == 2e-06
+    with pytest.raises(HandSpecError):  # what YAML 1.1 makes of the same text: '2e-06' is a string
+        spec_from_dict(yaml.safe_load(json.dumps(data)), source="d.h5")
+    text = yaml.safe_dump(spec_to_dict(load_hand_spec("allegro")))
+    assert spec_from_attrs({"hand_spec": text}, "d.h5").name == "allegro"
