@@ -27,14 +27,12 @@ if TYPE_CHECKING:
 
 SAMPLE_SPACING = 0.005
 """Largest distance between neighbouring sample points on a box's faces [m]."""
-SEGMENT_SPACING = 0.002
-"""Largest distance between neighbouring sample points along a capsule's segment [m] (5 mm until session 6: 2 mm
-with up to 24 rows agreed with the mesh test on 3 SR and 5 SR_func verdicts more of 40 Shadow grasps,
-docs/validation.md)."""
-ROWS_PER_SHAPE = 24
+SEGMENT_SPACING = 0.005
+"""Largest distance between neighbouring sample points along a capsule's segment [m] (2 mm with up to 24 rows was
+measured in session 6: no better agreement with the mesh test on 400 tuning grasps, docs/validation.md)."""
+ROWS_PER_SHAPE = 16
 """Most contact rows of one hand primitive (more active samples are reduced: ``kernels/sdf_contacts.py``); fewer when
-``nconmax`` // hand shapes is smaller, because the solver must take every row (Shadow 22, Allegro 19 at
-``nconmax = 400``)."""
+``nconmax`` // hand shapes is smaller, because the solver must take every row."""
 GRID_RES = 32
 """Samples per axis of the coarse culling grid of each object (only culls: distances come from exact queries)."""
 
