@@ -107,7 +107,7 @@ vsdf)
         --json --set six_axis.collider=sdf ${VSDF_SET:-} > "$OUT/vsdf_$name.json" 2> "$OUT/vsdf_$name.err"
     echo "validate sdf $name wall incl. start-up: ${SECONDS} s" | tee -a "$OUT/vsdf_$name.json"
     tail -2 "$OUT/vsdf_$name.json"; grep -v Warning "$OUT/vsdf_$name.err" | tail -3
-    python tools/compare_validation.py "$ref" /tmp/sdf_$name.h5 | tee "$OUT/vsdf_agree_$name.json"
+    python tools/compare_validation.py "$ref" /tmp/sdf_$name.h5 --detail | tee "$OUT/vsdf_agree_$name.json"
     cp /tmp/sdf_$name.h5 "$OUT/"
   done
   IFS=';' read -r -a benches <<< "${VSDF_BENCH:-"--grasps 4096 --worlds 1024,4096 --set six_axis.collider=sdf;--grasps 256 --worlds 63"}"

@@ -285,10 +285,14 @@ def _run_validate(args: argparse.Namespace) -> tuple[dict[str, Any], str | None]
     if ray_report is not None:
         summary["ray"] = ray_report
     if summary["contact_overflow"]:
+        if cfg.collider == "sdf":
+            cause = (f"the solver's constraint rows per world were full); their results are less reliable: rerun "
+                     f"with a larger --set six_axis.njmax=N (now {cfg.njmax})")
+        else:
+            cause = ("Newton's triangle-pair buffer was full); their results are less reliable: rerun with a larger "
+                     f"--set six_axis.triangle_pairs_per_world=N (now {cfg.triangle_pairs_per_world})")
         print(f"adfg-warp validate: warning: {summary['contact_overflow']} of {n} grasps were simulated in batches "
-              "that dropped contacts (Newton's triangle-pair buffer was full); their results are less reliable: "
-              "rerun with a larger --set six_axis.triangle_pairs_per_world=N (now "
-              f"{cfg.triangle_pairs_per_world})", file=sys.stderr)
+              f"that dropped contacts ({cause}", file=sys.stderr)
     message = None
     if not args.json:
         message = (f"{args.file}: validated {n} grasps on {device} in {seconds:.1f} s; SR {summary['sr']}, "
