@@ -10,6 +10,7 @@ six_axis:
   max_settle_displacement: 0.01 # success also needs the settle phase (closing, squeeze) to move the COM less [m]
   max_settle_rotation_deg: 10.0 # ... and to turn the object less than this from its grasp pose [deg]
   flex_extra: 0.5           # added to every inward-flexion joint target [rad] (ScaleADFG)
+  squeeze_ramp_time: 0.0    # closing ramp: targets move linearly to the closed ones over this time [s] (0: step)
   joint_ke: 5.0             # finger PD stiffness [N m/rad]
   joint_kd: 0.1             # finger PD damping [N m s/rad]
   joint_effort_limit: 10.0  # finger torque limit [N m]

@@ -70,7 +70,8 @@ class Simulation:
         self.control = model.control()
         set_grasp_state(model, self.control, world, hand, q, cfg)
         # six_axis.squeeze_ramp_time: targets go linearly from the grasp's angles to the closed ones (issue 15).
-        self.ramp = (model.joint_q.numpy(), self.control.joint_target_q.numpy()) if cfg.squeeze_ramp_time > 0 else None
+        self.ramp = ((model.joint_q.numpy().copy(), self.control.joint_target_q.numpy().copy())  # CPU: numpy() views
+                     if cfg.squeeze_ramp_time > 0 else None)
 
         self.state_0, self.state_1 = model.state(), model.state()
         newton.eval_fk(model, model.joint_q, model.joint_qd, self.state_0)
