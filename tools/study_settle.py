@@ -59,7 +59,38 @@ def _first_step_contacts(sim) -> list[dict]:
     return out
 
 
-def study(path: str, overrides: list[str], limit: int | None = None) -> tuple[dict, list[dict]]:
+def _gate_squeeze(sim, hand) -> None:
+    """Keep the squeeze only on flexion joints with a link at or beyond them that touches the object at t = 0
+    (within the contact gap); every other joint's target is its grasp angle (a probe of a per-grasp squeeze)."""
+    sim.collider.collide(sim.state_0)
+    c = sim.contacts
+    n = int(c.rigid_contact_count.numpy()[0])
+    s0, s1 = c.rigid_contact_shape0.numpy()[:n], c.rigid_contact_shape1.numpy()[:n]
+    obj0 = np.isin(s0 % sim.shapes, list(sim.obj_shape_set))
+    obj1 = np.isin(s1 % sim.shapes, list(sim.obj_shape_set))
+    on_obj = (s0 >= 0) & (s1 >= 0) & (obj0 ^ obj1)
+    body = sim.model.shape_body.numpy()[np.where(obj0, s1, s0)[on_obj]]
+    world = (np.maximum(s0, 0) // sim.shapes)[on_obj]
+    per_world = sim.model.body_count // sim.W
+    link_body = np.asarray(sim.world.hand.link_body)
+    start = sim.model.joint_q.numpy().reshape(sim.W, -1)
+    target = sim.control.joint_target_q.numpy().reshape(sim.W, -1).copy()
+    coord = np.asarray(sim.world.hand.dof_coord)
+    for w in range(sim.W):
+        touching = {int(b) % per_world for b in body[world == w]}
+        for d in range(len(coord)):
+            links = [lk for lk in range(len(link_body)) if hand.link_dof[lk] == d]
+            below = set(links)
+            for lk in range(len(link_body)):  # links are in topological order: parents first
+                if hand.link_parent[lk] in below:
+                    below.add(lk)
+            if not any(int(link_body[lk]) in touching for lk in below):
+                target[w, coord[d]] = start[w, coord[d]]
+    sim.control.joint_target_q.assign(target.reshape(-1).astype(np.float32))
+
+
+def study(path: str, overrides: list[str], limit: int | None = None,
+          contact_squeeze: bool = False) -> tuple[dict, list[dict]]:
     from adfg_warp.config import load_stage_config
     from adfg_warp.usd.convert import hand_arrays_from_spec
     from adfg_warp.validation.commands import load_validation_inputs
@@ -80,6 +111,8 @@ def study(path: str, overrides: list[str], limit: int | None = None) -> tuple[di
     sim = Simulation(hand, hand_stage(hand, cfg), [object_inputs(inputs.assets[o], cfg) for o in used],
                      np.searchsorted(used, inputs.grasp_object[order]), functional_links(inputs.spec, hand),
                      inputs.q[order], cfg, "cpu", None)
+    if contact_squeeze:
+        _gate_squeeze(sim, hand)
     com_start, quat_start = sim.object_pose()
     sim.advance(1, None)
     sim._step(True)  # step 2 samples the contact forces (the first contacts exist after one step)
@@ -97,7 +130,7 @@ def study(path: str, overrides: list[str], limit: int | None = None) -> tuple[di
     rot = np.rad2deg(quat_angle(quat_start, quat))
     within = (disp < 1e3 * cfg.max_settle_displacement) & (rot < cfg.max_settle_rotation_deg)
     first_keys = ("bodies", "deepest_mm", "force_n", "imbalance")
-    summary = {"file": path, "set": overrides, "grasps": sim.W,
+    summary = {"file": path, "set": overrides, "contact_squeeze": contact_squeeze, "grasps": sim.W,
                "disp_mm_p50": round(float(np.median(disp)), 1), "disp_mm_p90": round(float(np.percentile(disp, 90)), 1),
                "rot_deg_p50": round(float(np.median(rot)), 1), "rot_deg_p90": round(float(np.percentile(rot, 90)), 1),
                "within_bound": int(within.sum()),
@@ -114,8 +147,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--limit", type=int, default=None)
     parser.add_argument("--detail", action="store_true")
+    parser.add_argument("--contact-squeeze", action="store_true",
+                        help="squeeze only joints with a link at or beyond them touching the object at t = 0")
     args = parser.parse_args(argv)
-    summary, rows = study(args.file, args.set, args.limit)
+    summary, rows = study(args.file, args.set, args.limit, args.contact_squeeze)
     print(json.dumps(summary))
     for row in rows if args.detail else ():
         print(json.dumps(row))
