@@ -161,10 +161,14 @@ def quat_from_rpy(rpy) -> tuple[float, float, float, float]:
 
 
 def matrix_to_rpy(matrix) -> tuple[float, float, float]:
-    """3×3 rotation matrix → URDF roll-pitch-yaw [rad] (gimbal lock: everything in yaw)."""
+    """3×3 rotation matrix → URDF roll-pitch-yaw [rad] (gimbal lock: everything in yaw).
+
+    Pitch from ``atan2(-m20, cos(pitch))``, not ``asin(-m20)``: near ±90° the arcsine turns a 1e-11 change of ``m20``
+    into 6e-6 rad, and roll and yaw stay well defined until ``cos(pitch)`` is at rounding level."""
     m = np.asarray(matrix, dtype=np.float64)
-    pitch = math.asin(max(-1.0, min(1.0, -m[2, 0])))
-    if abs(m[2, 0]) < 1.0 - 1e-9:
+    cos_pitch = math.hypot(m[0, 0], m[1, 0])
+    pitch = math.atan2(-m[2, 0], cos_pitch)
+    if cos_pitch > 1e-12:
         roll = math.atan2(m[2, 1], m[2, 2])
         yaw = math.atan2(m[1, 0], m[0, 0])
     else:

@@ -43,9 +43,8 @@ def test_leap_is_built_in(spec):
     assert spec.synthesis["init"]["axes_flex"] > 0
 
 
-@pytest.mark.xfail(strict=True, reason="rotations.matrix_to_rpy takes LEAP's joint frames 1.8e-11 from pitch -90 deg "
-                                       "for gimbal lock and drops 6e-6 rad; the URDF export inherits it")
 def test_urdf_export_round_trip(spec):
+    """LEAP's joint frames sit 6e-6 rad from pitch -90°: the URDF's rpy must keep that (rotations.matrix_to_rpy)."""
     test_export.test_urdf_loads_in_pytorch_kinematics(spec)
 
 

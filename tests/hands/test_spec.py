@@ -54,6 +54,9 @@ def test_rpy_conversion_round_trip():
         rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
         np.testing.assert_allclose(m, rz @ ry @ rx, atol=1e-12)
         np.testing.assert_allclose(matrix_to_rpy(m), rpy, atol=1e-12)
+    for rpy in [(0.4, -np.pi / 2 + 6e-6, 1.1), (-0.7, np.pi / 2 - 3e-7, 0.2)]:  # next to gimbal lock: still exact
+        m = quat_to_matrix(quat_from_rpy(rpy))
+        np.testing.assert_allclose(quat_to_matrix(quat_from_rpy(matrix_to_rpy(m))), m, atol=1e-12)
 
 
 def _base():
