@@ -698,7 +698,8 @@ synthesis:
   init: {flex: 0.23, axes_flex: 0.44}
 # Not produced by the importer (added by hand; keep it when regenerating this file): how DexGraspBench's LEAP model
 # (its assets/hand/leap, the same Menagerie MJCF this spec was imported from) relates to ours. Its palm body sits at
-# pos="0 0 0.1" in the model root; names, axes and signs are the file's own, so the maps are identities
+# pos="0 0 0.1" quat="0 1 0 0" (w, x, y, z) in the model root, i.e. quat [1, 0, 0, 0] in our (x, y, z, w); names,
+# axes and signs are the file's own, so the maps are identities
 # (docs/dataset.md: every body within 0.001 mm of our FK through MuJoCo).
 interop:
   dexgraspbench:
