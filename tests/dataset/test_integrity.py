@@ -15,7 +15,7 @@ import pytest
 from test_store import _full_grasps, _grasps, _make, _obj
 
 from adfg_warp.cli import main
-from adfg_warp.dataset.export import dataset_stats, export_dataset
+from adfg_warp.dataset.export import dataset_stats
 from adfg_warp.dataset.integrity import digest
 from adfg_warp.dataset.store import GraspStore
 from adfg_warp.errors import DatasetError
@@ -251,11 +251,7 @@ def test_raw_to_canonical_is_stored_and_exported(tmp_path):
     assert r2c.shape == (2, 4, 4) and r2c.dtype == np.float64
     np.testing.assert_array_equal(r2c[0], np.diag([0.001, 0.001, 0.001, 1.0]))
     np.testing.assert_array_equal(r2c[1], np.eye(4))  # procedural: identity
-    export_dataset(store.path, "dexgraspbench", tmp_path / "bench")
-    catalogue = json.loads((tmp_path / "bench" / "objects.json").read_text())
-    assert catalogue["a"]["raw_to_canonical"][0][0] == 0.001 and catalogue["b"]["raw_to_canonical"][3][3] == 1.0
-    record = np.load(tmp_path / "bench" / "a" / "scale00.npy", allow_pickle=True).item()
-    np.testing.assert_array_equal(record["obj_raw_to_canonical"], r2c[0])
+    # The exports carry it too: tests/interop (DexGraspBench catalogue, import round trip of both formats).
     with pytest.raises(DatasetError, match="raw_to_canonical has shape"):
         store.commit_unit(2, _grasps(2, 1, "c"), [dict(_obj("c"), raw_to_canonical=np.eye(3))])
     assert store.committed_units() == {0, 1} and not (store.journal / "unit_00000002.npz").exists()

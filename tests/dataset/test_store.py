@@ -130,10 +130,10 @@ def _full_grasps(unit, count, obj):
                 reject_mask=np.where(np.arange(count) % 2 == 0, 0, 1 << 1), scale_factor=np.full(count, 0.5))
 
 
-def test_stats_and_exports(tmp_path):
+def test_stats(tmp_path):
+    """Counts and filter pass rates; the exports are tested in tests/interop (the layouts the tools load)."""
     from adfg_warp.cli import main
-    from adfg_warp.dataset.export import _matrix_to_euler_sxyz, dataset_stats, export_dataset
-    from adfg_warp.rotations import quat_to_matrix
+    from adfg_warp.dataset.export import dataset_stats
 
     store = _make(tmp_path / "d.h5")
     store.commit_unit(0, _full_grasps(0, 4, "a"), [_obj("a")])
@@ -141,26 +141,6 @@ def test_stats_and_exports(tmp_path):
     assert stats["grasps"] == 4 and stats["accepted"] == 2
     assert stats["filters"]["d_f"]["failed"] == 2 and stats["filters"]["d_g"]["failed"] == 0
     assert stats["cells"]["toy/drill/scale00"]["grasps"] == 4
-
-    summary = export_dataset(store.path, "dexgraspnet", tmp_path / "dgn")
-    records = np.load(tmp_path / "dgn" / "a.npy", allow_pickle=True)
-    assert summary["grasps"] == 2 and len(records) == 2
-    q = store.read_grasps(["wrist_quat", "joint_angles"])
-    # The Euler angles reproduce the stored rotation: R = Rz(z) Ry(y) Rx(x).
-    x, y, z = (records[0]["qpos"][k] for k in ("WRJRx", "WRJRy", "WRJRz"))
-    cx, sx, cy, sy, cz, sz = np.cos(x), np.sin(x), np.cos(y), np.sin(y), np.cos(z), np.sin(z)
-    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    np.testing.assert_allclose(rz @ ry @ rx, quat_to_matrix(q["wrist_quat"][:1].astype(float))[0], atol=1e-5)
-    assert records[0]["qpos"]["j2"] == pytest.approx(float(q["joint_angles"][0, 2]))
-    assert _matrix_to_euler_sxyz(np.eye(3)[None]).tolist() == [[0.0, 0.0, 0.0]]
-
-    export_dataset(store.path, "dexgraspbench", tmp_path / "dgb")
-    rec = np.load(tmp_path / "dgb" / "a" / "scale00.npy", allow_pickle=True).item()
-    assert rec["grasp_qpos"].shape == (2, 7 + JOINTS) and rec["obj_scale"] == 0.5
-    assert (tmp_path / "dgb" / "meshes" / "a.obj").exists()
-
     assert main(["dataset", "stats", str(store.path)]) == 0
 
 
