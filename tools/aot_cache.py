@@ -49,6 +49,7 @@ def _warm_up(workdir: Path) -> None:
 
     short = ["--set", "six_axis.settle_time=0.01", "--set", "six_axis.phase_time=0.01", "--quiet"]
     bench_validate.main(["--grasps", "1", "--worlds", "1", *short])
+    bench_validate.main(["--grasps", "1", "--worlds", "1", "--set", "six_axis.collider=sdf", *short])
     if cli.main(["synth", "--device", "cpu", "--category", "drill", "--objects", "1", "--scales", "1",
                  "--grasps", "4", "--keep-rejected", "--out", str(workdir / "aot.h5"), "--overwrite", "--no-progress",
                  "--preview", str(workdir / "aot.png")]) != 0:
