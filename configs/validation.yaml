@@ -9,7 +9,11 @@ six_axis:
   max_rotation_deg: 15.0    # success: rotation from the settled pose below this at every phase end [deg]
   max_settle_displacement: 0.01 # success also needs the settle phase (closing, squeeze) to move the COM less [m]
   max_settle_rotation_deg: 10.0 # ... and to turn the object less than this from its grasp pose [deg]
-  flex_extra: 0.5           # added to every inward-flexion joint target [rad] (ScaleADFG)
+  squeeze: uniform          # settle targets: uniform = grasp + flex_extra; balanced = per-grasp, forces cancel
+  flex_extra: 0.5           # uniform: added to every inward-flexion joint target [rad] (ScaleADFG)
+  squeeze_force: 20.0       # balanced: summed normal force of the driven contacts [N]
+  squeeze_force_min: 1.0    # balanced: smallest normal force of a driven contact [N]
+  squeeze_contact_gap: 0.003 # balanced: a hand primitive this close to the object is a contact [m]
   squeeze_ramp_time: 0.0    # closing ramp: targets move linearly to the closed ones over this time [s] (0: step)
   joint_ke: 5.0             # finger PD stiffness [N m/rad]
   joint_kd: 0.1             # finger PD damping [N m s/rad]

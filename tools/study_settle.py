@@ -97,6 +97,7 @@ def study(path: str, overrides: list[str], limit: int | None = None,
     from adfg_warp.validation.config import SixAxisConfig
     from adfg_warp.validation.readout import quat_angle
     from adfg_warp.validation.simulation import Simulation
+    from adfg_warp.validation.squeeze import squeeze_object, squeeze_targets
     from adfg_warp.validation.world import functional_links, hand_stage, object_inputs
 
     with tempfile.TemporaryDirectory() as tmp:  # loading takes the writer lock: work on a copy
@@ -108,9 +109,12 @@ def study(path: str, overrides: list[str], limit: int | None = None,
     order = np.argsort(inputs.grasp_object, kind="stable")
     used = np.unique(inputs.grasp_object)
     hand = hand_arrays_from_spec(inputs.spec)
+    q = np.asarray(inputs.q[order], np.float32)
+    world_object = np.searchsorted(used, inputs.grasp_object[order])
+    closed = squeeze_targets(inputs.spec, q, [squeeze_object(inputs.assets[o].vertices, inputs.assets[o].faces)
+                                              for o in used], world_object, cfg)
     sim = Simulation(hand, hand_stage(hand, cfg), [object_inputs(inputs.assets[o], cfg) for o in used],
-                     np.searchsorted(used, inputs.grasp_object[order]), functional_links(inputs.spec, hand),
-                     inputs.q[order], cfg, "cpu", None)
+                     world_object, functional_links(inputs.spec, hand), q, cfg, "cpu", None, closed)
     if contact_squeeze:
         _gate_squeeze(sim, hand)
     com_start, quat_start = sim.object_pose()

@@ -17,6 +17,8 @@ from adfg_warp.validation.colliders import COLLIDERS
 AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
 """Push directions of the six phases, in order (+x, −x, +y, −y, +z, −z)."""
 AXIS_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
+SQUEEZE_MODES = ("uniform", "balanced")
+"""Values of ``six_axis.squeeze`` (adfg_warp/validation/squeeze.py)."""
 DETERMINISTIC_TRIANGLE_PAIRS = (1 << 20) - 1
 """Newton's limit on triangle pairs per collision pipeline with deterministic contact reduction."""
 
@@ -44,8 +46,18 @@ class SixAxisConfig:
     than this from its grasp pose [m]: a grasp whose closing shoves the object is not the stored grasp (issue 15)."""
     max_settle_rotation_deg: float = 10.0
     """... and to turn the object less than this [deg]."""
+    squeeze: str = "uniform"
+    """Finger targets of the settle phase (adfg_warp/validation/squeeze.py): ``uniform``, the grasp's angles +
+    ``flex_extra`` on every inward-flexion joint; ``balanced``, a per-grasp target whose drive torques press the
+    contacts with normal forces that cancel on the object."""
     flex_extra: float = 0.5
-    """Added to every inward-flexion joint's target [rad]."""
+    """Added to every inward-flexion joint's target by the ``uniform`` squeeze [rad]."""
+    squeeze_force: float = 20.0
+    """``balanced``: summed normal force of the driven contacts [N]."""
+    squeeze_force_min: float = 1.0
+    """``balanced``: smallest normal force of a driven contact [N] (at most ``squeeze_force`` / contacts)."""
+    squeeze_contact_gap: float = 0.003
+    """``balanced``: a hand primitive within this of the object surface is a contact [m]."""
     squeeze_ramp_time: float = 0.0
     """Closing ramp [s]: the finger targets move linearly from the grasp's angles to the closed ones over this time
     at the start of the settle phase (0: a step to the closed targets at t = 0; at most ``settle_time``)."""
@@ -134,13 +146,19 @@ class SixAxisConfig:
         positive = ("dt", "settle_time", "phase_time", "max_displacement", "max_rotation_deg",
                     "max_settle_displacement", "max_settle_rotation_deg", "object_mass",
                     "link_density", "worlds_per_batch", "worlds_per_batch_cuda", "njmax", "nconmax",
-                    "func_sample_every", "triangle_pairs_per_world")
+                    "func_sample_every", "triangle_pairs_per_world", "squeeze_force", "squeeze_contact_gap")
         for key in positive:
             if not getattr(self, key) > 0:
                 raise ConfigError(f"validation config six_axis.{key} = {getattr(self, key)!r}: must be > 0")
         if not 0.0 <= self.squeeze_ramp_time <= self.settle_time:
             raise ConfigError(f"validation config six_axis.squeeze_ramp_time = {self.squeeze_ramp_time!r}: must be "
                               f"in [0, settle_time = {self.settle_time}]")
+        if self.squeeze not in SQUEEZE_MODES:
+            raise ConfigError(f"validation config six_axis.squeeze = {self.squeeze!r}: use "
+                              f"{' or '.join(SQUEEZE_MODES)}")
+        if self.squeeze_force_min < 0:
+            raise ConfigError(f"validation config six_axis.squeeze_force_min = {self.squeeze_force_min!r}: must be "
+                              ">= 0")
         if self.force_frame not in ("object", "world"):
             raise ConfigError(f"validation config six_axis.force_frame = {self.force_frame!r}: use object or world")
         if self.cone not in ("elliptic", "pyramidal"):

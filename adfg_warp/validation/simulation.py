@@ -36,11 +36,13 @@ class Simulation:
     (``State.assign`` rather than swapping references, so one captured step can be replayed any number of times).
     On CUDA with ``cuda_graph`` the plain step is captured once and replayed; steps that sample contact forces and
     steps seen by a recorder run eagerly. Eager and replayed steps launch the same kernels on the same buffers.
-    ``on_step`` (when set) is called after every step, on the host, without a device sync.
+    ``on_step`` (when set) is called after every step, on the host, without a device sync. ``closed``: the finger
+    targets [W, dof] of the settle phase (``squeeze.squeeze_targets``; ``None``: the uniform squeeze).
     """
 
     def __init__(self, hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_object: np.ndarray,
-                 func_links: list[list[int]], q: np.ndarray, cfg: SixAxisConfig, device: str, recorder):
+                 func_links: list[list[int]], q: np.ndarray, cfg: SixAxisConfig, device: str, recorder,
+                 closed: np.ndarray | None = None):
         import newton
 
         W = len(q)
@@ -68,7 +70,7 @@ class Simulation:
         self.shapes = world.shapes
         self.model = model = builder.finalize(device)
         self.control = model.control()
-        set_grasp_state(model, self.control, world, hand, q, cfg)
+        set_grasp_state(model, self.control, world, hand, q, cfg, closed)
         # six_axis.squeeze_ramp_time: targets go linearly from the grasp's angles to the closed ones (issue 15).
         self.ramp = ((model.joint_q.numpy().copy(), self.control.joint_target_q.numpy().copy())  # CPU: numpy() views
                      if cfg.squeeze_ramp_time > 0 else None)
@@ -173,17 +175,19 @@ class Simulation:
 
 def simulate(hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_object: np.ndarray,
              func_links: list[list[int]], q: np.ndarray, finger: np.ndarray, cfg: SixAxisConfig, device: str,
-             recorder, times=None, progress: Callable[[float, str], None] | None = None) -> dict[str, np.ndarray]:
+             recorder, times=None, progress: Callable[[float, str], None] | None = None,
+             closed: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Simulate ``W = len(q)`` worlds, world ``w`` holding ``objects[world_object[w]]`` (``world_object`` sorted);
     return the per-grasp result arrays (the fields of :class:`~adfg_warp.validation.config.SixAxisResult` but
     ``func_success``). ``progress(grasps, phase)``, when given, is called after every step with the fraction of the
     ``W`` grasps' test that the step completed (``W / cfg.test_steps``) and the phase (``settle`` or an axis name of
-    :data:`~adfg_warp.validation.config.AXIS_NAMES`)."""
+    :data:`~adfg_warp.validation.config.AXIS_NAMES`). ``closed``: the worlds' squeeze targets [W, dof]
+    (``squeeze.squeeze_targets``; ``None``: the uniform squeeze)."""
     from adfg_warp.timing import stage_of
 
     stage = stage_of(times)
     with stage("build"):
-        sim = Simulation(hand, hand_usd, objects, world_object, func_links, q, cfg, device, recorder)
+        sim = Simulation(hand, hand_usd, objects, world_object, func_links, q, cfg, device, recorder, closed)
     share = len(q) / cfg.test_steps
 
     def report(phase: str) -> None:

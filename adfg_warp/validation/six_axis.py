@@ -3,7 +3,9 @@
 One Newton world per grasp (``ModelBuilder.replicate``), zero gravity. Every world holds the hand (from our USD
 articulation, wrist fixed at the world origin) and the grasp's object (from our object USD: one free 1 kg body whose
 collider is the triangle mesh, placed at the inverse of the grasp's wrist pose). Finger joints are PD-driven to the
-grasp's angles plus ``flex_extra`` rad on every inward-flexion joint (signs from the hand spec, clamped to limits).
+squeeze's targets (``squeeze``: ``uniform``, the grasp's angles plus ``flex_extra`` rad on every inward-flexion joint,
+signs from the hand spec, clamped to limits; ``balanced``, per-grasp targets whose contact forces cancel on the
+object, ``validation/squeeze.py``).
 After a settle phase the object receives ``force`` N along each of the six axes in turn (one phase each). A grasp
 succeeds when the settle phase moved the object less than ``max_settle_displacement`` / ``max_settle_rotation_deg``
 from its grasp pose and, at the end of every phase, the object's centre of mass is within ``max_displacement`` of its
@@ -42,6 +44,7 @@ from adfg_warp.validation.config import (
     SixAxisResult,
 )
 from adfg_warp.validation.simulation import Simulation, simulate
+from adfg_warp.validation.squeeze import SqueezeObject, squeeze_object, squeeze_targets
 from adfg_warp.validation.world import (
     ObjectInputs,
     collision_asset,
@@ -109,6 +112,7 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
         return result
     hand_usd = hand_stage(hand, cfg)
     func_links = functional_links(hand_spec, hand)
+    closed = squeeze_targets(hand_spec, q, _squeeze_objects(assets, obj, cfg), obj, cfg, device)
     inputs: dict[int, ObjectInputs] = {}
     for k, chunk in enumerate(simulation_batches(obj, cfg, device)):
         if progress is not None:
@@ -121,13 +125,24 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
             if o not in inputs:
                 inputs[o] = object_inputs(assets[o], cfg)
         out = simulate(hand, hand_usd, [inputs[o] for o in used], np.searchsorted(used, obj[chunk]), func_links,
-                       q[chunk], finger[chunk], cfg, device, recorder if k == 0 else None, times, progress)
+                       q[chunk], finger[chunk], cfg, device, recorder if k == 0 else None, times, progress,
+                       closed[chunk])
         for key, value in out.items():
             getattr(result, key)[chunk] = value
         result.func_success[chunk] = result.success[chunk] & (result.func_force[chunk] > cfg.func_force_threshold)
         if on_batch is not None:
             on_batch(chunk, result)
     return result
+
+
+def _squeeze_objects(assets: Sequence[ObjectAsset], grasp_object: np.ndarray,
+                     cfg: SixAxisConfig) -> list[SqueezeObject | None] | None:
+    """What the ``balanced`` squeeze needs of the objects the grasps use (``None`` for the others, and for every
+    object under the ``uniform`` squeeze)."""
+    if cfg.squeeze == "uniform":
+        return None
+    used = set(np.unique(grasp_object).tolist())
+    return [squeeze_object(a.vertices, a.faces) if o in used else None for o, a in enumerate(assets)]
 
 
 def simulation_batches(grasp_object: np.ndarray, config: SixAxisConfig, device: str) -> list[np.ndarray]:

@@ -21,6 +21,7 @@ from adfg_warp.usd.convert import HandArrays, HandUsdOptions, object_mass_proper
 from adfg_warp.usd.newton_io import add_hand_usd, add_object_usd
 from adfg_warp.validation.config import SixAxisConfig
 from adfg_warp.validation.readout import FaceLabeler
+from adfg_warp.validation.squeeze import uniform_targets
 
 
 def object_pose_in_wrist(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -145,14 +146,17 @@ def world_template(hand: HandArrays, hand_usd, object_usd, cfg: SixAxisConfig):
     return template, world
 
 
-def set_grasp_state(model, control, world: WorldLayout, hand: HandArrays, q: np.ndarray, cfg: SixAxisConfig) -> None:
+def set_grasp_state(model, control, world: WorldLayout, hand: HandArrays, q: np.ndarray, cfg: SixAxisConfig,
+                    closed: np.ndarray | None = None) -> None:
     """Start every world ``w`` at grasp ``q[w]`` (object at the inverse wrist pose, joints at the grasp's angles) and
-    drive the fingers to the grasp's angles + ``flex_extra`` on every inward-flexion joint, clamped to the limits."""
+    drive the fingers to ``closed[w]`` (the squeeze's joint targets [W, dof], ``squeeze.squeeze_targets``; ``None``:
+    the uniform squeeze, grasp angles + ``flex_extra`` on every inward-flexion joint, clamped to the limits)."""
     W, coords, index, obj_coord = len(q), world.coords, world.hand, world.object_coord
     joint_q = model.joint_q.numpy().reshape(W, coords)
     target = model.joint_target_q.numpy().reshape(W, coords) if hasattr(model, "joint_target_q") else None
     dof_q = layout.joints(q).astype(np.float64)
-    closed = np.clip(dof_q + cfg.flex_extra * hand.flexion_dof[None, :], hand.joint_lower, hand.joint_upper)
+    if closed is None:
+        closed = uniform_targets(q, hand.flexion_dof, hand.joint_lower, hand.joint_upper, cfg.flex_extra)
     joint_q[:, index.dof_coord] = dof_q
     joint_q[:, obj_coord:obj_coord + 3], joint_q[:, obj_coord + 3:obj_coord + 7] = object_pose_in_wrist(q)
     model.joint_q.assign(joint_q.reshape(-1).astype(np.float32))
