@@ -41,7 +41,8 @@ from adfg_warp.interop.frames import (
 )
 from adfg_warp.rotations import matrix_to_quat
 from adfg_warp.synthesis.batch import all_joint_angles
-from adfg_warp.synthesis.poses import PREGRASP_TOLERANCE, grasp_poses, object_samples
+from adfg_warp.synthesis.poses import PREGRASP_TOLERANCE, grasp_poses
+from adfg_warp.validation.squeeze import squeeze_object
 
 FORMAT = "dexgraspbench"
 COACD_OPTIONS = {"threshold": 0.05, "max_ch_vertex": 256, "seed": 0}
@@ -114,9 +115,9 @@ def export(path: str | Path, out: str | Path, *, accepted_only: bool = True, pro
     for r in rows:
         key = (int(g["object_index"][r]), float(g["scale_factor"][r]))
         if key not in samples:
-            samples[key] = object_samples(*meshes[key[0]], key[1])
-    poses = grasp_poses(sel.spec, g["q"][rows], [samples[(int(g["object_index"][r]), float(g["scale_factor"][r]))]
-                                                  for r in rows])
+            samples[key] = squeeze_object(*meshes[key[0]], key[1])  # the points of object_samples, + normals
+    per_grasp = [samples[(int(g["object_index"][r]), float(g["scale_factor"][r]))] for r in rows]
+    poses = grasp_poses(sel.spec, g["q"][rows], [s.points for s in per_grasp], objects=per_grasp)
     hand = HandModel.from_spec(sel.spec, "cpu", point_count=1)
     tool_qpos = {}
     for key, q in zip(POSE_KEYS, (poses.pregrasp, poses.grasp, poses.squeeze)):

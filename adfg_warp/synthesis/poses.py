@@ -1,8 +1,9 @@
 """Pregrasp and squeeze poses of a grasp, from its parameters ``q`` and the hand spec (DexGraspBench's three poses).
 
-* **squeeze**: the wrist of the grasp; every inward-flexion joint closed by ``six_axis.flex_extra`` (the one value in
-  ``configs/validation.yaml`` the six-axis test drives the fingers to), clamped to the joint limits: the target our
-  own validation squeezes towards.
+* **squeeze**: the wrist of the grasp; the finger joints at the targets our own six-axis test squeezes towards
+  (``six_axis.squeeze`` of ``configs/validation.yaml``, computed by the one function the test uses,
+  :func:`adfg_warp.validation.squeeze.squeeze_targets`: ``uniform``, every inward-flexion joint closed by
+  ``six_axis.flex_extra``; ``balanced``, the per-grasp target whose contact forces cancel on the object).
 * **pregrasp**: every inward-flexion joint opened by :data:`PREGRASP_OPEN` (clamped to the limits) and the wrist
   backed off along the hand's approach direction (palm → grasp centre, the direction the initialization approaches
   the object in) by the smallest of :data:`BACK_OFFS` at which no object surface sample lies deeper than
@@ -12,6 +13,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
@@ -23,9 +25,9 @@ from adfg_warp.errors import HandSpecError
 from adfg_warp.hands import layout
 from adfg_warp.hands.spec import HandSpec
 from adfg_warp.hands.torch_fk import TorchHandFK
-from adfg_warp.objects.model import sample_surface
 from adfg_warp.rotations import matrix_to_quat
 from adfg_warp.usd.hand_arrays import HandArrays, hand_arrays_from_spec
+from adfg_warp.validation.squeeze import SURFACE_SAMPLES, squeeze_object, squeeze_targets
 
 PREGRASP_OPEN = 0.3
 """Opening of every inward-flexion joint at the pregrasp [rad] (BODex's example files open by 0.19–0.67, mean 0.33)."""
@@ -33,8 +35,8 @@ BACK_OFFS = (0.005, 0.01, 0.02, 0.03, 0.05)
 """Wrist retreats tried for the pregrasp, smallest first [m]."""
 PREGRASP_TOLERANCE = 0.001
 """Largest accepted depth of an object surface sample inside the hand at the pregrasp [m]."""
-OBJECT_SAMPLES = 2048
-"""Object surface samples the pregrasp is checked against."""
+OBJECT_SAMPLES = SURFACE_SAMPLES
+"""Object surface samples the pregrasp is checked against (those the balanced squeeze searches contacts among)."""
 
 
 class GraspPoses(NamedTuple):
@@ -49,12 +51,17 @@ class GraspPoses(NamedTuple):
     """Deepest object sample inside the hand at the pregrasp [m], [B] (≤ PREGRASP_TOLERANCE unless none was free)."""
 
 
-def six_axis_flex_extra() -> float:
-    """``six_axis.flex_extra`` of the validation config (the squeeze the six-axis test applies) [rad]."""
+def six_axis_config():
+    """The ``six_axis`` section of the validation config (:class:`~adfg_warp.validation.config.SixAxisConfig`)."""
     from adfg_warp.config import load_stage_config
     from adfg_warp.validation.config import SixAxisConfig
 
-    return SixAxisConfig.from_dict(load_stage_config("validation").get("six_axis")).flex_extra
+    return SixAxisConfig.from_dict(load_stage_config("validation").get("six_axis"))
+
+
+def six_axis_flex_extra() -> float:
+    """``six_axis.flex_extra`` of the validation config (the uniform squeeze of the six-axis test) [rad]."""
+    return six_axis_config().flex_extra
 
 
 def approach_direction(spec: HandSpec) -> np.ndarray:
@@ -89,13 +96,20 @@ def _penetration(fk: TorchHandFK, geometry: HandGeometry, q: np.ndarray, points:
 
 
 def grasp_poses(spec: HandSpec, q: np.ndarray, object_points: list[np.ndarray], *,
-                flex_extra: float | None = None) -> GraspPoses:
+                flex_extra: float | None = None, objects: list | None = None) -> GraspPoses:
     """Pregrasp, grasp and squeeze of grasps ``q [B, 9 + dof]``; ``object_points[b]`` are grasp ``b``'s object
     surface samples [N, 3] in the frame of ``q`` (at its scale, see :func:`object_samples`).
-    ``flex_extra``: the squeeze [rad], default :func:`six_axis_flex_extra`."""
+    ``flex_extra``: a uniform squeeze of this many radians instead of the validation config's squeeze.
+    ``objects[b]``: grasp ``b``'s :class:`~adfg_warp.validation.squeeze.SqueezeObject` (``squeeze_object`` of its
+    mesh at its scale), needed by the ``balanced`` squeeze."""
     q = np.asarray(q, dtype=np.float64).reshape(-1, layout.q_width(spec.dof_count))
     hand = hand_arrays_from_spec(spec)
-    squeeze = _flex(hand, q, six_axis_flex_extra() if flex_extra is None else float(flex_extra))
+    cfg = six_axis_config()
+    if flex_extra is not None:
+        cfg = replace(cfg, squeeze="uniform", flex_extra=float(flex_extra))
+    squeeze = q.copy()
+    layout.joints(squeeze)[:] = squeeze_targets(spec, q.astype(np.float32), objects,
+                                                None if objects is None else np.arange(len(q)), cfg)
     opened = _flex(hand, q, -PREGRASP_OPEN)
     B = len(q)
     if B == 0:
@@ -121,7 +135,5 @@ def grasp_poses(spec: HandSpec, q: np.ndarray, object_points: list[np.ndarray], 
 def object_samples(vertices: np.ndarray, faces: np.ndarray, scale_factor: float, *,
                    count: int = OBJECT_SAMPLES) -> np.ndarray:
     """``count`` area-weighted surface samples of a stored (canonical) mesh at ``scale_factor`` [m], [count, 3];
-    deterministic."""
-    labels = np.zeros(len(faces), np.int32)
-    points, _, _ = sample_surface(np.asarray(vertices, np.float64), np.asarray(faces), labels, count, seed=0)
-    return points * float(scale_factor)
+    deterministic (the points of :func:`~adfg_warp.validation.squeeze.squeeze_object`)."""
+    return squeeze_object(vertices, faces, scale_factor, count=count).points

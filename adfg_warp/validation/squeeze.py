@@ -61,11 +61,13 @@ class SqueezeObject(NamedTuple):
 
 def squeeze_object(vertices: np.ndarray, faces: np.ndarray, scale: float = 1.0, *,
                    count: int = SURFACE_SAMPLES) -> SqueezeObject:
-    """:class:`SqueezeObject` of a mesh (stored canonical vertices times ``scale``); deterministic (seed 0)."""
-    v = np.asarray(vertices, np.float64) * float(scale)
+    """:class:`SqueezeObject` of a mesh (stored canonical vertices times ``scale``); deterministic (seed 0: the
+    samples of the unscaled mesh, scaled)."""
+    v = np.asarray(vertices, np.float64)
     f = np.asarray(faces, np.int64)
     points, normals, _ = sample_surface(v, f, np.zeros(len(f), np.int32), count, seed=0)
-    return SqueezeObject(points, normals, np.asarray(object_mass_properties(v, f).com, np.float64))
+    com = object_mass_properties(v * float(scale), f).com
+    return SqueezeObject(points * float(scale), normals, np.asarray(com, np.float64))
 
 
 def uniform_targets(q: np.ndarray, flexion_dof: np.ndarray, lower: np.ndarray, upper: np.ndarray,
