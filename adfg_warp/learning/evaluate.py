@@ -19,7 +19,7 @@ from adfg_warp.hands.layout import joints, translation
 from adfg_warp.learning.checkpoint import load_checkpoint
 from adfg_warp.learning.predict import Predictor, Target, dataset_targets, scaled, write_predictions
 
-METRICS = ("sr", "sr_func", "pass_rate", "d_g", "d_f", "d_ip", "d_sp", "diversity_joint_rad",
+METRICS = ("sr", "sr_func", "sr_unbounded", "pass_rate", "d_g", "d_f", "d_ip", "d_sp", "diversity_joint_rad",
            "diversity_translation_m")
 """Columns of every row of the evaluation table (SR columns are None when the six-axis test was skipped)."""
 
@@ -42,6 +42,8 @@ def table_row(rec: dict, rows: np.ndarray) -> dict:
     return {"grasps": int(len(rows)),
             "sr": float(rec["valid_success"][rows].mean()) if validated and len(rows) else None,
             "sr_func": float(rec["valid_func_success"][rows].mean()) if validated and len(rows) else None,
+            # SR without the settle bound (the object may move while the fingers close: docs/validation.md)
+            "sr_unbounded": float(rec["valid_success_unbounded"][rows].mean()) if validated and len(rows) else None,
             "pass_rate": float(rec["accepted"][rows].mean()) if len(rows) else None,
             **{k: float(np.nanmean(rec[k][rows])) if len(rows) else None for k in ("d_g", "d_f", "d_ip", "d_sp")},
             "diversity_joint_rad": dj, "diversity_translation_m": dt}
@@ -87,6 +89,7 @@ def evaluate(model_path: str, tests: list[str], *, grasps: int, seed: int = 0, r
                                      six_axis, device, grasp_finger=rec["functional_finger"].astype(np.int64))
             rec.update({"validated": np.ones(len(rec["q"]), bool), "valid_success": result.success,
                         "valid_func_success": result.func_success, "valid_displacement": result.displacement,
+                        "valid_success_unbounded": result.success_unbounded,
                         "valid_rotation": result.rotation, "valid_func_force": result.func_force})
         if out is not None:
             write_predictions(out, predictor, targets, rec, model_path=model_path, overwrite=overwrite,
@@ -98,7 +101,7 @@ def evaluate(model_path: str, tests: list[str], *, grasps: int, seed: int = 0, r
         parts.append(rec)
     keys = ["q", "entry", "accepted", "d_g", "d_f", "d_ip", "d_sp", "scale", "object_scale", "category"]
     if six_axis is not None:
-        keys += ["valid_success", "valid_func_success"]
+        keys += ["valid_success", "valid_func_success", "valid_success_unbounded"]
     rec = {k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys}
     table = []
     for cat in sorted(set(rec["category"])):
