@@ -36,6 +36,7 @@ def measure(synth_args: list[str], *, device: str, collider: str | None, out: Pa
     out.mkdir(parents=True, exist_ok=True)
     data = out / "certified.h5"
     synth = _cli(["synth", *synth_args, "--device", device, "--out", str(data), "--overwrite", "--no-progress"])
+    print(json.dumps({"synth": synth}, sort_keys=True), file=sys.stderr, flush=True)  # kept if validate is cut off
     validate_args = ["validate", str(data), "--device", device]
     if collider:
         validate_args += ["--collider", collider]
