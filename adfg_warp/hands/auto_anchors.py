@@ -13,16 +13,25 @@ The derivation, all on the host in float64 in the root (wrist) frame:
    move its tip along ``n`` (opposition) or towards the index tip (pinch); a joint whose axis runs through the tip
    at rest (a roll) counts by its range's asymmetry. The other chains are named index, middle, ring, little from
    the thumb's side. Joints with less than ``MIN_FLEX_RANGE`` of range never count.
-4. **Pads**: on each distal link, the outermost surface patch facing the closing direction of its last flexion joint
-   (``sign · axis × finger direction`` in the link frame) — the side that faces the palm in a closed posture; nine
-   anchors on a 3 × 3 grid around its centre, the FA point at the centre with the pad normal as push direction.
-5. **Palm patch** (A_H_G and the palm contacts): a 3 × 3 grid on the root link's face pointing along ``n``, centred
-   below the middle of the finger bases, plus the innermost link of each non-functional finger and of the thumb; the
-   *grasp centre* (GF start) lies ``GRASP_CENTRE_DEPTH`` in front of the patch, ``GRASP_CENTRE_LIFT`` of the way
-   towards the finger bases.
+4. **Pads**: on each distal link, the outermost surface facing the closing direction of its last flexion joint
+   (``sign · axis × finger direction`` in the link frame, the finger direction running from the joint to the link's
+   largest primitive) — the side that faces the palm in a closed posture. Its centre sits ``PAD_ALONG`` of the way
+   along that surface towards the tip, midway across; the nine anchors (3 × 3, ``PAD_SPACING`` along the finger,
+   narrower across on a thin round tip: ``PAD_SAG``) and the two pad contacts are rays cast onto the primitives, so
+   they lie exactly on the surface. FA: the centre, pushing along the pad normal.
+5. **Phalanges and contacts**: a finger's phalanges are its links from the child of its third-last flexion joint on
+   (a metacarpal or base before them is none); each carries one contact, the ray hit on its largest primitive from
+   the direction in which the next flexion joint below it (the last above, for the distal link) moves the tip.
+   A finger (not the thumb) flexes with its last ``FINGER_FLEX_JOINTS`` flexion joints only.
+   **Palm patch** (A_H_G and the palm contacts): a 3 × 3 grid (``PALM_SPACING``; across at most half the knuckle
+   spacing) on the root link's face pointing along ``n``, centred on its largest primitive; the *grasp centre*
+   (GF start) lies ``GRASP_CENTRE_DEPTH`` in front of the patch, ``GRASP_CENTRE_LIFT`` of the way towards the
+   knuckles. Grasp anchors off the palm: the phalanx contacts of every finger but the index (the pad centre for a
+   distal link; not the thumb's distal link) that lie level with the palm face (``WRAP_DEPTH``) within
+   ``WRAP_REACH`` of the knuckle.
 6. **Postures** (``synthesis.init``): the closed posture the GF/FA axes are measured in (``axes_flex``) is the
-   smallest flexion fraction at which the index pad normal has turned ``CLOSED_PAD_ANGLE`` (it faces the palm); the
-   pre-grasp (``flex``) the one at which it has turned ``PREGRASP_PAD_ANGLE``.
+   smallest flexion fraction at which the index pad normal has turned ``CLOSED_PAD_ANGLE`` (it faces back, as on a
+   pulled trigger); the pre-grasp (``flex``) the one at which it has turned ``PREGRASP_PAD_ANGLE``.
 7. **Self-collision ignore pairs**: non-adjacent links whose primitives interpenetrate at rest, plus the file's own
    contact exclusions between links at most two joints apart.
 
@@ -35,14 +44,23 @@ from __future__ import annotations
 import numpy as np
 
 from adfg_warp.errors import HandSpecError
-from adfg_warp.hands.sampling import primitive_sdf, sample_surface
+from adfg_warp.hands.host_kinematics import Kinematics, cast_rays, flexed_angles, link_sdf
+from adfg_warp.hands.sampling import primitive_area, sample_surface
 from adfg_warp.hands.spec_types import HandSpec
-from adfg_warp.rotations import matrix_from_axis_angle, quat_to_matrix
+
+__all__ = ["Derivation", "Kinematics", "derive_sets", "flexed_angles"]
 
 FLEX_COS = 0.7
 """A finger joint flexes when its tip velocity is within acos(0.7) ≈ 46° of the palm normal."""
 THUMB_FLEX_COS = 0.5
 """A thumb joint flexes when it moves the thumb tip within 60° of the direction to the index tip."""
+FINGER_FLEX_JOINTS = 3
+"""A finger (not the thumb) flexes with its last three flexion joints (knuckle, middle, distal); one before them,
+Shadow's little-finger metacarpal cup, is left out (as hand-written: with it the pre-grasp curls the little finger
+into the palm; measured in docs/hands.md)."""
+PINCH_GAIN = 0.5
+"""A thumb flexion joint is left out when the thumb pad then closes to under half its distance from the index pad
+(the closed posture should pinch)."""
 MIN_FLEX_RANGE = 0.5
 """Joints with less range than this [rad] are not used for flexion."""
 PAD_COS = 0.8
@@ -53,15 +71,29 @@ PAD_ALONG = 0.6
 """The pad centre sits at this fraction of the pad surface's length towards the fingertip (where the hand-written
 Shadow and Allegro pads sit: 0.56-0.62)."""
 PAD_SPACING = 0.003
-"""Spacing of the 3 × 3 pad-anchor grid [m]."""
+"""Spacing of the 3 × 3 pad-anchor grid [m] along the finger (and across it where the surface stays flat)."""
+PAD_SAG = 0.0003
+"""Across the finger the grid narrows (in 0.25 mm steps, to 1 mm) until its side points lie within this depth [m] of
+the centre (Shadow's 7 mm fingertip: 2 mm, as hand-written)."""
+WRAP_REACH = 0.088
+"""Phalanges farther than this [m] from the knuckle carry no grasp anchors: about half the circumference of a
+28 mm handle, where a wrapping finger leaves the grasping part (Shadow: all three, pad 86 mm; Allegro: the inner two,
+its distal phalanx 101 mm)."""
+WRAP_DEPTH = 0.005
+"""Phalanges whose palm side lies deeper than this [m] behind (or above) the palm face at rest carry no grasp
+anchors: they do not reach the handle the palm touches (LEAP's phalanges sit 7 mm behind its palm plates)."""
+PALM_SPACING = 0.02
+"""Spacing of the 3 × 3 palm grid [m] (at most a quarter of the palm face's length; across it, at most half the
+knuckle spacing: Shadow 11, Allegro 20 mm as hand-written)."""
 GRASP_CENTRE_DEPTH = 0.032
 """Distance of the grasp centre (GF start) in front of the palm face [m] (hand-written: Shadow 29, Allegro 34 mm)."""
 GRASP_CENTRE_LIFT = 0.2
 """The grasp centre sits this fraction of the way from the palm patch centre towards the finger bases (hand-written:
 Shadow 0.21, Allegro 0.22)."""
-CLOSED_PAD_ANGLE = 2.7
+CLOSED_PAD_ANGLE = np.pi - 0.1
 """Closed posture (``init.axes_flex``): the index pad normal has turned this far [rad] from its rest direction, so
-that it faces back towards the palm (Shadow 0.58, Allegro 0.55 of the flexion ranges)."""
+that it faces back along it, towards the wrist, as on a pulled trigger (Shadow 0.65, the tuned default; Allegro 0.64,
+LEAP 0.49 of the flexion ranges). Measured on Shadow: 0.65 accepts 28 of 150 where 0.58 (2.7 rad) accepts 21."""
 PREGRASP_PAD_ANGLE = 1.4
 """Pre-grasp (``init.flex``): the index pad normal has turned this far [rad], the fingers half curled (0.3 of the
 ranges on Shadow and Allegro; less on a hand with larger ranges such as LEAP)."""
@@ -69,68 +101,6 @@ SIBLING_TOLERANCE = 0.005
 """A primitive farther than this [m] from the same primitive on the sibling fingers is reported."""
 SAMPLE_DENSITY = 3.0e5
 """Surface samples per m² used for pads and the palm patch."""
-
-
-class Kinematics:
-    """Host FK of a spec (float64): link rotations/positions in the root frame for joint angles by name."""
-
-    def __init__(self, spec: HandSpec):
-        self.spec = spec
-        self.index = {n: i for i, n in enumerate(spec.link_names)}
-        self.parent = [-1] + [self.index[spec.parent_joint(link.name).parent] for link in spec.links[1:]]
-        self.joint = [None] + [spec.parent_joint(link.name) for link in spec.links[1:]]
-
-    def rest(self) -> dict[str, float]:
-        """0 clamped into every independent joint's limits."""
-        return {n: float(np.clip(0.0, self.spec.joint(n).lower, self.spec.joint(n).upper)) for n in self.spec.dof_names}
-
-    def poses(self, angles: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
-        """``(R [L, 3, 3], p [L, 3])`` of every link frame."""
-        L = len(self.spec.links)
-        rot, pos = np.zeros((L, 3, 3)), np.zeros((L, 3))
-        rot[0] = np.eye(3)
-        for li in range(1, L):
-            j, pi = self.joint[li], self.parent[li]
-            r = rot[pi] @ quat_to_matrix(j.quat)
-            p = pos[pi] + rot[pi] @ np.asarray(j.xyz)
-            if j.movable:
-                q = angles[j.mimic.joint] * j.mimic.scale + j.mimic.offset if j.mimic else angles[j.name]
-                if j.type == "revolute":
-                    r = r @ matrix_from_axis_angle(j.axis, q)
-                else:
-                    p = p + r @ (np.asarray(j.axis) * q)
-            rot[li], pos[li] = r, p
-        return rot, pos
-
-    def subtree(self, link: str) -> list[str]:
-        """``link`` and every link below it."""
-        out, frontier = [link], [link]
-        while frontier:
-            node = frontier.pop()
-            kids = [j.child for j in self.spec.joints if j.parent == node]
-            out += kids
-            frontier += kids
-        return out
-
-    def chain(self, link: str) -> list[int]:
-        """Link indices from the root's child down to ``link``."""
-        out, li = [], self.index[link]
-        while li > 0:
-            out.append(li)
-            li = self.parent[li]
-        return out[::-1]
-
-
-def flexed_angles(spec: HandSpec, rest: dict[str, float], frac: float,
-                  flexion: list[tuple[str, float]] | None = None) -> dict[str, float]:
-    """``rest`` with every flexion joint (the spec's, or ``flexion``) moved ``frac`` of the way to its closing limit
-    (the posture ``synthesis.init.pregrasp_joints`` builds on the device)."""
-    angles = dict(rest)
-    for name, sign in spec.flexion if flexion is None else flexion:
-        j = spec.joint(name)
-        target = j.upper if sign > 0 else j.lower
-        angles[name] += frac * (target - angles[name])
-    return angles
 
 
 def _num(x: float) -> float:
@@ -191,6 +161,7 @@ class Derivation:
         self._palm_patch()
         self.axes_flex = self._pad_turn_fraction(CLOSED_PAD_ANGLE)
         self.flex = self._pad_turn_fraction(PREGRASP_PAD_ANGLE)
+        self._pinch()
         self.ignore = self._ignore_pairs(file_excludes)
         self._sibling_check()
 
@@ -240,6 +211,12 @@ class Derivation:
                 j = self.kin.joint[li]
                 if abs(c) > FLEX_COS and j.upper - j.lower >= MIN_FLEX_RANGE:
                     f.flex[li] = float(np.sign(c))
+            for li in sorted(f.flex, key=f.links.index)[:-FINGER_FLEX_JOINTS]:  # a metacarpal cup before them
+                del f.flex[li]
+        # the finger direction again, from the knuckles (a splayed metacarpal, Shadow's little finger, tilts it)
+        knuckles = [_unit(self._tips[id(f)] - self.pos[self._phalanges(f)[0]]) for f in others]
+        self.along = _unit(np.mean(knuckles, axis=0))
+        self.along = _unit(self.along - self.normal * (self.along @ self.normal))
 
     def _name_fingers(self) -> None:
         others = [f for f in self.fingers if f is not self.thumb]
@@ -254,14 +231,17 @@ class Derivation:
         self.side = side if thumb_side else -side  # points from the little finger towards the thumb/index side
 
     def _pad_direction(self, f: _Finger) -> tuple[np.ndarray, np.ndarray]:
-        """Pad normal and finger direction of ``f`` in its distal link frame."""
+        """Pad normal and finger direction (joint → the link's largest primitive, normal to the joint axis) of
+        ``f`` in its distal link frame."""
         flex = [li for li in f.joints if li in f.flex]
         last = flex[-1] if flex else f.joints[-1]
         sign = f.flex.get(last, 1.0)
         r_d = self.rot[f.distal]
         axis = r_d.T @ (self.rot[last] @ np.asarray(self.kin.joint[last].axis))
         joint_in_d = r_d.T @ (self.pos[last] - self.pos[f.distal])
-        along = _unit(_geometry_centre(self.spec, f.distal) - joint_in_d)
+        tip = max(self.spec.links[f.distal].collision, key=lambda p: primitive_area(p.type, p.size))
+        along = np.asarray(tip.xyz) - joint_in_d
+        along = _unit(along - axis * (along @ axis))  # in the joint's plane of motion
         return _unit(sign * np.cross(axis, along)), along
 
     def _pad(self, f: _Finger) -> dict:
@@ -275,17 +255,28 @@ class Derivation:
         if not facing.any():
             raise HandSpecError(f"{self.spec.source}: link {self.spec.links[f.distal].name!r} has no surface facing "
                                 "its closing direction; give its pad by hand (functional/anchors)")
-        pts, nrm = pts[facing], nrm[facing]
+        pts = pts[facing]
         front = pts @ u >= (pts @ u).max() - PAD_DEPTH  # the outermost facing surface, not a recessed face behind it
-        pts, nrm = pts[front], nrm[front]
+        pts = pts[front]
         across = _unit(np.cross(u, along))
         t, w = pts @ along, pts @ across
-        target = (np.quantile(t, PAD_ALONG), np.median(w))
-        centre = pts[np.argmin(np.hypot(t - target[0], w - target[1]))]
-        grid = [centre + a * along * PAD_SPACING + b * across * PAD_SPACING for a in (-1, 0, 1) for b in (-1, 0, 1)]
-        anchors = [pts[np.argmin(np.linalg.norm(pts - g, axis=1))] for g in grid]
-        contacts = [pts[np.argmin(np.linalg.norm(pts - (centre + s * 0.004 * along), axis=1))] for s in (-1, 1)]
-        return {"link": f.distal, "centre": centre, "normal": u, "along": along, "anchors": anchors,
+        centre = (t.min() + PAD_ALONG * np.ptp(t)) * along + 0.5 * (w.min() + w.max()) * across
+        height = float((local[mine] @ u).max()) + 0.01  # rays start outside the link and run along -u
+        cast = lambda offsets: cast_rays(self.spec, f.distal, centre + offsets + height * u, -u)  # noqa: E731
+        hit = cast(np.zeros((1, 3)))[0]
+        if hit is None:
+            raise HandSpecError(f"{self.spec.source}: link {self.spec.links[f.distal].name!r}: no surface under its "
+                                "pad centre; give its pad by hand (functional/anchors)")
+        spacing = PAD_SPACING  # across the pad: narrower on a thin, round fingertip (its surface drops away)
+        while spacing > 0.0011:
+            side = cast(np.array([across, -across]) * spacing)
+            if all(s is not None and (hit - s) @ u <= PAD_SAG for s in side):
+                break
+            spacing -= 0.00025
+        grid = np.array([a * along * PAD_SPACING + b * across * spacing for a in (-1, 0, 1) for b in (-1, 0, 1)])
+        anchors = [a if a is not None else hit for a in cast(grid)]
+        contacts = [c if c is not None else hit for c in cast(np.array([along, -along]) * 0.004)]
+        return {"link": f.distal, "centre": hit, "normal": u, "along": along, "anchors": anchors,
                 "contacts": contacts}
 
     def _thumb_flexion(self) -> None:
@@ -325,15 +316,27 @@ class Derivation:
         pts = pts[facing]
         front = pts @ self.normal >= (pts @ self.normal).max() - 0.003
         face = pts[front]
-        a, b = face @ self.along, face @ self.side
-        middle = np.mean([self.pos[f.joints[0]] @ self.side for f in self.fingers if f is not self.thumb])
-        centre = face[np.argmin(np.hypot(a - np.median(a), b - middle))]  # below the middle of the finger bases
-        sa, sb = (min(0.02, 0.25 * float(np.ptp(x))) for x in (a, b))
+        a = face @ self.along
+        fingers = [f for f in self.fingers if f is not self.thumb]
+        bases = np.array([self.pos[self._phalanges(f)[0]] for f in fingers])  # the knuckles
+        largest = max(self.spec.links[0].collision, key=lambda p: primitive_area(p.type, p.size))
+        target = (float(np.asarray(largest.xyz) @ self.along), float(np.asarray(largest.xyz) @ self.side))
+        top = float((face @ self.normal).max())
+        centre = self._on_face(face, target[0] * self.along + target[1] * self.side + top * self.normal)
+        spacing = np.diff(np.sort(bases @ self.side))
+        sa = min(PALM_SPACING, 0.25 * float(np.ptp(a)))
+        sb = min(PALM_SPACING, 0.5 * float(np.median(spacing))) if len(spacing) else sa
         grid = [centre + i * sa * self.along + k * sb * self.side for i in (-1, 0, 1) for k in (-1, 0, 1)]
-        self.palm_points = [face[np.argmin(np.linalg.norm(face - g, axis=1))] for g in grid]
-        bases = np.mean([self.pos[f.joints[0]] for f in self.fingers if f is not self.thumb], axis=0)
-        lift = GRASP_CENTRE_LIFT * float((bases - centre) @ self.along)
+        self.palm_points = [self._on_face(face, g) for g in grid]
+        lift = GRASP_CENTRE_LIFT * float((bases.mean(0) - centre) @ self.along)
         self.grasp_centre = centre + self.normal * GRASP_CENTRE_DEPTH + self.along * lift
+
+    def _on_face(self, face: np.ndarray, g: np.ndarray) -> np.ndarray:
+        """``g`` moved along the palm normal onto the face samples ``face``; the nearest sample where ``g`` lies more
+        than 3 mm beside them."""
+        near = face[np.argmin(np.linalg.norm(face - g, axis=1))]
+        off = (near - g) @ self.normal
+        return g + off * self.normal if np.linalg.norm(near - g - off * self.normal) < 0.003 else near
 
     def _rigid_to_root(self, li: int) -> bool:
         while li > 0:
@@ -343,15 +346,39 @@ class Derivation:
         return True
 
     def _pad_turn_fraction(self, angle: float) -> float:
-        """The smallest flexion fraction (0.01 steps) at which the index pad normal has turned ``angle`` [rad]."""
+        """The smallest flexion fraction (0.01 steps) at which the index pad normal has turned ``angle`` [rad]; the
+        one at which it has turned the most where it never turns that far."""
         index = next(f for f in self.fingers if f.name == "index")
         u = self.pads["index"]["normal"]
         start = self.rot[index.distal] @ u
-        for frac in np.arange(0.05, 0.951, 0.01):
+        fracs = np.round(np.arange(0.05, 0.951, 0.01), 2)
+        turned = []
+        for frac in fracs:
             rot, _ = self.kin.poses(self.flexed(frac))
-            if np.arccos(np.clip((rot[index.distal] @ u) @ start, -1, 1)) >= angle:
-                return round(float(frac), 2)
-        return 0.95
+            turned.append(np.arccos(np.clip((rot[index.distal] @ u) @ start, -1, 1)))
+            if turned[-1] >= angle:
+                return float(frac)
+        return float(fracs[int(np.argmax(turned))])
+
+    def _thumb_gap(self, flex: dict[int, float]) -> float:
+        """Thumb pad to index pad [m] in the closed posture with ``flex`` as the thumb's flexion joints."""
+        kept, self.thumb.flex = self.thumb.flex, flex
+        rot, pos = self.kin.poses(self.flexed(self.axes_flex))
+        self.thumb.flex = kept
+        index = next(f for f in self.fingers if f.name == "index")
+        ends = [rot[f.distal] @ self.pads[f.name]["centre"] + pos[f.distal] for f in (self.thumb, index)]
+        return float(np.linalg.norm(ends[0] - ends[1]))
+
+    def _pinch(self) -> None:
+        """Leave out thumb flexion joints, the most effective first, while each brings the thumb pad in the closed
+        posture to less than ``PINCH_GAIN`` of its distance from the index pad (LEAP's ``th_cmc`` swings the thumb
+        into the palm: 70 → 14 mm; Shadow and Allegro keep all theirs)."""
+        while len(self.thumb.flex) > 2:
+            trials = [{k: v for k, v in self.thumb.flex.items() if k != li} for li in self.thumb.flex]
+            best = min(trials, key=self._thumb_gap)
+            if self._thumb_gap(best) >= PINCH_GAIN * self._thumb_gap(self.thumb.flex):
+                return
+            self.thumb.flex = best
 
     def flexed(self, frac: float) -> dict[str, float]:
         """Joint angles with every derived flexion joint ``frac`` of the way from rest to its closing limit."""
@@ -394,12 +421,7 @@ class Derivation:
     def _penetrates(self, points: np.ndarray, li: int, depth: float = 0.001) -> bool:
         if not len(points):
             return False
-        local = (points - self.pos[li]) @ self.rot[li]
-        for prim in self.spec.links[li].collision:
-            r = quat_to_matrix(prim.quat)
-            if (primitive_sdf(prim.type, prim.size, (local - np.asarray(prim.xyz)) @ r) < -depth).any():
-                return True
-        return False
+        return bool((link_sdf(self.spec, li, (points - self.pos[li]) @ self.rot[li]) < -depth).any())
 
     def _sibling_check(self) -> None:
         others = [f for f in self.fingers if f is not self.thumb]
@@ -426,25 +448,50 @@ class Derivation:
         return {"link": self.spec.links[li].name, "xyz": [_num(c) for c in local]}
 
     def _side_point(self, f: _Finger, li: int) -> tuple[dict, list[float]] | None:
-        """The palm-side surface point in the middle of link ``li`` of finger ``f`` and its normal (link frame)."""
-        ups = [x for x in f.joints if x in f.flex and f.links.index(x) <= f.links.index(li)]
-        if not ups or not self.spec.links[li].collision:
+        """The palm-side surface point in the middle of link ``li`` of finger ``f`` and its normal (link frame): the
+        direction in which the next flexion joint below the link (the last one above it for the distal link) moves
+        the fingertip, cast onto the link at its largest primitive's centre."""
+        if not self.spec.links[li].collision:
             return None
-        up = ups[-1]
-        axis = self.rot[li].T @ (self.rot[up] @ np.asarray(self.kin.joint[up].axis))
-        centre = _geometry_centre(self.spec, li)
-        joint_local = self.rot[li].T @ (self.pos[up] - self.pos[li])
-        along = centre - joint_local
-        if np.linalg.norm(along) < 1e-4:
+        k = f.links.index(li)
+        below = [x for x in f.joints if x in f.flex and f.links.index(x) > k]
+        above = [x for x in f.joints if x in f.flex and f.links.index(x) <= k]
+        if not below and not above:
             return None
-        u = _unit(f.flex[up] * np.cross(axis, _unit(along)))
-        link, local, normal = self.samples
-        mine = (link == li) & (normal @ u > PAD_COS)
-        if not mine.any():
+        j = below[0] if below else above[-1]
+        v = self._tip_velocity(j, self._tips[id(f)])
+        if np.linalg.norm(v) < 1e-6:
             return None
-        pts = local[mine]
-        p = pts[np.argmin(np.linalg.norm(pts - centre - u * (pts - centre) @ u[:, None], axis=1))]
-        return self._point(li, local=p), [_num(c) for c in u]
+        u = self.rot[li].T @ _unit(f.flex[j] * v)  # where that joint moves the fingertip
+        centre = np.asarray(max(self.spec.links[li].collision, key=lambda p: primitive_area(p.type, p.size)).xyz)
+        link, local, _ = self.samples
+        height = float((local[link == li] @ u).max()) + 0.01
+        hit = cast_rays(self.spec, li, (centre + height * u)[None], -u)[0]
+        if hit is None:
+            return None
+        return self._point(li, local=hit), [_num(c) for c in u]
+
+    def _phalanges(self, f: _Finger) -> list[int]:
+        """The links of finger ``f`` from the child of its third-last flexion joint on (proximal, middle, distal
+        phalanx; a metacarpal or base link before them is not one)."""
+        flex = [li for li in f.joints if li in f.flex]
+        first = f.links.index(flex[-3] if len(flex) >= 3 else flex[0]) if flex else len(f.links) - 1
+        return f.links[first:]
+
+    def _wrapping(self, f: _Finger, sides: list, pad_centre: dict) -> list[dict]:
+        """Grasp anchors off the palm on finger ``f`` (not the index): the palm side of each phalanx that is level
+        with the palm face at rest (within ``WRAP_DEPTH`` of its plane) and within ``WRAP_REACH`` of the knuckle;
+        the pad centre stands for a distal link; never the thumb's distal link."""
+        if f.name == "index":
+            return []
+        knuckle = self.pos[self._phalanges(f)[0]]
+        face = float(np.mean(self.palm_points, axis=0) @ self.normal)
+        out = [(li, side[0]) for li, side in sides]
+        if f is not self.thumb:
+            out.append((f.distal, pad_centre))
+        world = [(self._world(li, np.asarray(p["xyz"])), p) for li, p in out]
+        return [p for w, p in world if np.linalg.norm(w - knuckle) <= WRAP_REACH and abs(w @ self.normal - face)
+                <= WRAP_DEPTH]
 
     def sets(self) -> dict:
         """The named sets as the hand-spec YAML keys (``anchors``, ``functional``, ``contacts``, ``flexion``,
@@ -462,14 +509,10 @@ class Derivation:
             link = f.distal
             centre = self._point(link, local=pad["centre"])
             pad_point[f.name] = centre
-            sides = [(li, self._side_point(f, li)) for li in f.links if li != link]
+            sides = [(li, self._side_point(f, li)) for li in self._phalanges(f) if li != link]
             sides = [(li, side) for li, side in sides if side is not None]
             contacts += [{**side[0], "normal": side[1]} for _, side in sides]
-            # grasp anchors off the palm: the innermost link of each non-functional finger and of the thumb (past its
-            # base) — they stay on the grasping part in a power grasp; farther phalanges of long fingers do not
-            inner = [side for li, side in sides if f is not self.thumb or li != f.links[0]]
-            if (f.name not in functional_names or f is self.thumb) and inner:
-                grasp.append(inner[0][0])
+            grasp += self._wrapping(f, sides, centre)
             normal = [_num(c) for c in pad["normal"]]
             contacts += [{**self._point(link, local=p), "normal": normal} for p in pad["contacts"]]
         start = self._point(root, world=self.grasp_centre)

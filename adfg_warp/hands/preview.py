@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from adfg_warp.hands.auto_anchors import Kinematics, flexed_angles
+from adfg_warp.hands.host_kinematics import Kinematics, flexed_angles
 from adfg_warp.hands.sampling import sample_surface
 from adfg_warp.hands.spec_types import HandSpec, LinkPoint
 

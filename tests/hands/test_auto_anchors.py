@@ -48,6 +48,26 @@ def test_derived_pads_and_flexion_agree_with_the_hand_written_spec(hand):
     assert derived.synthesis == sets["synthesis"]
 
 
+@pytest.mark.parametrize("hand", ["shadow", "allegro"])
+def test_derived_contacts_and_grasp_anchors_sit_where_the_hand_written_ones_do(hand):
+    spec = load_hand_spec(hand)
+    sets, _ = derive_sets(spec)
+    written = {}
+    for c in spec.contacts:
+        written.setdefault(c.link, []).append(c)
+    for c in sets["contacts"]:
+        assert _surface_distance(spec, c["link"], c["xyz"]) < 1e-4, c
+        if c["link"] in written:  # the same side of the link (palm side; the thumb's towards the fingers)
+            assert max(np.dot(c["normal"], w.normal) for w in written[c["link"]]) > 0.95, c
+    assert set(written) <= {c["link"] for c in sets["contacts"]}
+    for a in sets["anchors"]["grasp"]:
+        assert _surface_distance(spec, a["link"], a["xyz"]) < 1e-4, a
+    # the palm grid: centred on the palm's main face like the hand-written one (within 3 mm)
+    ours = np.mean([a["xyz"] for a in sets["anchors"]["grasp"] if a["link"] == spec.root], axis=0)
+    theirs = np.mean([a.xyz for a in spec.anchor_grasp if a.link == spec.root], axis=0)
+    assert np.linalg.norm(ours - theirs) < 0.003, (ours, theirs)
+
+
 @pytest.mark.parametrize("hand", ["shadow", "allegro", "leap"])
 def test_pads_face_the_palm_in_the_closed_posture(hand):
     d = Derivation(load_hand_spec(hand))
