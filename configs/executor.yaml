@@ -10,6 +10,7 @@ pipeline:
   held_min_rise: 0.05       # held: the object's perceived top rose by at least this after the hold [m]
   func_force_threshold: 0.5 # SR_func: the functional-part force sensor read more than this during the hold [N]
   max_candidates: 8         # candidates tried for reachability, best first
+  symmetry_turns: 12        # a symmetric model's grasps also turned about its axis: this many turns (0: off)
 perception:
   voxel: 0.003              # fused cloud downsampled to one point per voxel of this side [m]
   table_margin: 0.004       # points within this of the table top belong to the table [m]
@@ -20,6 +21,7 @@ perception:
   trim_end: 0.004           # and at the last [m]
   inlier_dist: 0.003        # fitness: share of points this close to the model at the final pose [m]
   min_fitness: 0.8          # below this the trial stops: pose not trusted
+  roll_steps: 72            # a symmetric model's turn about its axis by render-and-compare: turns tried (0: off)
 safety:
   workspace_lower: [-0.9, -0.9, 0.0]   # wrist must stay in this box [m], world frame
   workspace_upper: [0.9, 0.9, 1.0]

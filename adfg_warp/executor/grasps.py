@@ -29,6 +29,28 @@ class Candidates:
     """Functional finger per grasp (−1: unknown), [K]."""
     source: str
     """Where they came from (logged)."""
+    origin: tuple = ()
+    """Per candidate ``(grasp, turn [deg])``: the source's grasp it is and the turn about the object's symmetry
+    axis applied to it (:mod:`~adfg_warp.executor.symmetry`); empty: every candidate is its source's grasp."""
+
+    def describe(self, k: int) -> str:
+        """How candidate ``k`` is logged."""
+        if not self.origin or self.origin[k][1] == 0.0:
+            return f"candidate {k}"
+        return f"candidate {k} (grasp {self.origin[k][0]} turned {self.origin[k][1]:g}°)"
+
+
+def hand_points(hand_model, q_rows: np.ndarray, device: str) -> tuple[np.ndarray, np.ndarray]:
+    """Hand surface points [B, P, 3] of grasp rows ``q_rows`` in their object frame (our FK kernels) and the link
+    index of each point [P]."""
+    import warp as wp
+
+    from adfg_warp.hands.fk import link_transforms, transform_points
+
+    m = hand_model
+    link_q = link_transforms(m, wp.array(np.asarray(q_rows, np.float32), dtype=float, device=device))
+    pts = transform_points(link_q, m.surface_link, m.surface_local).numpy().astype(np.float64)
+    return pts, m.surface_link.numpy()
 
 
 class GraspSource(Protocol):

@@ -7,7 +7,8 @@ Channels (docs/executor.md says which Foxglove panel shows which):
 topic                      schema                      what
 =========================  ==========================  ==================================================
 ``/camera/<view>/points``  ``foxglove.PointCloud``     one depth view, world frame (x, y, z float32)
-``/tf``                    ``foxglove.FrameTransforms`` every arm link, the wrist and the true object pose
+``/camera/<view>/calib``   ``foxglove.CameraCalibration`` its intrinsics (frame ``camera/<view>`` on ``/tf``)
+``/tf``                    ``foxglove.FrameTransforms`` every arm link, the wrist, the true object pose, cameras
 ``/scene``                 ``foxglove.SceneUpdate``    table, object model at the ICP pose, grasp candidates
 ``/joint_states``          ``adfg_warp.JointState``    measured arm + hand joint positions [rad]
 ``/joint_commands``        ``adfg_warp.JointState``    commanded arm + hand joint positions [rad]
@@ -73,6 +74,9 @@ FOXGLOVE_SCHEMAS: dict[str, dict[str, Any]] = {
         "timestamp": _TIME, "frame_id": _STR, "pose": _POSE, "point_stride": _INT,
         "fields": {"type": "array", "items": _obj({"name": _STR, "offset": _INT, "type": _INT})},
         "data": {"type": "string", "contentEncoding": "base64"}}, "foxglove.PointCloud"),
+    "foxglove.CameraCalibration": _obj({
+        "timestamp": _TIME, "frame_id": _STR, "width": _INT, "height": _INT, "distortion_model": _STR,
+        **{k: {"type": "array", "items": _NUM} for k in ("D", "K", "R", "P")}}, "foxglove.CameraCalibration"),
     "foxglove.SceneUpdate": _obj({
         "deletions": {"type": "array", "items": _obj({"timestamp": _TIME, "type": _INT, "id": _STR})},
         "entities": {"type": "array", "items": _ENTITY}}, "foxglove.SceneUpdate"),
@@ -82,11 +86,14 @@ FOXGLOVE_SCHEMAS: dict[str, dict[str, Any]] = {
                                   "position": {"type": "array", "items": _NUM},
                                   "velocity": {"type": "array", "items": _NUM}}, "adfg_warp.JointState"),
     "adfg_warp.IcpResult": _obj({"timestamp": _TIME, "trial": _INT, "pose": _POSE, "fitness": _NUM,
-                                 "residual": _NUM, "points": _INT, "starts": _INT}, "adfg_warp.IcpResult"),
+                                 "residual": _NUM, "points": _INT, "starts": _INT, "roll_score": _NUM,
+                                 "roll_score_icp": _NUM}, "adfg_warp.IcpResult"),
     "adfg_warp.ForceReading": _obj({"timestamp": _TIME, "name": {"type": "array", "items": _STR},
                                     "force": {"type": "array", "items": _NUM}}, "adfg_warp.ForceReading"),
     "adfg_warp.TrialOutcome": _obj({"timestamp": _TIME, "trial": _INT, "success": {"type": "boolean"},
-                                    "func_success": {"type": "boolean"}, "reason": _STR}, "adfg_warp.TrialOutcome"),
+                                    "func_success": {"type": "boolean"}, "reason": _STR, "func_force": _NUM,
+                                    "perception_s": _NUM, "icp_s": _NUM, "selection_s": _NUM},
+                                   "adfg_warp.TrialOutcome"),
 }
 
 LOG_LEVEL = {"debug": 1, "info": 2, "warning": 3, "error": 4, "fatal": 5}
@@ -135,6 +142,15 @@ def points_from_msg(msg: dict[str, Any]) -> np.ndarray:
     if msg.get("point_stride") != 12:
         raise LogError(f"point cloud with stride {msg.get('point_stride')}; expected 12 (x, y, z float32)")
     return np.frombuffer(base64.b64decode(msg["data"]), dtype="<f4").reshape(-1, 3).copy()
+
+
+def calibration_msg(t: float, frame_id: str, K: np.ndarray, width: int, height: int) -> dict[str, Any]:
+    """``foxglove.CameraCalibration`` of an undistorted pinhole camera (``plumb_bob`` with zero coefficients)."""
+    K = np.asarray(K, np.float64)
+    P = np.concatenate([K, np.zeros((3, 1))], axis=1)
+    return {"timestamp": stamp(t), "frame_id": frame_id, "width": int(width), "height": int(height),
+            "distortion_model": "plumb_bob", "D": [0.0] * 5, "K": K.reshape(-1).tolist(),
+            "R": np.eye(3).reshape(-1).tolist(), "P": P.reshape(-1).tolist()}
 
 
 def frame_transform(t: float, parent: str, child: str, T: np.ndarray) -> dict[str, Any]:

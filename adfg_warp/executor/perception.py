@@ -129,6 +129,14 @@ def icp(mesh: wp.Mesh, points: np.ndarray, starts: np.ndarray, *, iterations: in
     return IcpResult(poses[best], float(fitness[best]), float(rms[best]), len(points), len(starts))
 
 
+def rescore(mesh: wp.Mesh, points: np.ndarray, pose: np.ndarray, result: IcpResult, *, inlier_dist: float = 0.003,
+            device: str = "cpu") -> IcpResult:
+    """``result`` moved to ``pose`` with its fitness and residual measured there."""
+    P = wp.array(np.asarray(points, np.float32), dtype=wp.vec3, device=device)
+    fitness, rms = _score(mesh, P, np.asarray(pose, np.float64)[None], inlier_dist, device)
+    return IcpResult(np.asarray(pose, np.float64), float(fitness[0]), float(rms[0]), result.points, result.starts)
+
+
 def _rows(mesh: wp.Mesh, P: wp.array, poses: np.ndarray, max_dist: float, device: str):
     S, N = len(poses), P.shape[0]
     inv = np.linalg.inv(poses).astype(np.float32)

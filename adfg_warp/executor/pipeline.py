@@ -6,14 +6,15 @@ every step through the safety layer and into the MCAP log.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import warp as wp
 
 from adfg_warp.executor import perception as pe
+from adfg_warp.executor import symmetry as sy
 from adfg_warp.executor.grasps import Candidates
-from adfg_warp.executor.mcap_log import RunLog, frame_transform, point_cloud_msg, pose_msg, stamp
+from adfg_warp.executor.mcap_log import RunLog, calibration_msg, frame_transform, point_cloud_msg, pose_msg, stamp
 from adfg_warp.executor.safety import Refusal, SafetyLimits, Watchdog, check_arm, check_hand, check_wrist
 from adfg_warp.hands import layout
 from adfg_warp.rotations import rot6d_to_matrix
@@ -57,6 +58,13 @@ class Executor:
         self.rest = pe.resting_rotations(V, F, int(self.pc["rest_starts"]))
         self.hand_model = HandModel.from_spec(spec, device)
         self.flex = np.asarray(hand_arrays_from_spec(spec).flexion_dof, np.float64)
+        self.sym = sy.find_symmetry(V, F, self.model_mesh, device=device)
+        if self.sym is not None and int(self.p["symmetry_turns"]) > 0:
+            self.cand = sy.turned_candidates(candidates, self.hand_model, self.sym, self.model_mesh,
+                                             turns=int(self.p["symmetry_turns"]), device=device)
+        self.log.log(0.0, "info", f"candidates: {self.cand.source} ({len(self.cand.q)}); symmetry: " +
+                     ("none" if self.sym is None else f"{360 / self.sym.order:g}° turns about "
+                      f"{np.round(self.sym.axis, 3).tolist()}"))
 
     # --- logging helpers ----------------------------------------------------------------------------------------
     def _phase(self, trial: int, name: str) -> None:
@@ -77,11 +85,24 @@ class Executor:
                         "position": [float(x) for x in np.concatenate([arm, hand])], "velocity": []})
 
     def _captures(self):
+        """Every view's cloud (logged) → (their points together [N, 3], the frames)."""
         frames = self.driver.capture()
         t = self.driver.now()
         for f in frames:
             self.log.write(f"/camera/{f.name}/points", "foxglove.PointCloud", t, point_cloud_msg(t, f.points))
-        return np.concatenate([f.points for f in frames]).astype(np.float64) if frames else np.zeros((0, 3))
+        calibrated = [f for f in frames if f.width > 0]
+        for f in calibrated:
+            self.log.write(f"/camera/{f.name}/calib", "foxglove.CameraCalibration", t,
+                           calibration_msg(t, f"camera/{f.name}", f.intrinsics, f.width, f.height))
+        if calibrated:
+            self.log.write("/tf", "foxglove.FrameTransforms", t, {"transforms": [
+                frame_transform(t, "world", f"camera/{f.name}", f.extrinsics) for f in calibrated]})
+        cloud = np.concatenate([f.points for f in frames]).astype(np.float64) if frames else np.zeros((0, 3))
+        return cloud, frames
+
+    def _segment(self, points: np.ndarray) -> np.ndarray:
+        return pe.segment_object(np.asarray(points, np.float64), self.driver.table_height,
+                                 margin=float(self.pc["table_margin"]), pedestal=self.driver.pedestal)
 
     def _scene(self, trial: int, T_obj: np.ndarray, wrists: list[np.ndarray]) -> None:
         t = self.driver.now()
@@ -102,11 +123,12 @@ class Executor:
 
     # --- perception ---------------------------------------------------------------------------------------------
     def perceive(self, trial: int) -> pe.IcpResult | None:
+        """Capture, segment and fuse (``timings["perception_s"]``), then ICP and, for a symmetric model, the roll
+        about its axis (``timings["icp_s"]``)."""
         t0 = time.perf_counter()
-        cloud = self._captures()
-        pts = pe.segment_object(cloud, self.driver.table_height, margin=float(self.pc["table_margin"]),
-                                pedestal=self.driver.pedestal)
-        pts = pe.voxel_downsample(pts, float(self.pc["voxel"]))
+        cloud, frames = self._captures()
+        pts = pe.voxel_downsample(self._segment(cloud), float(self.pc["voxel"]))
+        self.timings = {"perception_s": time.perf_counter() - t0}
         if len(pts) < 20:
             self.log.log(self.driver.now(), "error", f"trial {trial}: perception found {len(pts)} object points")
             return None
@@ -114,33 +136,45 @@ class Executor:
         res = pe.icp(self.model_mesh, pts, starts, iterations=int(self.pc["iterations"]),
                      trim_start=float(self.pc["trim_start"]), trim_end=float(self.pc["trim_end"]),
                      inlier_dist=float(self.pc["inlier_dist"]), device=self.device)
+        roll = {}
+        calibrated = [f for f in frames if f.width > 0]
+        if self.sym is not None and int(self.pc["roll_steps"]) > 0 and calibrated:
+            views = [replace(f, points=self._segment(f.points)) for f in calibrated]
+            pose, score, before = sy.refine_roll(res.pose, views, self.model_mesh, self.sym, pts,
+                                                 steps=int(self.pc["roll_steps"]), trim=float(self.pc["trim_end"]),
+                                                 device=self.device)
+            res = pe.rescore(self.model_mesh, pts, pose, res, inlier_dist=float(self.pc["inlier_dist"]),
+                             device=self.device)
+            roll = {"roll_score": score, "roll_score_icp": before}
         t = self.driver.now()
         self.log.write("/perception/icp", "adfg_warp.IcpResult", t,
                        {"timestamp": stamp(t), "trial": trial, "pose": pose_msg(res.pose), "fitness": res.fitness,
-                        "residual": res.residual, "points": res.points, "starts": res.starts})
+                        "residual": res.residual, "points": res.points, "starts": res.starts, **roll})
         self.log.flush()  # a run killed from here on keeps its perception
-        self.last_perception_s = time.perf_counter() - t0
+        self.timings["icp_s"] = time.perf_counter() - t0 - self.timings["perception_s"]
         return res
 
     # --- selection ----------------------------------------------------------------------------------------------
-    def _table_free(self, q_rows: np.ndarray, T_obj: np.ndarray) -> np.ndarray:
-        from adfg_warp.hands.fk import link_transforms, transform_points
+    def _clear_of_support(self, q_rows: np.ndarray, T_obj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per grasp row: (every hand surface point ``table_clearance`` above the table, none inside the post
+        grown by it)."""
+        from adfg_warp.executor.grasps import hand_points
 
-        m = self.hand_model
-        link_q = link_transforms(m, wp.array(q_rows.astype(np.float32), dtype=float, device=self.device))
-        pts = transform_points(link_q, m.surface_link, m.surface_local).numpy().astype(np.float64)
+        pts, _ = hand_points(self.hand_model, q_rows, self.device)
         world = np.einsum("ij,bpj->bpi", T_obj[:3, :3], pts) + T_obj[:3, 3]
         clear = float(self.p["table_clearance"])
-        free = world[:, :, 2].min(axis=1) > self.driver.table_height + clear
+        table = world[:, :, 2].min(axis=1) > self.driver.table_height + clear
+        post = np.ones(len(q_rows), bool)
         if self.driver.pedestal is not None:
-            hit = pe.in_post(world.reshape(-1, 3), self.driver.pedestal, clear).reshape(world.shape[:2])
-            free &= ~hit.any(axis=1)
-        return free
+            post = ~pe.in_post(world.reshape(-1, 3), self.driver.pedestal, clear).reshape(world.shape[:2]).any(axis=1)
+        return table, post
 
-    def select(self, T_obj: np.ndarray):
-        """First candidate whose grasp and pregrasp hand clear the table and whose pregrasp, grasp and lift wrist
-        poses the arm reaches: ``(index, [pregrasp, grasp, lift] wrist poses, [their arm joints])`` or ``None``."""
-        q = self.cand.q[: int(self.p["max_candidates"])]
+    def select(self, T_obj: np.ndarray, trial: int = 0):
+        """The first candidate (best first) whose grasp and pregrasp hand clear the table and the post, whose
+        pregrasp, grasp and lift wrist poses lie in the workspace and which the arm reaches; at most
+        ``max_candidates`` are tried for reachability (IK), and every refused one is logged with why. Returns
+        ``(index, [pregrasp, grasp, lift] wrist poses, [their arm joints])`` or ``None``."""
+        q = self.cand.q
         pre_q = q.copy()
         walls = []
         for k in range(len(q)):
@@ -150,9 +184,21 @@ class Executor:
             back[:3, 3] += float(self.p["pregrasp_retreat"]) * away
             pre_q[k, :3] = back[:3, 3]
             walls.append((W, back))
-        free = self._table_free(q, T_obj) & self._table_free(pre_q, T_obj)
-        why = {"support": int(np.count_nonzero(~free)), "workspace": 0, "ik": 0}
-        for k in np.flatnonzero(free):
+        table_g, post_g = self._clear_of_support(q, T_obj)
+        table_p, post_p = self._clear_of_support(pre_q, T_obj)
+        why = {"table": 0, "post": 0, "workspace": 0, "ik": 0}
+        tried, refused = 0, []
+        for k in range(len(q)):
+            if not (table_g[k] and table_p[k]):
+                why["table"] += 1
+                refused.append(f"{k}: {'grasp' if not table_g[k] else 'pregrasp'} hand below the table")
+                continue
+            if not (post_g[k] and post_p[k]):
+                why["post"] += 1
+                refused.append(f"{k}: {'grasp' if not post_g[k] else 'pregrasp'} hand in the post")
+                continue
+            if tried >= int(self.p["max_candidates"]):
+                break
             W, back = walls[k]
             grasp, pre = T_obj @ W, T_obj @ back
             lift = grasp.copy()
@@ -160,20 +206,28 @@ class Executor:
             try:
                 for P in (pre, grasp, lift):
                     check_wrist(P, self.limits)
-            except Refusal:
+            except Refusal as exc:
                 why["workspace"] += 1
+                refused.append(f"{k}: {exc}")
                 continue
+            tried += 1
             sols, seed = [], None
-            for P in (pre, grasp, lift):  # each seeded by the previous: a short joint-space path
+            for name, P in zip(("pregrasp", "grasp", "lift"), (pre, grasp, lift)):  # each seeded by the previous
                 seed = self.driver.solve_ik(P, seed)
                 if seed is None:
+                    refused.append(f"{k}: arm does not reach the {name}")
                     break
                 sols.append(seed)
             if len(sols) == 3:
-                return int(k), [pre, grasp, lift], sols
+                if refused:
+                    self.log.log(self.driver.now(), "info", f"trial {trial}: refused candidates: " + "; ".join(refused))
+                return k, [pre, grasp, lift], sols
             why["ik"] += 1
-        self.log.log(self.driver.now(), "warning", f"no reachable candidate of {len(q)}: {why['support']} hit the "
-                     f"table or post, {why['workspace']} leave the workspace, {why['ik']} out of the arm's reach")
+        if refused:
+            self.log.log(self.driver.now(), "info", f"trial {trial}: refused candidates: " + "; ".join(refused))
+        self.log.log(self.driver.now(), "warning", f"no reachable candidate of {len(q)}: {why['table']} hit the "
+                     f"table, {why['post']} the post, {why['workspace']} leave the workspace, {why['ik']} out of the "
+                     f"arm's reach ({tried} tried)")
         return None
 
     # --- motions ------------------------------------------------------------------------------------------------
@@ -202,14 +256,13 @@ class Executor:
         d.begin_trial(k)
         self._phase(k, "perceive")
         self._tf()
-        t0 = time.perf_counter()
         res = self.perceive(k)
         if res is None or res.fitness < float(self.pc["min_fitness"]):
-            return self._outcome(TrialResult(k, False, False, "pose not found", res))
-        pick = self.select(res.pose)
-        timings = {"perception_s": self.last_perception_s,
-                   "selection_s": time.perf_counter() - t0 - self.last_perception_s}
-        self._scene(k, res.pose, [res.pose @ grasp_wrist(r) for r in self.cand.q[: int(self.p["max_candidates"])]])
+            return self._outcome(TrialResult(k, False, False, "pose not found", res, timings=self.timings))
+        t0 = time.perf_counter()
+        pick = self.select(res.pose, k)
+        timings = {**self.timings, "selection_s": time.perf_counter() - t0}
+        self._scene(k, res.pose, [res.pose @ grasp_wrist(r) for r in self.cand.q])
         if pick is None:
             return self._outcome(TrialResult(k, False, False, "no reachable candidate", res, timings=timings))
         if self.perceive_only:
@@ -217,7 +270,7 @@ class Executor:
         idx, (pre, grasp, lift), (q_pre, q_grasp, q_lift) = pick
         joints = np.asarray(layout.joints(self.cand.q[idx]), np.float64)
         closed = np.clip(joints + float(self.p["flex_extra"]) * self.flex, d.hand_lower, d.hand_upper)
-        self.log.log(d.now(), "info", f"trial {k}: candidate {idx} of {self.cand.source}")
+        self.log.log(d.now(), "info", f"trial {k}: {self.cand.describe(idx)} of {self.cand.source}")
         self._hand(k, "preshape", np.clip(joints, d.hand_lower, d.hand_upper), float(self.p["close_time"]))
         self._arm(k, "pregrasp", pre, q_pre)
         self._arm(k, "approach", grasp, q_grasp)
@@ -230,8 +283,7 @@ class Executor:
         t = d.now()
         self.log.write("/forces", "adfg_warp.ForceReading", t, {"timestamp": stamp(t), "name": list(force),
                                                                "force": [float(v) for v in force.values()]})
-        cloud = self._captures()
-        obj = pe.segment_object(cloud, d.table_height, margin=float(self.pc["table_margin"]), pedestal=d.pedestal)
+        obj = self._segment(self._captures()[0])
         support = d.table_height if d.pedestal is None else d.pedestal[2]
         held = len(obj) >= 20 and float(np.percentile(obj[:, 2], 2)) > support + float(self.p["held_min_rise"])
         func = held and force.get("functional", 0.0) > float(self.p["func_force_threshold"])
@@ -242,7 +294,8 @@ class Executor:
         t = self.driver.now()
         self.log.write("/outcome", "adfg_warp.TrialOutcome", t, {"timestamp": stamp(t), "trial": r.trial,
                                                                  "success": r.success, "func_success": r.func_success,
-                                                                 "reason": r.reason})
+                                                                 "reason": r.reason, "func_force": r.func_force,
+                                                                 **r.timings})
         self.log.log(t, "info" if r.success else "warning",
                      f"trial {r.trial}: {'SR' if r.success else 'fail'} ({r.reason}), func_success={r.func_success}")
         self.log.flush()

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from adfg_warp.executor.driver import ArmLimits, CameraFrame, JointState
-from adfg_warp.executor.mcap_log import LogError, points_from_msg, read_log
+from adfg_warp.executor.mcap_log import LogError, points_from_msg, pose_from_msg, read_log
 
 
 class ReplayDriver:
@@ -34,7 +34,13 @@ class ReplayDriver:
         self.hand_upper = np.array(json.loads(run["hand_upper"]))
         self.trials: list[list[list[tuple[str, int, dict]]]] = []
         trial = -1
+        self.cameras: dict[tuple[int, str], np.ndarray] = {}  # (stamp, camera frame) → camera-to-world pose
         for topic, t, msg in self.log.messages:
+            if topic == "/tf":
+                for tr in msg["transforms"]:
+                    if tr["child_frame_id"].startswith("camera/"):
+                        self.cameras[(t, tr["child_frame_id"])] = pose_from_msg(
+                            {"position": tr["translation"], "orientation": tr["rotation"]})
             if topic == "/log" and msg["message"].endswith(": perceive"):
                 trial += 1
                 self.trials.append([])
@@ -69,8 +75,19 @@ class ReplayDriver:
             raise LogError(f"{self.path}: no more logged captures in this trial")
         cap = self.cursor.pop(0)
         self.time = cap[0][1] * 1e-9
-        return [CameraFrame(topic.split("/")[2], points_from_msg(msg), np.eye(3), np.eye(4), 0, 0)
-                for topic, _, msg in cap]
+        calib = {topic.split("/")[2]: msg for topic, _, msg in cap if topic.endswith("/calib")}
+        out = []
+        for topic, t, msg in cap:
+            if not topic.endswith("/points"):
+                continue
+            name = topic.split("/")[2]
+            c, E = calib.get(name), self.cameras.get((t, f"camera/{name}"))
+            if c is None or E is None:  # a log without calibration: perception without the roll refinement
+                out.append(CameraFrame(name, points_from_msg(msg), np.eye(3), np.eye(4), 0, 0))
+            else:
+                out.append(CameraFrame(name, points_from_msg(msg), np.reshape(c["K"], (3, 3)), E, int(c["width"]),
+                                       int(c["height"])))
+        return out
 
     def forces(self) -> dict[str, float]:
         return {}

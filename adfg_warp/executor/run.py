@@ -29,9 +29,11 @@ def grasp_source(path: str, *, seed: int = 0, device: str = "cpu"):
 
 
 def execute(*, driver: str, grasps_from: str, log_path: str, trials: int, cfg: dict, category: str | None = None,
-            object_name: str | None = None, size: float | None = None, seed: int = 0, device: str = "cpu") -> dict:
-    """Run ``trials`` trials; return the JSON summary (SR, SR_func, per-trial outcomes, latency)."""
-    source = grasp_source(grasps_from, seed=seed, device=device)
+            object_name: str | None = None, size: float | None = None, seed: int = 0, device: str = "cpu",
+            source=None) -> dict:
+    """Run ``trials`` trials; return the JSON summary (SR, SR_func, per-trial outcomes, latency). ``source``: the
+    grasp source already opened from ``grasps_from`` (a sweep reuses one)."""
+    source = grasp_source(grasps_from, seed=seed, device=device) if source is None else source
     cand = source.candidates(category, object_name, size)
     replay = driver.startswith("replay:")
     if replay:

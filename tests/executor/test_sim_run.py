@@ -44,7 +44,8 @@ def test_sim_run_channels_schemas_and_counts(run):
                 "/joint_commands": "adfg_warp.JointState", "/perception/icp": "adfg_warp.IcpResult",
                 "/scene": "foxglove.SceneUpdate", "/forces": "adfg_warp.ForceReading", "/log": "foxglove.Log",
                 "/outcome": "adfg_warp.TrialOutcome",
-                **{f"/camera/view{k}/points": "foxglove.PointCloud" for k in range(4)}}
+                **{f"/camera/view{k}/points": "foxglove.PointCloud" for k in range(4)},
+                **{f"/camera/view{k}/calib": "foxglove.CameraCalibration" for k in range(4)}}
     assert {t: v[0] for t, v in topics.items()} == expected
     assert all(v[1:] == ("jsonschema", "json") for v in topics.values())
     log = read_log(run)
@@ -52,9 +53,11 @@ def test_sim_run_channels_schemas_and_counts(run):
     assert len(outcome) == 1 and outcome[0]["reason"] in ("held", "dropped")  # the trial ran through to the hold
     # one trial that executed: perceive + 5 motions + hold; two captures (perception, held check)
     assert counts["/joint_commands"] == 5
-    assert counts["/joint_states"] == counts["/tf"] == 7
+    assert counts["/joint_states"] == 7 and counts["/tf"] == 7 + 2  # + the cameras' frames at each capture
     assert counts["/perception/icp"] == counts["/scene"] == counts["/forces"] == counts["/outcome"] == 1
-    assert all(counts[f"/camera/view{k}/points"] == 2 for k in range(4))
+    assert all(counts[f"/camera/view{k}/{c}"] == 2 for k in range(4) for c in ("points", "calib"))
+    calib = log.topic("/camera/view0/calib")[0]
+    assert calib["frame_id"] == "camera/view0" and len(calib["K"]) == 9 and len(calib["P"]) == 12
     phases = [m["message"].split(": ", 1)[1] for m in log.topic("/log") if m["message"].startswith("trial 0: ")]
     assert [p for p in phases if " " not in p] == ["perceive", "preshape", "pregrasp", "approach", "grasp", "lift",
                                                      "hold"]
@@ -77,6 +80,17 @@ def test_replay_reproduces_the_logged_perception(run, dataset, tmp_path):
     assert len(again) == len(logged) == 1
     for key in ("fitness", "residual", "points", "starts", "pose"):
         assert again[0][key] == logged[0][key], key
+    from adfg_warp.executor.replay_driver import ReplayDriver
+
+    drv = ReplayDriver(run)
+    drv.begin_trial(0)
+    frames = drv.capture()  # the cameras come back calibrated: intrinsics and poses from the log
+    assert [(f.width, f.height) for f in frames] == [(160, 120)] * 4
+    E = frames[0].extrinsics
+    assert np.allclose(E[:3, :3] @ E[:3, :3].T, np.eye(3)) and E[2, 3] > 0.3  # a camera above the post
+    cam = (frames[0].points - E[:3, 3]) @ E[:3, :3]  # every logged point projects into its own image
+    uv = cam[:, :2] / cam[:, 2:] * frames[0].intrinsics[0, 0] + frames[0].intrinsics[:2, 2]
+    assert np.all(cam[:, 2] > 0) and np.all((uv >= -1) & (uv <= [161, 121]))
 
 
 def test_log_summary_cli(run, capsys):
@@ -180,3 +194,22 @@ def test_sigkilled_execute_leaves_a_readable_log(dataset, tmp_path):
     assert not contents.complete
     assert len(contents.topic("/perception/icp")) >= 1 and contents.counts()["/camera/view0/points"] >= 1
     assert "run" in contents.metadata
+
+
+def test_sweep_aggregates_and_resumes_from_its_logs(dataset, tmp_path, monkeypatch, capsys):
+    import adfg_warp.executor.run as run_module
+
+    logs = tmp_path / "sweep"
+    args = ["execute", "--sweep", "--grasps-from", str(dataset), "--category", "lotion_bottle", "--trials", "1",
+            "--seed", "1", "--log", str(logs), "--json", *SHORT]
+    assert main(args) == 0
+    first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert first["units"] == 1 and first["trials"] == 1 and len(list(logs.glob("*.mcap"))) == 1
+    outcome = first["runs"][0]["outcomes"][0]
+    assert first["per_category"]["lotion_bottle"]["sr"] == float(outcome["success"])
+    assert outcome["reason"] in first["reasons"] and first["latency"]["perception_s"]["n"] == 1
+    monkeypatch.setattr(run_module, "execute", lambda **kw: pytest.fail("a complete log was run again"))
+    assert main(args) == 0  # resumed: the complete log is read back
+    again = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert again["runs"][0]["outcomes"] == first["runs"][0]["outcomes"]
+    assert main([*args[:-len(SHORT)], "--object", "x"]) == 2  # --sweep takes categories, not one object
