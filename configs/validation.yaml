@@ -13,6 +13,7 @@ six_axis:
   flex_extra: 0.5           # uniform: added to every inward-flexion joint target [rad] (ScaleADFG)
   squeeze_force: 20.0       # balanced: summed normal force of the driven contacts [N]
   squeeze_force_min: 1.0    # balanced: smallest normal force of a driven contact [N]
+  squeeze_max_offset: 0.5   # balanced: largest joint target offset; larger forces are scaled down together [rad]
   squeeze_contact_gap: 0.003 # balanced: a hand primitive this close to the object is a contact [m]
   squeeze_ramp_time: 0.0    # closing ramp: targets move linearly to the closed ones over this time [s] (0: step)
   joint_ke: 5.0             # finger PD stiffness [N m/rad]

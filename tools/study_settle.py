@@ -7,7 +7,9 @@ overrides of ``configs/validation.yaml``, and prints one JSON line: the settle d
 (median, p90, and how many grasps stay within ``max_settle_displacement`` / ``max_settle_rotation_deg``), the
 displacement median after 1, 5, 25 and 50 steps (how fast the shove happens), and at the first step: hand bodies in
 contact, deepest penetration [mm], summed contact force [N] and the imbalance ``|Σf| / Σ|f|`` of the contact forces
-on the object (0: balanced; 1: every force pushes the same way). ``--detail`` adds one line per grasp.
+on the object (0: balanced; 1: every force pushes the same way), and the same at the last settle step (``settled_…``:
+the squeeze's force once closed). The squeeze targets come from ``six_axis.squeeze`` (validation/squeeze.py), as in
+the test. ``--detail`` adds one line per grasp.
 """
 
 from __future__ import annotations
@@ -128,7 +130,11 @@ def study(path: str, overrides: list[str], limit: int | None = None,
         if sim.step_count < mark:
             sim.advance(mark - sim.step_count, None)
         at[mark] = np.linalg.norm(sim.object_pose()[0] - com_start, axis=1)
-    sim.advance(cfg.settle_steps - sim.step_count, None)
+    sim.advance(cfg.settle_steps - 1 - sim.step_count, None)
+    sim._step(True)  # the last settle step samples the settled contact forces
+    sim.step_count += 1
+    sim.sim_time += cfg.dt
+    last = _first_step_contacts(sim)
     com, quat = sim.object_pose()
     disp = 1e3 * np.linalg.norm(com - com_start, axis=1)
     rot = np.rad2deg(quat_angle(quat_start, quat))
@@ -139,9 +145,10 @@ def study(path: str, overrides: list[str], limit: int | None = None,
                "rot_deg_p50": round(float(np.median(rot)), 1), "rot_deg_p90": round(float(np.percentile(rot, 90)), 1),
                "within_bound": int(within.sum()),
                **{f"disp_mm_p50_step{m}": round(1e3 * float(np.median(at[m])), 2) for m in MARKS},
-               **{f"first_{k}_p50": float(np.median([f[k] for f in first])) for k in first_keys}}
+               **{f"first_{k}_p50": float(np.median([f[k] for f in first])) for k in first_keys},
+               **{f"settled_{k}_p50": float(np.median([f[k] for f in last])) for k in first_keys}}
     rows = [{"row": int(inputs.rows[order[w]]), "disp_mm": round(float(disp[w]), 1), "rot_deg": round(float(rot[w]), 1),
-             **first[w]} for w in range(sim.W)]
+             **first[w], **{f"settled_{k}": last[w][k] for k in first_keys}} for w in range(sim.W)]
     return summary, rows
 
 

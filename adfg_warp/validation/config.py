@@ -56,6 +56,9 @@ class SixAxisConfig:
     """``balanced``: summed normal force of the driven contacts [N]."""
     squeeze_force_min: float = 1.0
     """``balanced``: smallest normal force of a driven contact [N] (at most ``squeeze_force`` / contacts)."""
+    squeeze_max_offset: float = 0.5
+    """``balanced``: largest joint target offset from the grasp [rad]; a grasp whose forces need more has all of
+    them scaled down together."""
     squeeze_contact_gap: float = 0.003
     """``balanced``: a hand primitive within this of the object surface is a contact [m]."""
     squeeze_ramp_time: float = 0.0
@@ -146,7 +149,8 @@ class SixAxisConfig:
         positive = ("dt", "settle_time", "phase_time", "max_displacement", "max_rotation_deg",
                     "max_settle_displacement", "max_settle_rotation_deg", "object_mass",
                     "link_density", "worlds_per_batch", "worlds_per_batch_cuda", "njmax", "nconmax",
-                    "func_sample_every", "triangle_pairs_per_world", "squeeze_force", "squeeze_contact_gap")
+                    "func_sample_every", "triangle_pairs_per_world", "squeeze_force", "squeeze_contact_gap",
+                    "squeeze_max_offset")
         for key in positive:
             if not getattr(self, key) > 0:
                 raise ConfigError(f"validation config six_axis.{key} = {getattr(self, key)!r}: must be > 0")

@@ -14,7 +14,9 @@ Two modes (``six_axis.squeeze``):
   and ``f_i ≥ 0`` on the passive ones (accelerated projected gradient, a fixed number of iterations: deterministic,
   batched in torch). The drive ``τ = joint_ke (q_target − q)`` balances the contact forces at equilibrium when
   ``τ = Σ_i J_iᵀ n_i f_i`` (``J_i``: the positional Jacobian of the link point at ``p_i``, torch autograd through
-  :class:`~adfg_warp.hands.torch_fk.TorchHandFK`), so ``q_target = q + τ / joint_ke``, clamped to the limits.
+  :class:`~adfg_warp.hands.torch_fk.TorchHandFK`), so ``q_target = q + τ / joint_ke``; where a joint would move by
+  more than ``squeeze_max_offset``, all forces of that grasp are scaled down together (the balance is kept) until it
+  does not; then clamped to the limits.
   Joints of fingers without a contact hold the grasp's angle. docs/validation.md ("Why closing moves the object")
   has the measurements.
 
@@ -198,5 +200,7 @@ def _balanced(model: HandModel, tfk: TorchHandFK, q: np.ndarray, objects: list[S
         local = (rot0.transpose(-1, -2) @ (pts - pos0)[..., None])[..., 0]
     x = pos[rows, prim_link[None, :]] + (rot[rows, prim_link[None, :]] @ local[..., None])[..., 0]
     (grad,) = torch.autograd.grad((force * x).sum(), q_t)
-    tau = layout.joints(grad)
-    return (layout.joints(q_t.detach()) + tau / cfg.joint_ke).cpu().numpy()
+    offset = layout.joints(grad) / cfg.joint_ke
+    largest = offset.abs().amax(dim=1, keepdim=True)
+    offset = offset * torch.clamp(cfg.squeeze_max_offset / largest.clamp(min=1e-12), max=1.0)  # same f, scaled down
+    return (layout.joints(q_t.detach()) + offset).cpu().numpy()

@@ -155,6 +155,26 @@ def test_balanced_targets_press_only_touching_fingers_and_are_deterministic():
         sq.squeeze_targets(spec, q, None, None, BALANCED)
 
 
+def test_max_offset_scales_every_force_of_a_grasp_together():
+    """A grasp whose forces would move a joint by more than squeeze_max_offset gets the same target direction,
+    shortened so that its largest offset is squeeze_max_offset."""
+    spec = load_hand_spec("allegro")
+    hand = hand_arrays_from_spec(spec)
+    far = _box("far")
+    objects, q = [sq.squeeze_object(far.vertices, far.faces)], ENCLOSE[None].astype(np.float32)
+    small = sq.squeeze_targets(spec, q, objects, np.zeros(1, np.int64),
+                               SixAxisConfig(squeeze="balanced", squeeze_force=2.0, squeeze_force_min=0.0))
+    big = sq.squeeze_targets(spec, q, objects, np.zeros(1, np.int64),
+                             SixAxisConfig(squeeze="balanced", squeeze_force=2000.0, squeeze_force_min=0.0,
+                                           squeeze_max_offset=0.3))
+    d_small, d_big = (small - layout.joints(q))[0], (big - layout.joints(q))[0]
+    assert 0 < np.abs(d_small).max() < 0.3
+    free = (big[0] > hand.joint_lower + 1e-6) & (big[0] < hand.joint_upper - 1e-6)
+    assert np.abs(d_big[free]).max() <= 0.3 + 1e-9
+    scale = 0.3 / np.abs(d_small).max()
+    np.testing.assert_allclose(d_big[free], scale * d_small[free], atol=1e-6)
+
+
 def test_bad_squeeze_keys_are_refused():
     with pytest.raises(ConfigError, match="six_axis.squeeze "):
         SixAxisConfig.from_dict({"squeeze": "tight"})
