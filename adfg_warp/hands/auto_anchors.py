@@ -372,7 +372,7 @@ class Derivation:
     def _pinch(self) -> None:
         """Leave out thumb flexion joints, the most effective first, while each brings the thumb pad in the closed
         posture to less than ``PINCH_GAIN`` of its distance from the index pad (LEAP's ``th_cmc`` swings the thumb
-        into the palm: 70 → 14 mm; Shadow and Allegro keep all theirs)."""
+        into the palm: 86 → 22 mm; Shadow and Allegro keep all theirs)."""
         while len(self.thumb.flex) > 2:
             trials = [{k: v for k, v in self.thumb.flex.items() if k != li} for li in self.thumb.flex]
             best = min(trials, key=self._thumb_gap)
