@@ -10,6 +10,7 @@ import pytest
 
 from adfg_warp.cli import main
 from adfg_warp.hands.auto_anchors import Derivation, derive_sets
+from adfg_warp.hands.host_kinematics import cast_rays, link_sdf
 from adfg_warp.hands.importer import import_hand
 from adfg_warp.hands.sampling import primitive_sdf
 from adfg_warp.hands.spec import load_hand_spec, spec_from_dict, spec_to_dict
@@ -154,3 +155,23 @@ def test_cli_import_auto_anchors_and_preview(tmp_path, capsys):
     assert len(pads.GetPointsAttr().Get()) == sum(len(f.anchors) for f in spec.functional)
     assert main(["hands", "import", str(tmp_path / "toy.xml"), "--out", str(tmp_path / "x.yaml")]) == 2
     assert "--auto-anchors" in capsys.readouterr().err and not (tmp_path / "x.yaml").exists()
+
+
+def test_leap_closed_posture_pinches_without_th_cmc():
+    d = Derivation(load_hand_spec("leap"))
+    names = [d.kin.joint[li].name for li in d.thumb.flex]
+    assert "th_cmc" not in names and {"th_mcp", "th_ipl"} <= set(names)
+    assert d._thumb_gap(d.thumb.flex) < 0.03  # with th_cmc the thumb pad ends in the palm, 86 mm from the index pad
+    assert [a["link"] for a in d.sets()["anchors"]["grasp"]] == ["palm"] * 9  # phalanges sit behind the palm plates
+
+
+def test_cast_rays_meet_the_primitive_surface():
+    spec = spec_from_dict({"name": "ray", "root": "a", "links": {"a": {"collision": [
+        {"type": "capsule", "size": [0.01, 0.02], "xyz": [0.0, 0.0, 0.03], "rpy": [0.0, 1.5707963267948966, 0.0]}]}},
+        "joints": []}, source="ray.yaml")
+    origins = np.array([[0.005, 0.1, 0.03], [0.0, 0.1, 0.03], [0.05, 0.1, 0.03]])
+    hits = cast_rays(spec, 0, origins, np.array([0.0, -1.0, 0.0]))
+    np.testing.assert_allclose(hits[0], [0.005, 0.01, 0.03], atol=1e-6)  # on the cylinder, capsule along x
+    np.testing.assert_allclose(hits[1], [0.0, 0.01, 0.03], atol=1e-6)
+    assert hits[2] is None  # beside the capsule (its cap ends at x = 0.03)
+    assert abs(link_sdf(spec, 0, np.array([[0.0, 0.0, 0.05]]))[0] - 0.01) < 1e-12
