@@ -35,6 +35,11 @@ ROWS_PER_SHAPE = 16
 ``nconmax`` // hand shapes is smaller, because the solver must take every row."""
 GRID_RES = 32
 """Samples per axis of the coarse culling grid of each object (only culls: distances come from exact queries)."""
+STIFFNESS = 1.0
+"""Contact stiffness of the sdf rows relative to the model's: MuJoCo's ``solref`` time constant is divided by its
+square root, so a contact carrying a given force sinks ``STIFFNESS`` times less, as that many rows at one point would.
+The mesh collider gives a touching point one row per triangle around it (fingers sink 2.5–3× less); 4 matches its
+settle depths, but not its verdicts better than 1 (session 7, docs/validation.md)."""
 
 
 def primitive_samples(geo_type: int, scale, spacing: float | None = None,
@@ -85,7 +90,7 @@ class SdfCollider:
 
     def __init__(self, cfg: SixAxisConfig, model, worlds: int, *, solver=None, spacing: float | None = None,
                  segment_spacing: float | None = None, grid_res: int | None = None,
-                 rows_per_shape: int | None = None):
+                 rows_per_shape: int | None = None, stiffness: float | None = None):
         import newton
 
         self.device = model.device
@@ -166,6 +171,24 @@ class SdfCollider:
         self.solver_rows = (mjw.nefc, int(mjw.njmax)) if mjw is not None else None
         """The solver's per-world constraint-row count (MuJoCo Warp's ``nefc``, unclamped) and capacity, or None."""
         self.model = model
+        stiffness = STIFFNESS if stiffness is None else float(stiffness)
+        if solver is not None:
+            self._scale_stiffness(solver, stiffness)
+        elif stiffness != 1.0:
+            raise SimulationError(f"sdf collider: stiffness = {stiffness} needs the solver (SdfCollider(solver=...))")
+
+    @staticmethod
+    def _scale_stiffness(solver, stiffness: float) -> None:
+        """Every geom's contact time constant divided by ``sqrt(stiffness)`` (only hand–object contacts exist here):
+        the static depth of a contact under a given force falls by ``stiffness``, as with that many parallel rows."""
+        if stiffness <= 0.0:
+            raise SimulationError(f"sdf collider: stiffness = {stiffness} must be positive")
+        if stiffness == 1.0:
+            return
+        solref = solver.mjw_model.geom_solref
+        values = solref.numpy()
+        values[..., 0] /= np.sqrt(stiffness)
+        solref.assign(values)
 
     def _build_grids(self, model, res: int) -> None:
         """One coarse SDF grid (exact distances at the nodes, winding-number sign) per distinct object mesh."""

@@ -360,3 +360,38 @@ def test_batch_size_caps_only_the_mesh_collider():
     assert cfg.batch_size("cpu") == cap < 4096
     assert SixAxisConfig(worlds_per_batch=4096, deterministic=True, collider="sdf").batch_size("cpu") == 4096
     assert SixAxisConfig(worlds_per_batch=4096, deterministic=False).batch_size("cpu") == 4096
+
+
+def _rest_depth(stiffness: float) -> float:
+    """How deep [m] an 8 mm ball resting on the slab under gravity sinks with the sdf collider's contacts at
+    ``stiffness`` (MuJoCo's soft contacts: the depth that carries the weight falls with the stiffness)."""
+    t = newton.ModelBuilder(gravity=(0.0, 0.0, -9.81))
+    newton.solvers.SolverMuJoCo.register_custom_attributes(t)
+    t.default_shape_cfg.gap = GAP
+    ball = t.add_body(xform=wp.transform((0.0, 0.0, 0.0085), wp.quat_identity()))
+    t.add_shape_sphere(ball, radius=0.008)
+    slab = t.add_link()
+    mesh = OBJECTS["plane"][0]()
+    t.add_shape_mesh(slab, mesh=newton.Mesh(np.asarray(mesh.vertices, np.float32),
+                                            np.asarray(mesh.faces, np.int32).ravel()))
+    t.add_articulation([t.add_joint_fixed(-1, slab)])
+    builder = newton.ModelBuilder(gravity=(0.0, 0.0, -9.81))
+    builder.replicate(t, 1)
+    model = builder.finalize("cpu")
+    solver = newton.solvers.SolverMuJoCo(model, use_mujoco_contacts=False, njmax=100, nconmax=ROWS)
+    col = SdfCollider(SixAxisConfig(nconmax=ROWS), model, 1, solver=solver, stiffness=stiffness)
+    s0, s1, control = model.state(), model.state(), model.control()
+    for _ in range(300):
+        col.collide(s0)
+        solver.step(s0, s1, control, col.contacts, 0.002)
+        s0, s1 = s1, s0
+    return 0.008 - float(s0.body_q.numpy()[ball, 2])
+
+
+def test_stiffness_scales_the_rest_depth():
+    """``stiffness`` divides the MuJoCo contact time constant by its square root: the ball's rest depth falls about
+    as 1 / stiffness (not exactly: the impedance grows with depth), as with that many rows at the same point."""
+    d1, d4 = _rest_depth(1.0), _rest_depth(4.0)
+    assert 0.0 < d1 < 0.002 and 0.2 < d4 / d1 < 0.35, (d1, d4)
+    with pytest.raises(SimulationError, match="stiffness = 0.0 must be positive"):
+        _rest_depth(0.0)
