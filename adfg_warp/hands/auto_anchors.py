@@ -301,11 +301,6 @@ class Derivation:
             elif abs(v @ to_index) > THUMB_FLEX_COS:
                 self.thumb.flex[li] = float(np.sign(v @ to_index))
 
-    def grasp_centre_guess(self) -> np.ndarray:
-        """Before the palm patch exists: the mean finger-base position moved along ``n``."""
-        bases = np.mean([self.pos[f.joints[0]] for f in self.fingers if f is not self.thumb], axis=0)
-        return bases + self.normal * GRASP_CENTRE_DEPTH
-
     def _palm_patch(self) -> None:
         link, local, normal = self.samples
         rigid = [0] + [li for li in range(1, len(self.spec.links)) if self._rigid_to_root(li)]
