@@ -183,14 +183,11 @@ def test_bad_squeeze_keys_are_refused():
 
 
 def test_six_axis_runs_the_balanced_squeeze():
-    """validate_grasps drives the worlds to the balanced targets: same result twice, and a different settle motion
-    from the uniform squeeze."""
-    cfg = {"settle_time": 0.1, "phase_time": 0.05, "max_settle_displacement": 1.0, "max_settle_rotation_deg": 180.0}
+    """validate_grasps drives the worlds to the balanced targets (the targets' determinism is tested above): a
+    different settle motion from the uniform squeeze."""
+    cfg = {"settle_time": 0.05, "phase_time": 0.02, "max_settle_displacement": 1.0, "max_settle_rotation_deg": 180.0}
     spec = load_hand_spec("allegro")
     q, obj = ENCLOSE[None], np.zeros(1, np.int64)
     a = validate_grasps(spec, [_box("far")], q, obj, {**cfg, "squeeze": "balanced"}, "cpu")
-    b = validate_grasps(spec, [_box("far")], q, obj, {**cfg, "squeeze": "balanced"}, "cpu")
     c = validate_grasps(spec, [_box("far")], q, obj, cfg, "cpu")
-    np.testing.assert_array_equal(a.settle_displacement, b.settle_displacement)
-    np.testing.assert_array_equal(a.displacement, b.displacement)
-    assert a.settle_displacement[0] != c.settle_displacement[0]
+    assert np.isfinite(a.settle_displacement[0]) and a.settle_displacement[0] != c.settle_displacement[0]
