@@ -294,5 +294,26 @@ def summary(path: str | Path) -> dict[str, Any]:
         "sr": float(np.mean([o["success"] for o in outcomes])) if outcomes else None,
         "sr_func": float(np.mean([o["func_success"] for o in outcomes])) if outcomes else None,
         "outcomes": [{k: o[k] for k in ("trial", "success", "func_success", "reason")} for o in outcomes],
+        "perception": perception_errors(log),
         "refusals": [m["message"] for m in log.topic("/log") if m["message"].startswith("refused")],
     }
+
+
+def perception_errors(log: LogContents) -> list[dict[str, Any]]:
+    """Per ``/perception/icp`` message: fitness, residual and, where the last ``/tf`` before it holds the true
+    object pose (``object_true``, simulation), the estimate's error: translation [mm], rotation [deg]."""
+    from adfg_warp.executor.perception import pose_error
+
+    out, true = [], None
+    for topic, _, msg in log.messages:
+        if topic == "/tf":
+            for tr in msg["transforms"]:
+                if tr["child_frame_id"] == "object_true":
+                    true = pose_from_msg({"position": tr["translation"], "orientation": tr["rotation"]})
+        elif topic == "/perception/icp":
+            row = {"trial": msg["trial"], "fitness": msg["fitness"], "residual": msg["residual"]}
+            if true is not None:
+                dt, dr = pose_error(pose_from_msg(msg["pose"]), true)
+                row.update(error_mm=round(1000 * dt, 3), error_deg=round(dr, 3))
+            out.append(row)
+    return out

@@ -205,14 +205,17 @@ def _rot(q_row: np.ndarray) -> np.ndarray:
 
 def refine_roll(pose: np.ndarray, frames, mesh: wp.Mesh, sym: Symmetry, points: np.ndarray, *, steps: int = 72,
                 tol: float = 0.002, polish: int = 3, polish_iterations: int = 8, trim: float = 0.004,
-                device: str = "cpu") -> tuple[np.ndarray, float, float]:
+                margin: float = 0.002, device: str = "cpu") -> tuple[np.ndarray, float, float]:
     """The turn of ``pose`` (model → world) about ``sym``'s axis whose rendered depth agrees best with the
     observed ``frames`` (:class:`~adfg_warp.executor.driver.CameraFrame` with the segmented object's world
     points): per camera the observed points are projected into pixels (nearest depth per pixel), the posed model
     is ray cast into the same pixels, and a pixel agrees when both have a depth within ``tol`` [m]; score =
     agreeing pixels / pixels where either has the object. The ``polish`` best turns (and the unturned pose) get
-    ``polish_iterations`` point-to-plane ICP steps on the fused ``points`` (trim ``trim``) and are scored again.
-    Returns ``(pose, its score, the unturned pose's score)``."""
+    ``polish_iterations`` point-to-plane ICP steps on the fused ``points`` (trim ``trim``) and are scored again;
+    a turn replaces the ICP pose only when it scores more than ``margin`` above the polished unturned pose (the
+    scores of near-equal turns differ by noise: measured 0.0009 where a 2° worse turn won without the margin, 0.0024
+    and 0.0034 where 45° wrong ICP poses were corrected). Returns ``(pose, its score, the unturned pose's score
+    before polishing)``."""
     from adfg_warp.executor.camera import CameraModel, raycast
     from adfg_warp.executor.perception import _iterate
 
@@ -250,6 +253,8 @@ def refine_roll(pose: np.ndarray, frames, mesh: wp.Mesh, sym: Symmetry, points: 
     top = [0] + [int(k) for k in np.argsort(-coarse, kind="stable")[:polish] if k != 0]
     P = wp.array(np.asarray(points, np.float32), dtype=wp.vec3, device=device)
     polished = _iterate(mesh, P, turned[top], np.full(polish_iterations, trim), device)
-    fine = [score(T) for T in polished]
+    fine = np.array([score(T) for T in polished])
     best = int(np.argmax(fine))
+    if best == 0 or fine[best] - fine[0] <= margin:  # no turn clearly better: the ICP pose stays
+        return pose, float(fine[0]), float(coarse[0])
     return polished[best], float(fine[best]), float(coarse[0])

@@ -97,6 +97,9 @@ def test_log_summary_cli(run, capsys):
     assert main(["log", "summary", str(run), "--json"]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert out["complete"] and out["trials"] == 1 and out["channels"]["/outcome"]["count"] == 1
+    icp = read_log(run).topic("/perception/icp")[0]
+    (row,) = out["perception"]  # the estimate against the logged true pose (the first check of test_sim_run)
+    assert row["fitness"] == icp["fitness"] and 0 <= row["error_mm"] < 3 and 0 <= row["error_deg"] < 3
 
 
 def test_bad_input_exits_2(tmp_path, capsys):
