@@ -41,9 +41,7 @@ def test_derived_pads_and_flexion_agree_with_the_hand_written_spec(hand):
             assert p["link"] == ref.fa.link and _surface_distance(spec, p["link"], p["xyz"]) < 1e-4
         assert [g["name"] for g in f["gf"]] == [g.name for g in ref.gf]
     ours, theirs = sets["flexion"], dict(spec.flexion)
-    assert all(ours.get(j) == s for j, s in theirs.items()), (ours, theirs)
-    # Shadow's little-finger metacarpal joint (cupping) closes the hand too; the hand-written spec leaves it out.
-    assert set(ours) - set(theirs) <= {"LFJ5"}
+    assert ours == theirs  # Shadow's little-finger metacarpal cup (LFJ5) is left out, as hand-written
     assert 0.4 <= sets["synthesis"]["init"]["axes_flex"] <= 0.7
     derived = spec_from_dict({**spec_to_dict(spec), **sets}, source=f"{hand}+auto")
     assert derived.synthesis == sets["synthesis"]
