@@ -44,7 +44,7 @@ from __future__ import annotations
 import numpy as np
 
 from adfg_warp.errors import HandSpecError
-from adfg_warp.hands.host_kinematics import Kinematics, cast_rays, flexed_angles, link_sdf
+from adfg_warp.hands.host_kinematics import Kinematics, cast_rays, flexed_angles, self_collision_pairs
 from adfg_warp.hands.sampling import primitive_area, sample_surface
 from adfg_warp.hands.spec_types import HandSpec
 
@@ -162,7 +162,7 @@ class Derivation:
         self.axes_flex = self._pad_turn_fraction(CLOSED_PAD_ANGLE)
         self.flex = self._pad_turn_fraction(PREGRASP_PAD_ANGLE)
         self._pinch()
-        self.ignore = self._ignore_pairs(file_excludes)
+        self.ignore = self_collision_pairs(spec, self.kin, self.rot, self.pos, file_excludes)
         self._sibling_check()
 
     # -- geometry helpers -------------------------------------------------------------------------------------
@@ -385,38 +385,6 @@ class Derivation:
             out += [(self.kin.joint[li].name, s) for li, s in sorted(f.flex.items())]
         order = {n: i for i, n in enumerate(self.spec.dof_names)}
         return sorted(dict(out).items(), key=lambda kv: order[kv[0]])
-
-    def _ignore_pairs(self, file_excludes) -> list[list[str]]:
-        spec, kin = self.spec, self.kin
-        link, local, _ = sample_surface(spec, point_density=2.0e4, seed=1)
-        world = np.einsum("nij,nj->ni", self.rot[link], local) + self.pos[link]
-        adjacent = {frozenset((li, kin.parent[li])) for li in range(1, len(spec.links))}
-        out = set()
-        for a in range(len(spec.links)):
-            for b in range(a + 1, len(spec.links)):
-                if frozenset((a, b)) in adjacent or not spec.links[a].collision or not spec.links[b].collision:
-                    continue
-                if self._penetrates(world[link == a], b) or self._penetrates(world[link == b], a):
-                    out.add((spec.links[a].name, spec.links[b].name))
-        index = kin.index
-        for a, b in file_excludes:
-            if a in index and b in index and self._tree_distance(index[a], index[b]) in (2,):
-                out.add(tuple(sorted((a, b), key=index.get)))
-        return [list(p) for p in sorted(out, key=lambda p: (index[p[0]], index[p[1]]))]
-
-    def _tree_distance(self, a: int, b: int) -> int:
-        up_a = [a]
-        while up_a[-1] > 0:
-            up_a.append(self.kin.parent[up_a[-1]])
-        steps = 0
-        while b not in up_a:
-            b, steps = self.kin.parent[b], steps + 1
-        return steps + up_a.index(b)
-
-    def _penetrates(self, points: np.ndarray, li: int, depth: float = 0.001) -> bool:
-        if not len(points):
-            return False
-        return bool((link_sdf(self.spec, li, (points - self.pos[li]) @ self.rot[li]) < -depth).any())
 
     def _sibling_check(self) -> None:
         others = [f for f in self.fingers if f is not self.thumb]

@@ -1,12 +1,12 @@
 """Host (NumPy, float64) kinematics and geometry of a hand spec for the tools that read a hand on the CPU: link poses
-for joint angles by name, postures along the flexion joints, the signed distance to a link's primitives and rays cast
-onto them (``hands import --auto-anchors``, ``hands preview``)."""
+for joint angles by name, postures along the flexion joints, the signed distance to a link's primitives, rays cast
+onto them and the self-collision pairs of a posture (``hands import --auto-anchors``, ``hands preview``)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from adfg_warp.hands.sampling import primitive_sdf
+from adfg_warp.hands.sampling import primitive_sdf, sample_surface
 from adfg_warp.hands.spec_types import HandSpec
 from adfg_warp.rotations import matrix_from_axis_angle, quat_to_matrix
 
@@ -94,3 +94,40 @@ def cast_rays(spec: HandSpec, li: int, origins: np.ndarray, direction: np.ndarra
         p, travelled = p + step[:, None] * direction, travelled + step
     hit = np.abs(link_sdf(spec, li, p)) < 1e-6
     return [q if h else None for q, h in zip(p, hit)]
+
+
+def self_collision_pairs(spec: HandSpec, kin: Kinematics, rot: np.ndarray, pos: np.ndarray,
+                         file_excludes: tuple[tuple[str, str], ...] = (), depth: float = 0.001) -> list[list[str]]:
+    """Link pairs to ignore in self-collision, in link order: non-adjacent links whose primitives interpenetrate by
+    more than ``depth`` [m] in the posture ``(rot, pos)``, plus the file's own exclusions between links two joints
+    apart."""
+    link, local, _ = sample_surface(spec, point_density=2.0e4, seed=1)
+    world = np.einsum("nij,nj->ni", rot[link], local) + pos[link]
+
+    def penetrates(points: np.ndarray, li: int) -> bool:
+        return bool(len(points)) and bool((link_sdf(spec, li, (points - pos[li]) @ rot[li]) < -depth).any())
+
+    adjacent = {frozenset((li, kin.parent[li])) for li in range(1, len(spec.links))}
+    out = set()
+    for a in range(len(spec.links)):
+        for b in range(a + 1, len(spec.links)):
+            if frozenset((a, b)) in adjacent or not spec.links[a].collision or not spec.links[b].collision:
+                continue
+            if penetrates(world[link == a], b) or penetrates(world[link == b], a):
+                out.add((spec.links[a].name, spec.links[b].name))
+    index = kin.index
+    for a, b in file_excludes:
+        if a in index and b in index and _tree_distance(kin, index[a], index[b]) == 2:
+            out.add(tuple(sorted((a, b), key=index.get)))
+    return [list(p) for p in sorted(out, key=lambda p: (index[p[0]], index[p[1]]))]
+
+
+def _tree_distance(kin: Kinematics, a: int, b: int) -> int:
+    """Joints between links ``a`` and ``b`` along the tree."""
+    up_a = [a]
+    while up_a[-1] > 0:
+        up_a.append(kin.parent[up_a[-1]])
+    steps = 0
+    while b not in up_a:
+        b, steps = kin.parent[b], steps + 1
+    return steps + up_a.index(b)
