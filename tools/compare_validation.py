@@ -10,10 +10,10 @@ six_axis.max_settle_displacement=1e9 --set six_axis.max_settle_rotation_deg=1e9`
 
 ``--detail`` adds one JSON line per disagreeing grasp (row, category, scale index, accepted, each file's first
 failed phase, largest displacement [mm] and rotation [deg] over the phases, functional force [N]) and the agreement
-per category, so a collider A/B says where and in which phase the verdicts part. ``--contacts R1,R2,...
---colliders mesh,sdf`` simulates those rows of A with each collider and prints, per grasp and collider, the contacts
-at the end of settling (live rows, rows carrying force, deepest penetration, summed contact force, functional force)
-and the displacement after each phase.
+per category and per range of 5 scale indices, so a collider A/B says where and in which phase the verdicts part.
+``--contacts R1,R2,... --colliders mesh,sdf`` simulates those rows of A with each collider and prints, per grasp and
+collider, the contacts at the end of settling (live rows, rows carrying force, deepest penetration, summed contact
+force, functional force) and the displacement after each phase.
 
     python tools/compare_validation.py MESH.h5 SDF.h5 --detail
     python tools/compare_validation.py MESH.h5 SDF.h5 --contacts 12,57 --colliders mesh,sdf
@@ -70,6 +70,8 @@ def compare(path_a: str, path_b: str) -> dict:
 
 
 PHASES = ("+x", "-x", "+y", "-y", "+z", "-z")
+SCALE_BIN = 5
+"""Scale indices per range in ``--detail``'s agreement per scale range."""
 
 
 def _first_failed(disp: np.ndarray, rot: np.ndarray, max_disp: float, max_rot: float) -> str:
@@ -79,7 +81,8 @@ def _first_failed(disp: np.ndarray, rot: np.ndarray, max_disp: float, max_rot: f
 
 def disagreements(path_a: str, path_b: str, max_disp: float = 0.02, max_rot_deg: float = 15.0) -> list[dict]:
     """One entry per grasp validated in both files whose success or functional-success verdicts differ, and one
-    ``{"category": ..., "n": ..., "success_agree": ..., "func_success_agree": ...}`` entry per object category."""
+    ``{"category": ..., "n": ..., "success_agree": ..., "func_success_agree": ...}`` entry per object category, then
+    one ``{"scales": "0-4", ...}`` entry per range of :data:`SCALE_BIN` scale indices."""
     from adfg_warp.dataset.store import GraspStore
 
     fields = ["validated", "valid_success", "valid_func_success", "valid_displacement", "valid_rotation",
@@ -109,6 +112,14 @@ def disagreements(path_a: str, path_b: str, max_disp: float = 0.02, max_rot_deg:
         sel = both & (category == c)
         out.append({"category": c, "n": int(sel.sum()), "success_agree": int((~sr & sel).sum()),
                     "func_success_agree": int((~srf & sel).sum())})
+    scale = a["scale_index"]
+    top = int(scale[both].max()) + 1 if both.any() else 0
+    ranges = [(f"{lo}-{lo + SCALE_BIN - 1}", both & (scale >= lo) & (scale < lo + SCALE_BIN))
+              for lo in range(0, top, SCALE_BIN)] + [("none", both & (scale < 0))]  # −1: no scale index stored
+    for name, sel in ranges:
+        if sel.any():
+            out.append({"scales": name, "n": int(sel.sum()), "success_agree": int((~sr & sel).sum()),
+                        "func_success_agree": int((~srf & sel).sum())})
     return out
 
 

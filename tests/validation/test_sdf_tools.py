@@ -42,3 +42,7 @@ def test_detail_lists_disagreements_with_phase_and_force(tmp_path, capsys):
     per_category = [e for e in lines[1:] if "category" in e and "row" not in e]
     assert per_category == [{"category": per_category[0]["category"], "n": 2, "success_agree": 1,
                              "func_success_agree": 0}]
+    per_scale = [e for e in lines[1:] if "scales" in e]  # both grasps have one scale index: one range
+    index = rows[0]["scale_index"]
+    name = f"{index // 5 * 5}-{index // 5 * 5 + 4}" if index >= 0 else "none"
+    assert per_scale == [{"scales": name, "n": 2, "success_agree": 1, "func_success_agree": 0}]
