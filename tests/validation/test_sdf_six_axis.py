@@ -73,13 +73,17 @@ def test_functional_force_from_sdf_contacts(batch):
 
 
 def test_batch_independence_is_bit_identical(spec, batch):
-    """A grasp's result does not depend on its batch companions, their number or order."""
-    again = validate_grasps(spec, [_box("far")], np.stack([PINCH, ENCLOSE]), np.array([0, 0]), CFG, "cpu")
-    for key in ("displacement", "rotation", "func_force", "settle_displacement"):
-        got = getattr(again, key)
+    """A grasp's result does not depend on its batch companions, their number or order: the same grasps in
+    simulations of 2, 4 (the fixture) and 5 worlds."""
+    two = validate_grasps(spec, [_box("far")], np.stack([PINCH, ENCLOSE]), np.array([0, 0]), CFG, "cpu")
+    five = validate_grasps(spec, [_box("far")], np.stack([OPEN, ENCLOSE, PINCH, OPEN, ENCLOSE]), np.zeros(5, int),
+                           CFG, "cpu")
+    for key in ("displacement", "rotation", "func_force", "settle_displacement", "success", "func_success"):
         ref = getattr(batch, key)
-        np.testing.assert_array_equal(got[1], ref[0], err_msg=key)
-        np.testing.assert_array_equal(got[0], ref[2], err_msg=key)
+        for got, enclose, pinch in ((getattr(two, key), 1, 0), (getattr(five, key), 4, 2)):
+            np.testing.assert_array_equal(got[enclose], ref[0], err_msg=key)
+            np.testing.assert_array_equal(got[pinch], ref[2], err_msg=key)
+        np.testing.assert_array_equal(getattr(five, key)[[0, 3]], ref[[1, 1]], err_msg=key)
 
 
 def test_too_few_solver_contacts_is_a_config_error(spec):
