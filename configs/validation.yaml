@@ -11,7 +11,7 @@ six_axis:
   max_settle_rotation_deg: 10.0 # ... and to turn the object less than this from its grasp pose [deg]
   squeeze: uniform          # settle targets: uniform = grasp + flex_extra; balanced = per-grasp, forces cancel
   flex_extra: 0.5           # uniform: added to every inward-flexion joint target [rad] (ScaleADFG)
-  squeeze_force: 20.0       # balanced: summed normal force of the driven contacts [N]
+  squeeze_force: 160.0      # balanced: summed normal force of the driven contacts [N] (docs/validation.md)
   squeeze_force_min: 1.0    # balanced: smallest normal force of a driven contact [N]
   squeeze_max_offset: 0.5   # balanced: largest joint target offset; larger forces are scaled down together [rad]
   squeeze_contact_gap: 0.003 # balanced: a hand primitive this close to the object is a contact [m]

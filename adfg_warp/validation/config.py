@@ -52,7 +52,7 @@ class SixAxisConfig:
     contacts with normal forces that cancel on the object."""
     flex_extra: float = 0.5
     """Added to every inward-flexion joint's target by the ``uniform`` squeeze [rad]."""
-    squeeze_force: float = 20.0
+    squeeze_force: float = 160.0
     """``balanced``: summed normal force of the driven contacts [N]."""
     squeeze_force_min: float = 1.0
     """``balanced``: smallest normal force of a driven contact [N] (at most ``squeeze_force`` / contacts)."""
