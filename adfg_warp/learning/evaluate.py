@@ -55,6 +55,9 @@ def evaluation_targets(path: str, ckpt, *, include_seen: bool, scales: list[floa
     attrs = GraspStore.open(path).attrs()
     ckpt.check_hand(attrs["hand"], attrs["hand_spec"], where=path)
     targets = dataset_targets(path, scales=scales)
+    if not targets:
+        raise DatasetError(f"{path}: no stored grasps, so no (object, scale) to test at; synthesize the test file with "
+                           "--keep-rejected, or give the scales with --scale")
     if not include_seen:
         seen = set(ckpt.split["train"]) | set(ckpt.split["val"])
         targets = [t for t in targets if t.base.name not in seen]

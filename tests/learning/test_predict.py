@@ -102,3 +102,13 @@ def test_weights_of_another_network_are_refused(small_model, tmp_path):
     ckpt.save(other)
     with pytest.raises(CheckpointError, match="do not fit this version's network"):
         load_checkpoint(other).build_model()
+
+
+def test_evaluate_refuses_a_test_file_without_targets(small_model, tiny_data, monkeypatch, capsys):
+    """A test file whose (object, scale) entries hold no grasp gives one clear error, not "all objects seen"."""
+    from adfg_warp.learning import evaluate
+
+    monkeypatch.setattr(evaluate, "dataset_targets", lambda path, scales=None: [])
+    assert main(["evaluate", str(small_model), "--test", str(tiny_data), "--device", "cpu", "--no-validate"]) == 2
+    err = capsys.readouterr().err
+    assert "no stored grasps" in err and "--keep-rejected" in err
