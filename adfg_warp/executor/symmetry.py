@@ -205,17 +205,18 @@ def _rot(q_row: np.ndarray) -> np.ndarray:
 
 def refine_roll(pose: np.ndarray, frames, mesh: wp.Mesh, sym: Symmetry, points: np.ndarray, *, steps: int = 72,
                 tol: float = 0.002, polish: int = 3, polish_iterations: int = 8, trim: float = 0.004,
-                margin: float = 0.002, device: str = "cpu") -> tuple[np.ndarray, float, float]:
+                margin: float = 0.002, min_turn: float = 15.0, device: str = "cpu") -> tuple[np.ndarray, float, float]:
     """The turn of ``pose`` (model → world) about ``sym``'s axis whose rendered depth agrees best with the
     observed ``frames`` (:class:`~adfg_warp.executor.driver.CameraFrame` with the segmented object's world
     points): per camera the observed points are projected into pixels (nearest depth per pixel), the posed model
     is ray cast into the same pixels, and a pixel agrees when both have a depth within ``tol`` [m]; score =
     agreeing pixels / pixels where either has the object. The ``polish`` best turns (and the unturned pose) get
     ``polish_iterations`` point-to-plane ICP steps on the fused ``points`` (trim ``trim``) and are scored again;
-    a turn replaces the ICP pose only when it scores more than ``margin`` above the polished unturned pose (the
-    scores of near-equal turns differ by noise: measured 0.0009 where a 2° worse turn won without the margin, 0.0024
-    and 0.0034 where 45° wrong ICP poses were corrected). Returns ``(pose, its score, the unturned pose's score
-    before polishing)``."""
+    turns closer than ``min_turn`` [deg] to the ICP pose are not candidates (ICP's error is a whole symmetric step
+    or none; the scores of neighbouring turns differ by noise), and a turn replaces the ICP pose only when it scores
+    more than ``margin`` above the polished unturned pose and is still ``min_turn`` away from it after polishing
+    (measured: 0.0024 and 0.0034 above where 45° wrong ICP poses were corrected). Returns ``(pose, its score, the
+    unturned pose's score before polishing)``."""
     from adfg_warp.executor.camera import CameraModel, raycast
     from adfg_warp.executor.perception import _iterate
 
@@ -250,11 +251,14 @@ def refine_roll(pose: np.ndarray, frames, mesh: wp.Mesh, sym: Symmetry, points: 
     count = steps if sym.order >= 36 else sym.order
     turned = np.stack([pose @ sym.turn(2 * np.pi * k / count) for k in range(count)])
     coarse = np.array([score(T) for T in turned])
-    top = [0] + [int(k) for k in np.argsort(-coarse, kind="stable")[:polish] if k != 0]
+    away = np.abs((np.arange(count) / count + 0.5) % 1.0 - 0.5) * 360.0 >= min_turn  # ICP stands for turns near 0
+    top = [0] + [int(k) for k in np.argsort(-np.where(away, coarse, -np.inf), kind="stable")[:polish] if away[k]]
     P = wp.array(np.asarray(points, np.float32), dtype=wp.vec3, device=device)
     polished = _iterate(mesh, P, turned[top], np.full(polish_iterations, trim), device)
     fine = np.array([score(T) for T in polished])
     best = int(np.argmax(fine))
-    if best == 0 or fine[best] - fine[0] <= margin:  # no turn clearly better: the ICP pose stays
+    rel = np.linalg.inv(pose)[:3, :3] @ polished[best][:3, :3]
+    moved = np.degrees(np.arccos(np.clip((np.trace(rel) - 1) / 2, -1.0, 1.0)))
+    if best == 0 or fine[best] - fine[0] <= margin or moved < min_turn:  # no turn clearly better: ICP's pose stays
         return pose, float(fine[0]), float(coarse[0])
     return polished[best], float(fine[best]), float(coarse[0])
