@@ -8,8 +8,9 @@ grasps, then ``adfg-warp dataset report``, each as the user would, and prints on
 
 * ``made``, ``accepted``, ``validated``, ``success``, ``func_success`` (counts) and the stage wall times
   (``synth_s``: synth's own ``wall_s``; ``validate_s``: validate's ``seconds``; start-up of the processes excluded);
-* ``certified_func_per_s`` = func_success / (synth_s + validate_s): the figure a user gets, made × accepted ×
-  functional success, capped by whichever stage is slower; ``synth_grasps_per_s``, ``validate_grasps_per_s``;
+* ``certified_func_per_s`` = func_success / (synth_s + validate_s): the figure a user gets running the two stages
+  one after the other (made × accepted × functional success per second of both); ``synth_grasps_per_s`` and
+  ``validate_grasps_per_s`` say which stage caps it;
 * ``per_category``: the same counts per category (from the report, with the settle bound on).
 """
 

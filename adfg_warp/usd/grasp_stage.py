@@ -104,8 +104,6 @@ def load_selection(path: str | Path, select: str | None) -> GraspSelection:
     if len(rows) == 0:
         raise DatasetError(f"{path}: --select {select or 'accepted (the default)'} picks no grasp out of "
                            f"{len(g['accepted'])}; choose rows with e.g. --select 0:10")
-
-    # YAML reads the JSON that synth stores and the YAML hand file some writers store (as validate does)
     spec = spec_from_attrs(attrs, path)
     fk = TorchHandFK.from_spec(spec, point_count=1, dtype=torch.float64)
     sel = {k: v[rows] for k, v in g.items()}
