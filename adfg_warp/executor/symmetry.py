@@ -234,15 +234,11 @@ def refine_roll(pose: np.ndarray, frames, mesh: wp.Mesh, sym: Symmetry, points: 
         fov = float(np.degrees(2 * np.arctan(0.5 * f.width / K[0, 0])))
         views.append((E, CameraModel(width=f.width, height=f.height, fov_deg=fov),
                       np.where(np.isfinite(obs), obs, 0.0)))
-    V = np.asarray(mesh.points.numpy(), np.float64)
-    idx = wp.array(mesh.indices.numpy().astype(np.int32), dtype=int, device=device)
-
     def score(T: np.ndarray) -> float:
-        posed = wp.Mesh(wp.array((V @ T[:3, :3].T + T[:3, 3]).astype(np.float32), dtype=wp.vec3, device=device),
-                        idx)
         agree = union = 0
-        for E, cam, obs in views:
-            rend, _, _ = raycast(posed, cam, E, device)
+        inv = np.linalg.inv(T)
+        for E, cam, obs in views:  # the model mesh as it is, seen from the camera moved into the model frame
+            rend, _, _ = raycast(mesh, cam, inv @ E, device)
             has_o, has_r = obs > 0, rend > 0
             union += int(np.count_nonzero(has_o | has_r))
             agree += int(np.count_nonzero(has_o & has_r & (np.abs(obs - rend) < tol)))

@@ -27,7 +27,7 @@ from adfg_warp.hands.spec import HandSpec
 from adfg_warp.hands.torch_fk import TorchHandFK
 from adfg_warp.rotations import matrix_to_quat
 from adfg_warp.usd.hand_arrays import HandArrays, hand_arrays_from_spec
-from adfg_warp.validation.squeeze import SURFACE_SAMPLES, squeeze_object, squeeze_targets
+from adfg_warp.validation.squeeze import SURFACE_SAMPLES, squeeze_object, squeeze_targets, uniform_targets
 
 PREGRASP_OPEN = 0.3
 """Opening of every inward-flexion joint at the pregrasp [rad] (BODex's example files open by 0.19–0.67, mean 0.33)."""
@@ -78,8 +78,7 @@ def approach_direction(spec: HandSpec) -> np.ndarray:
 
 def _flex(hand: HandArrays, q: np.ndarray, amount: float) -> np.ndarray:
     out = np.array(q, dtype=np.float64)
-    joints = layout.joints(out)
-    joints[:] = np.clip(joints + amount * hand.flexion_dof[None, :], hand.joint_lower, hand.joint_upper)
+    layout.joints(out)[:] = uniform_targets(out, hand.flexion_dof, hand.joint_lower, hand.joint_upper, amount)
     return out
 
 

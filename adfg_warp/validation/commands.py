@@ -63,7 +63,6 @@ def load_validation_inputs(path: str, *, limit: int | None = None, all_grasps: b
     validated when ``skip_validated`` (so the same command resumes where it stopped). ``rows`` (dataset rows) replaces
     that choice when given. ``write``: hold the writer lock (``False`` for a read-only recording).
     """
-
     from adfg_warp.dataset.store import GraspStore
     from adfg_warp.errors import DatasetError
     from adfg_warp.hands.spec import spec_from_attrs

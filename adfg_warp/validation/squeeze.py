@@ -112,9 +112,9 @@ def driven_links(tfk: TorchHandFK) -> np.ndarray:
     return moved
 
 
-def find_contacts(model: HandModel, q: np.ndarray, points: np.ndarray, gap: float):
+def find_contacts(model: HandModel, q: np.ndarray, points: np.ndarray):
     """Per grasp and primitive, the object sample closest to (or deepest inside) the primitive: ``(index [B, C],
-    sdf [B, C])`` torch tensors on the model's device; a contact where ``sdf < gap``."""
+    sdf [B, C])`` torch tensors on the model's device (the caller keeps those with ``sdf`` below its gap)."""
     device = model.device
     qw = wp.array(np.asarray(q, np.float32), dtype=float, device=device)
     X = link_transforms(model, qw)
@@ -178,7 +178,7 @@ def _balanced(model: HandModel, tfk: TorchHandFK, q: np.ndarray, objects: list[S
     """Balanced-squeeze joint targets of one chunk (unclamped), [B, dof]."""
     dev = tfk.joint_axis.device
     points = np.stack([o.points for o in objects])
-    index, sdf = find_contacts(model, q, points, cfg.squeeze_contact_gap)
+    index, sdf = find_contacts(model, q, points)
     index, sdf = index.to(dev), sdf.to(dev)
     B = len(q)
     rows = torch.arange(B, device=dev)[:, None]

@@ -93,7 +93,7 @@ def test_find_contacts_matches_primitive_sdf(device):
     model = HandModel.from_spec(spec, device, point_count=1)
     obj = sq.squeeze_object(_box("far").vertices, _box("far").faces, count=512)
     q = np.stack([ENCLOSE, PINCH]).astype(np.float32)
-    index, value = sq.find_contacts(model, q, np.stack([obj.points] * 2), 0.003)
+    index, value = sq.find_contacts(model, q, np.stack([obj.points] * 2))
     hand = hand_arrays_from_spec(spec)
     geometry = HandGeometry.from_arrays(
         link_count=hand.link_count, prim_link=hand.prim_link, prim_type=hand.prim_type, prim_X_link=hand.prim_X_link,
