@@ -9,8 +9,6 @@ import numpy as np
 
 from adfg_warp.dataset.store import REJECT_REASONS, GraspStore
 
-EXPORT_FORMATS = ("dexgraspnet", "dexgraspbench")
-
 
 def dataset_stats(path: str | Path) -> dict:
     """Counts per (hand, category, scale index), pass rate per filter, metric means, validation success rates.

@@ -48,7 +48,7 @@ from adfg_warp.hands.host_kinematics import Kinematics, cast_rays, flexed_angles
 from adfg_warp.hands.sampling import primitive_area, sample_surface
 from adfg_warp.hands.spec_types import HandSpec
 
-__all__ = ["Derivation", "Kinematics", "derive_sets", "flexed_angles"]
+__all__ = ["Derivation", "derive_sets"]
 
 FLEX_COS = 0.7
 """A finger joint flexes when its tip velocity is within acos(0.7) ≈ 46° of the palm normal."""
@@ -104,8 +104,9 @@ SAMPLE_DENSITY = 3.0e5
 
 
 def _num(x: float) -> float:
-    """A coordinate as written: 6 decimals, below 0.1 mm / 1e-4 snapped to 0 (so that no value prints as ``2e-06``,
-    which a YAML 1.1 reader takes for a string)."""
+    """A coordinate as written: 6 decimals, below 0.1 mm / 1e-4 snapped to 0 (residue of the derivation's float
+    arithmetic, e.g. a pad 2e-06 m off a symmetry plane; the YAML then says 0). Readers of dataset attributes no
+    longer need it: ``spec.spec_from_attrs`` reads their JSON as JSON."""
     return 0.0 if abs(x) < 1e-4 else round(float(x), 6)
 
 

@@ -242,7 +242,7 @@ def test_stats_pass_rates_are_over_what_was_synthesized(tmp_path, capsys):
     assert dataset_stats(other.path)["filter_basis"] == "stored rows"
 
 
-def test_raw_to_canonical_is_stored_and_exported(tmp_path):
+def test_raw_to_canonical_is_stored(tmp_path):
     store = _make(tmp_path / "d.h5")
     ingested = dict(_obj("a"), raw_to_canonical=np.diag([0.001, 0.001, 0.001, 1.0]))
     store.commit_unit(0, _full_grasps(0, 2, "a"), [ingested, _obj("b")])

@@ -12,18 +12,13 @@ from adfg_warp.cli import main
 from adfg_warp.hands.auto_anchors import Derivation, derive_sets
 from adfg_warp.hands.host_kinematics import cast_rays, link_sdf
 from adfg_warp.hands.importer import import_hand
-from adfg_warp.hands.sampling import primitive_sdf
 from adfg_warp.hands.spec import load_hand_spec, spec_from_dict, spec_to_dict
-from adfg_warp.rotations import quat_to_matrix
 
 
 def _surface_distance(spec, link: str, xyz) -> float:
-    """Unsigned distance [m] of a link-frame point to the link's primitives."""
-    best = np.inf
-    for prim in spec.link(link).collision:
-        local = (np.asarray(xyz)[None] - np.asarray(prim.xyz)) @ quat_to_matrix(prim.quat)
-        best = min(best, abs(float(primitive_sdf(prim.type, prim.size, local)[0])))
-    return best
+    """Unsigned distance [m] of a link-frame point to the surface of the union of the link's primitives (a point
+    inside the link on an overlapped primitive's face is not on the surface)."""
+    return abs(float(link_sdf(spec, spec.link_names.index(link), np.asarray(xyz, np.float64)[None])[0]))
 
 
 @pytest.mark.parametrize("hand", ["shadow", "allegro"])

@@ -87,13 +87,11 @@ def test_leap_matches_the_vendor_mjcf(spec):
 
 
 def test_spec_survives_the_dataset_attribute(spec):
-    """Datasets store the spec as JSON and read it back as YAML; no LEAP number may turn into a string there
-    (a derived ``2e-06`` did)."""
+    """Datasets store the spec as JSON (the ``hand_spec`` attribute) and every reader goes through
+    ``spec_from_attrs``; no LEAP number may turn into a string there (a derived ``2e-06`` once did)."""
     import json
 
-    import yaml
+    from adfg_warp.hands.spec import spec_from_attrs, spec_to_dict
 
-    from adfg_warp.hands.spec import spec_from_dict, spec_to_dict
-
-    back = spec_from_dict(yaml.safe_load(json.dumps(spec_to_dict(spec))), source="attr")
+    back = spec_from_attrs({"hand_spec": json.dumps(spec_to_dict(spec))}, "d.h5")
     assert spec_to_dict(back) == spec_to_dict(spec)
