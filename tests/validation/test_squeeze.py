@@ -106,29 +106,43 @@ def test_find_contacts_matches_primitive_sdf(device):
     np.testing.assert_array_equal(index.cpu().numpy(), want.argmin(axis=1))
 
 
-def test_torques_are_jacobian_transpose_forces():
-    """The balanced target's joint offsets times joint_ke equal Σ J_iᵀ F_i, J_i by central finite differences of the
-    contact point carried by its link."""
+def test_torques_are_jacobian_transpose_forces(monkeypatch):
+    """``_balanced``'s joint offsets times joint_ke equal Σ J_iᵀ f_i n_i for the forces it balanced (fixed here to
+    known values), J_i by central finite differences of each contact point carried by its link."""
+    from dataclasses import replace
+
     spec, model = _hand()
     tfk = TorchHandFK(model, dtype=torch.float64)
+    far = _box("far")
+    obj = sq.squeeze_object(far.vertices, far.faces, count=512)
     q = ENCLOSE.astype(np.float64)
-    link, local = 5, np.array([0.01, 0.002, -0.003])
-    force = np.array([0.3, -1.2, 0.7])
+    index, sdf = sq.find_contacts(model, q[None], obj.points[None])
+    active = sdf[0].cpu().numpy() < BALANCED.squeeze_contact_gap
+    assert active.sum() >= 2
+    forces = np.where(active, 1.0 + np.arange(len(active)) * 0.25, 0.0)  # distinct known magnitudes
+    monkeypatch.setattr(sq, "balance_forces", lambda G, act, drv, total, low: torch.as_tensor(forces[None]))
+    cfg = replace(BALANCED, squeeze_max_offset=1e9)  # no scaling down
+    got = (sq._balanced(model, tfk, q[None], [obj], cfg)[0] - layout.joints(q)) * cfg.joint_ke
+    prim_link = model.prim_link.numpy()
 
-    def point(qq):
+    def frames(qq):
         pos, rot = tfk(torch.as_tensor(qq[None]))
-        return (pos[0, link] + rot[0, link] @ torch.as_tensor(local)).numpy()
+        return pos[0].numpy(), rot[0].numpy()
 
-    J = np.zeros((3, spec.dof_count))
-    for d in range(spec.dof_count):
-        e = np.zeros_like(q)
-        e[layout.JOINT_START + d] = 1e-6
-        J[:, d] = (point(q + e) - point(q - e)) / 2e-6
-    q_t = torch.as_tensor(q[None]).requires_grad_(True)
-    pos, rot = tfk(q_t)
-    x = pos[0, link] + rot[0, link] @ torch.as_tensor(local)
-    (grad,) = torch.autograd.grad((torch.as_tensor(force) * x).sum(), q_t)
-    np.testing.assert_allclose(layout.joints(grad.numpy())[0], J.T @ force, atol=1e-8)
+    pos0, rot0 = frames(q)
+    want = np.zeros(spec.dof_count)
+    for c in np.nonzero(active)[0]:
+        link, p = prim_link[c], obj.points[int(index[0, c])]
+        local = rot0[link].T @ (p - pos0[link])
+        J = np.zeros((3, spec.dof_count))
+        for d in range(spec.dof_count):
+            e = np.zeros_like(q)
+            e[layout.JOINT_START + d] = 1e-6
+            (pp, rp), (pm, rm) = frames(q + e), frames(q - e)
+            J[:, d] = ((pp[link] + rp[link] @ local) - (pm[link] + rm[link] @ local)) / 2e-6
+        want += J.T @ (forces[c] * -obj.normals[int(index[0, c])])
+    assert np.abs(want).max() > 1e-3  # the contacts do load the joints
+    np.testing.assert_allclose(got, want, atol=1e-6)
 
 
 def test_uniform_targets_are_the_flex_formula():
