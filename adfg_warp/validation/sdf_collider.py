@@ -197,11 +197,28 @@ class SdfCollider:
         world_ptr = ptr[obj::spw][: self.worlds]
         unique_ptr, world_grid = np.unique(world_ptr, return_inverse=True)
         sources = model.shape_source
-        origins, cells = [], []
-        values = wp.zeros(len(unique_ptr) * res**3, dtype=float, device=self.device)
-        for g, mesh_id in enumerate(unique_ptr):
-            shape = obj + spw * int(np.flatnonzero(world_ptr == mesh_id)[0])
-            v = np.asarray(sources[shape].vertices, dtype=np.float64)
+        vertices = [sources[obj + spw * int(np.flatnonzero(world_ptr == mesh_id)[0])].vertices
+                    for mesh_id in unique_ptr]
+        self.grid_res = res
+        self.shape_source_ptr = wp.array(ptr.astype(np.uint64), dtype=wp.uint64, device=self.device)
+        """The mesh of every shape (the model's ``shape_source_ptr``; :meth:`set_objects` changes the objects')."""
+        self.world_grid = wp.zeros(self.worlds, dtype=int, device=self.device)
+        self.grid_values = None
+        self._fill_grids(unique_ptr, vertices, world_grid)
+
+    def _fill_grids(self, mesh_ids, vertices, world_grid: np.ndarray) -> bool:
+        """Grids of the meshes ``mesh_ids`` (their ``vertices`` in the object frame), world ``w`` using grid
+        ``world_grid[w]``; returns whether the grid arrays were reallocated (more meshes than they hold)."""
+        res = self.grid_res
+        grown = self.grid_values is None or len(mesh_ids) > self.grid_origin.shape[0]
+        if grown:
+            self.grid_values = wp.zeros(len(mesh_ids) * res**3, dtype=float, device=self.device)
+            self.grid_origin = wp.zeros(len(mesh_ids), dtype=wp.vec3, device=self.device)
+            self.grid_cell = wp.zeros(len(mesh_ids), dtype=float, device=self.device)
+        origins = self.grid_origin.numpy().copy()
+        cells = self.grid_cell.numpy().copy()
+        for g, (mesh_id, v) in enumerate(zip(mesh_ids, vertices, strict=True)):
+            v = np.asarray(v, dtype=np.float64)
             lo, hi = v.min(axis=0), v.max(axis=0)
             side = float(np.max(hi - lo))
             pad = 0.05 * side + 0.005  # the mesh stays inside the box, so outside it the box distance is a bound
@@ -211,14 +228,29 @@ class SdfCollider:
             wp.launch(sdf_kernels.build_grid_kernel, dim=(res, res, res),
                       inputs=[wp.uint64(int(mesh_id)), wp.vec3(*origin.astype(np.float32)), float(cell), res,
                               g * res**3, 2.0 * total],
-                      outputs=[values], device=self.device)
-            origins.append(origin)
-            cells.append(cell)
-        self.grid_res = res
-        self.grid_values = values
-        self.grid_origin = wp.array(np.asarray(origins, np.float32), dtype=wp.vec3, device=self.device)
-        self.grid_cell = wp.array(np.asarray(cells, np.float32), dtype=float, device=self.device)
-        self.world_grid = wp.array(world_grid.astype(np.int32), dtype=int, device=self.device)
+                      outputs=[self.grid_values], device=self.device)
+            origins[g], cells[g] = origin, cell
+        self.grid_origin.assign(origins)
+        self.grid_cell.assign(cells)
+        self.world_grid.assign(np.asarray(world_grid, dtype=np.int32))
+        return grown
+
+    def set_objects(self, mesh_ids, vertices, world_object: np.ndarray) -> bool:
+        """Hold other objects: world ``w`` gets mesh ``mesh_ids[world_object[w]]`` (a ``wp.Mesh`` id on this device,
+        ``vertices`` its points in the object frame) and that mesh's grid, every flag is cleared and no world is
+        decided. In place (a captured step stays valid) unless the grids need more room: returns whether arrays were
+        reallocated (a captured step must then be captured again)."""
+        world_object = np.asarray(world_object, dtype=np.int64)
+        if world_object.shape != (self.worlds,):
+            raise SimulationError(f"sdf collider: world_object has shape {world_object.shape}; expected "
+                                  f"[{self.worlds}]")
+        ptr = self.shape_source_ptr.numpy().copy()
+        ptr[self.object_shape::self.shapes_per_world] = np.asarray(mesh_ids, dtype=np.uint64)[world_object]
+        self.shape_source_ptr.assign(ptr)
+        grown = self._fill_grids(list(mesh_ids), vertices, world_object)
+        self.row_overflow.zero_()
+        self.world_done.zero_()
+        return grown
 
     def collide(self, state) -> None:
         """Contacts of ``state`` into :attr:`contacts` and the overflow flags; kernel launches only."""
@@ -229,7 +261,7 @@ class SdfCollider:
         c.clear()
         if self.slots:
             wp.launch(kern.sdf_slot_contacts_kernel, dim=(self.slots, W),
-                      inputs=[m.shape_body, m.shape_transform, m.shape_margin, m.shape_gap, m.shape_source_ptr,
+                      inputs=[m.shape_body, m.shape_transform, m.shape_margin, m.shape_gap, self.shape_source_ptr,
                               self.shapes_per_world, self.object_shape, self.slot_shape, self.slot_point,
                               self.slot_radius, self.world_grid, self.grid_values, self.grid_origin, self.grid_cell,
                               self.grid_res, state.body_q, self.world_done],

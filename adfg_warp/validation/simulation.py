@@ -22,7 +22,32 @@ from adfg_warp.validation.readout import (
     quat_angle,
     settle_verdict,
 )
-from adfg_warp.validation.world import ObjectInputs, WorldLayout, set_grasp_state, world_template
+from adfg_warp.validation.world import (
+    ObjectBody,
+    ObjectInputs,
+    WorldLayout,
+    model_shape,
+    object_body,
+    set_grasp_state,
+    world_template,
+)
+
+CONTACT_DEFAULTS = ("type",)
+"""MuJoCo Warp contact fields that Newton's contact conversion never writes and ``mujoco_warp.reset_data`` sets to
+other values than a new solver holds (``type``: 1, a constraint, in a new solver; 0 after a reset, which leaves the
+contacts out of the solve): :meth:`Simulation.load` puts a new solver's values back."""
+
+
+def _padded(world_object: np.ndarray, q: np.ndarray, closed: np.ndarray | None, worlds: int):
+    """``world_object``, ``q`` and ``closed`` padded to ``worlds`` rows with copies of their last row, and
+    ``worlds``."""
+    n, W = len(q), int(worlds)
+    if W < n or (W and not n):
+        raise SimulationError(f"Simulation: {n} grasps for {W} worlds")
+    if n == W:
+        return world_object, q, closed, W
+    pick = np.minimum(np.arange(W), n - 1)
+    return world_object[pick], np.asarray(q)[pick], None if closed is None else np.asarray(closed)[pick], W
 
 
 class Simulation:
@@ -42,19 +67,19 @@ class Simulation:
 
     def __init__(self, hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_object: np.ndarray,
                  func_links: list[list[int]], q: np.ndarray, cfg: SixAxisConfig, device: str, recorder,
-                 closed: np.ndarray | None = None):
+                 closed: np.ndarray | None = None, worlds: int | None = None):
         import newton
 
-        W = len(q)
         world_object = np.asarray(world_object, dtype=np.int64)
-        if W and np.any(np.diff(world_object) < 0):
+        if len(q) and np.any(np.diff(world_object) < 0):
             raise SimulationError("Simulation: world_object must be sorted (worlds are built per object)")
+        self.grasps = len(q)
+        """Worlds holding this batch's grasps (the first ones; the others are :attr:`padding`)."""
+        world_object, q, closed, W = _padded(world_object, q, closed, len(q) if worlds is None else worlds)
         self.W, self.cfg, self.device, self.recorder = W, cfg, device, recorder
+        self.hand = hand
         self.on_step: Callable[[], None] | None = None
         self.func_links = func_links
-        self.world_object = world_object
-        self.labelers = [o.labeler for o in objects]
-        self.com_local = np.stack([o.com_local for o in objects])[world_object]
         builder = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
         world: WorldLayout | None = None
         for o, inputs in enumerate(objects):
@@ -70,18 +95,16 @@ class Simulation:
         self.shapes = world.shapes
         self.model = model = builder.finalize(device)
         self.control = model.control()
-        set_grasp_state(model, self.control, world, hand, q, cfg, closed)
-        # six_axis.squeeze_ramp_time: targets go linearly from the grasp's angles to the closed ones (issue 15).
-        self.ramp = ((model.joint_q.numpy().copy(), self.control.joint_target_q.numpy().copy())  # CPU: numpy() views
-                     if cfg.squeeze_ramp_time > 0 else None)
-
         self.state_0, self.state_1 = model.state(), model.state()
-        newton.eval_fk(model, model.joint_q, model.joint_qd, self.state_0)
+        self._set_grasps(objects, world_object, q, closed)
         self.solver = solver = newton.solvers.SolverMuJoCo(
             model, use_mujoco_contacts=False, solver="newton", integrator="implicitfast", cone=cfg.cone,
             impratio=cfg.impratio, iterations=cfg.solver_iterations, ls_iterations=cfg.ls_iterations,
             njmax=cfg.njmax, nconmax=cfg.nconmax)
         self.collider = make_collider(cfg, model, W, solver)
+        contact = solver.mjw_data.contact
+        self.contact_defaults = {name: wp.clone(getattr(contact, name)) for name in CONTACT_DEFAULTS}
+        """A new solver's MuJoCo Warp contact fields that :meth:`load` restores after ``reset_data``."""
         self.contacts = self.collider.contacts
         self.observables = solver.observables(contacts=self.contacts, kinds={solver.ObservableKind.CONTACT_F})
 
@@ -93,10 +116,89 @@ class Simulation:
             local = sorted(s for l in fl for s in world.hand.body_shapes.get(int(world.hand.link_body[l]), []))
             self.finger_shapes.append(np.array(local, dtype=np.int64))
         self.obj_shape_set = set(world.object_shapes)
-        self.sim_time = 0.0
-        self.step_count = 0
         self.use_graph = wp.get_device(device).is_cuda and cfg.cuda_graph and recorder is None
         self.graph = None
+        self.collider.set_decided(self.padding)
+
+    def _set_grasps(self, objects: list[ObjectInputs], world_object: np.ndarray, q: np.ndarray,
+                    closed: np.ndarray | None) -> None:
+        """The worlds' grasps (``q``, ``closed`` and ``world_object`` padded to ``W``): joint state, targets, the
+        closing ramp, both states (world poses by forward kinematics) and the clocks."""
+        import newton
+
+        model, cfg = self.model, self.cfg
+        self.world_object = world_object
+        self.labelers = [o.labeler for o in objects]
+        self.com_local = np.stack([o.com_local for o in objects])[world_object]
+        set_grasp_state(model, self.control, self.world, self.hand, q, cfg, closed)
+        # six_axis.squeeze_ramp_time: targets go linearly from the grasp's angles to the closed ones (issue 15).
+        self.ramp = ((model.joint_q.numpy().copy(), self.control.joint_target_q.numpy().copy())  # CPU: numpy() views
+                     if cfg.squeeze_ramp_time > 0 else None)
+        fresh = model.state()  # what a new model's states hold: joint state from the model, bodies at rest
+        self.state_0.assign(fresh)
+        self.state_1.assign(fresh)
+        newton.eval_fk(model, model.joint_q, model.joint_qd, self.state_0)
+        self.sim_time = 0.0
+        self.step_count = 0
+
+    @property
+    def padding(self) -> np.ndarray:
+        """Worlds [W] bool that hold no grasp of this batch (copies of its last grasp, never collided)."""
+        return np.arange(self.W) >= self.grasps
+
+    def load(self, objects: list[ObjectInputs], world_object: np.ndarray, q: np.ndarray,
+             closed: np.ndarray | None = None, bodies: list[ObjectBody] | None = None) -> None:
+        """Hold other grasps (at most ``W``; the rest of the worlds are padding) of other objects, as a new
+        simulation of them would, without building one: the model, solver, collider buffers and captured step are
+        kept; the objects' mass properties are written in place (``notify_model_changed``), MuJoCo Warp's data is
+        reset, the states and targets are set as the constructor sets them and the collider takes the objects'
+        meshes. ``collider: sdf`` only: the object's geometry then lives in the collider alone (the mesh collider
+        collides the model's own shapes). ``bodies``: the objects' :func:`~adfg_warp.validation.world.object_body`
+        (made here when not given). The results are bit-identical to a new simulation's
+        (tests/validation/test_sdf_reuse.py)."""
+        import mujoco_warp
+        import newton
+
+        if self.collider.name != "sdf":
+            raise SimulationError(f"Simulation.load: reusing a simulation needs collider sdf, not "
+                                  f"{self.collider.name!r} (the mesh collider collides the model's own meshes)")
+        world_object = np.asarray(world_object, dtype=np.int64)
+        if not 0 < len(q) <= self.W or world_object.shape != (len(q),):
+            raise SimulationError(f"Simulation.load: {len(q)} grasps ({world_object.shape} objects) for a "
+                                  f"simulation of {self.W} worlds")
+        self.grasps = len(q)
+        world_object, q, closed, _ = _padded(world_object, q, closed, self.W)
+        bodies = bodies or [object_body(o.stage, self.cfg, self.device) for o in objects]
+        model, solver = self.model, self.solver
+        obj_shape = self.world.object_shapes[0]
+        built = model_shape(model, obj_shape)
+        for o in np.unique(world_object):
+            if not np.array_equal(bodies[o].shape, built):
+                raise SimulationError("Simulation.load: an object's collision shape frame, scale, margin or gap "
+                                      "differs from the built model's; build a new simulation for it")
+        rows = self.obj_rows
+        for name, values in (("body_mass", [b.mass[0] for b in bodies]), ("body_inv_mass", [b.mass[1] for b in bodies]),
+                             ("body_inertia", [b.inertia[0] for b in bodies]),
+                             ("body_inv_inertia", [b.inertia[1] for b in bodies]),
+                             ("body_com", [b.com for b in bodies])):
+            array = getattr(model, name)
+            host = array.numpy().copy()
+            host[rows] = np.asarray(values, dtype=np.float32)[world_object]
+            array.assign(host)
+        solver.notify_model_changed(newton.ModelFlags.BODY_INERTIAL_PROPERTIES)
+        with wp.ScopedDevice(self.device):
+            mujoco_warp.reset_data(solver.mjw_model, solver.mjw_data)
+        for name, values in self.contact_defaults.items():
+            wp.copy(getattr(solver.mjw_data.contact, name), values)
+        self._set_grasps(objects, world_object, q, closed)
+        self.bodies = bodies  # their device meshes must outlive the steps that query them
+        if self.collider.set_objects([b.mesh.mesh.id for b in bodies], [b.mesh.vertices for b in bodies],
+                                     world_object):
+            self.graph = None  # the collider's grids moved: capture the step again
+        self.collider.set_decided(self.padding)
+        if self.recorder is not None:  # only a simulation's first batch is recorded; its steps ran eagerly
+            self.recorder = None
+            self.use_graph = wp.get_device(self.device).is_cuda and self.cfg.cuda_graph
 
     def _step(self, sample: bool) -> None:
         """One step; no allocation and no host sync (so it can be captured)."""
@@ -176,18 +278,22 @@ class Simulation:
 def simulate(hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_object: np.ndarray,
              func_links: list[list[int]], q: np.ndarray, finger: np.ndarray, cfg: SixAxisConfig, device: str,
              recorder, times=None, progress: Callable[[float, str], None] | None = None,
-             closed: np.ndarray | None = None) -> dict[str, np.ndarray]:
+             closed: np.ndarray | None = None, sim: Simulation | None = None) -> dict[str, np.ndarray]:
     """Simulate ``W = len(q)`` worlds, world ``w`` holding ``objects[world_object[w]]`` (``world_object`` sorted);
     return the per-grasp result arrays (the fields of :class:`~adfg_warp.validation.config.SixAxisResult` but
     ``func_success``). ``progress(grasps, phase)``, when given, is called after every step with the fraction of the
     ``W`` grasps' test that the step completed (``W / cfg.test_steps``) and the phase (``settle`` or an axis name of
     :data:`~adfg_warp.validation.config.AXIS_NAMES`). ``closed``: the worlds' squeeze targets [W, dof]
-    (``squeeze.squeeze_targets``; ``None``: the uniform squeeze)."""
+    (``squeeze.squeeze_targets``; ``None``: the uniform squeeze). ``sim``: a simulation that already holds these
+    grasps in its first ``W`` worlds (built, or reused through :meth:`Simulation.load`); ``None``: one is built."""
     from adfg_warp.timing import stage_of
 
     stage = stage_of(times)
-    with stage("build"):
-        sim = Simulation(hand, hand_usd, objects, world_object, func_links, q, cfg, device, recorder, closed)
+    if sim is None:
+        with stage("build"):
+            sim = Simulation(hand, hand_usd, objects, world_object, func_links, q, cfg, device, recorder, closed)
+    elif sim.grasps != len(q):
+        raise SimulationError(f"simulate: the simulation holds {sim.grasps} grasps, not these {len(q)}")
     share = len(q) / cfg.test_steps
 
     def report(phase: str) -> None:
@@ -199,13 +305,13 @@ def simulate(hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_obje
         com_start, quat_start = sim.object_pose()
         func = sim.advance(cfg.settle_steps, None, sample_func=True)
         com0, quat0 = sim.object_pose()
-    W = len(q)
+    W, n = sim.W, len(q)
     settle_disp = np.linalg.norm(com0 - com_start, axis=1)
     settle_rot = quat_angle(quat_start, quat0)
     R0 = quat_to_matrix(quat0)
     disp = np.zeros((W, 6))
     rot = np.zeros((W, 6))
-    decided = np.zeros(W, dtype=bool)  # six_axis.stop_decided: the object is already beyond a threshold
+    decided = sim.padding  # six_axis.stop_decided: the object is already beyond a threshold (padding: no grasp)
     with stage("push"):
         for k, axis in enumerate(AXES):
             if cfg.stop_decided and decided.all():  # every verdict is known: the other phases are not run
@@ -225,10 +331,11 @@ def simulate(hand: HandArrays, hand_usd, objects: list[ObjectInputs], world_obje
             if cfg.stop_decided:
                 decided |= ~((disp[:, k] < cfg.max_displacement) & (rot[:, k] < np.deg2rad(cfg.max_rotation_deg)))
                 sim.collider.set_decided(decided)
+    settle_disp, settle_rot, disp, rot, func = settle_disp[:n], settle_rot[:n], disp[:n], rot[:n], func[:n]
     held, failed, disp, rot = phase_verdicts(disp, rot, cfg)
     func_force = grasp_func_force(func, finger, len(func_links))
     return {"success": held & settle_verdict(settle_disp, settle_rot, cfg), "success_unbounded": held,
             "displacement": disp.astype(np.float32), "rotation": rot.astype(np.float32),
             "func_force": func_force.astype(np.float32), "failed_phase": failed,
             "settle_displacement": settle_disp.astype(np.float32), "settle_rotation": settle_rot.astype(np.float32),
-            "contact_overflow": np.full(W, sim.contacts_dropped(), dtype=bool)}
+            "contact_overflow": np.full(W, sim.contacts_dropped(), dtype=bool)[:n]}

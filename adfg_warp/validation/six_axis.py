@@ -35,6 +35,7 @@ import warp as wp
 from adfg_warp.errors import SimulationError
 from adfg_warp.hands import layout
 from adfg_warp.objects.asset import ObjectAsset
+from adfg_warp.timing import stage_of
 from adfg_warp.usd.convert import hand_arrays_from_spec
 from adfg_warp.validation.config import (
     AXES,
@@ -46,10 +47,12 @@ from adfg_warp.validation.config import (
 from adfg_warp.validation.simulation import Simulation, simulate
 from adfg_warp.validation.squeeze import SqueezeObject, squeeze_object, squeeze_targets
 from adfg_warp.validation.world import (
+    ObjectBody,
     ObjectInputs,
     collision_asset,
     functional_links,
     hand_stage,
+    object_body,
     object_inputs,
     object_pose_in_wrist,
 )
@@ -61,7 +64,7 @@ __all__ = ["AXES", "AXIS_NAMES", "DETERMINISTIC_TRIANGLE_PAIRS", "SixAxisConfig"
 def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarray, grasp_object: np.ndarray,
                     config: SixAxisConfig | dict | None = None, device: str = "cpu", *,
                     grasp_finger: np.ndarray | None = None, recorder=None, on_batch=None,
-                    times=None, progress=None) -> SixAxisResult:
+                    times=None, progress=None, reuse: bool = True) -> SixAxisResult:
     """Run the six-axis test on a batch of grasps; a pure function of its inputs.
 
     Args:
@@ -85,6 +88,9 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
             step with the grasps' worth of the test that step did (``worlds / config.test_steps``; the calls of a run
             add up to ``B``) and its phase (``settle`` or an axis name of :data:`AXIS_NAMES`); on the host and
             without a device sync, e.g. to move a progress bar during a long batch.
+        reuse: With ``collider: sdf``, build one simulation (the first batch's size) and reuse it for every batch
+            (:meth:`~adfg_warp.validation.simulation.Simulation.load`: same results, no model, solver or graph
+            built again); ``False`` builds one per batch, as the mesh collider always does.
     Returns:
         :class:`SixAxisResult`.
     """
@@ -114,19 +120,33 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
     func_links = functional_links(hand_spec, hand)
     closed = squeeze_targets(hand_spec, q, _squeeze_objects(assets, obj, cfg), obj, cfg, device)
     inputs: dict[int, ObjectInputs] = {}
-    for k, chunk in enumerate(simulation_batches(obj, cfg, device)):
+    bodies: dict[int, ObjectBody] = {}
+    batches = simulation_batches(obj, cfg, device)
+    sim = None  # collider sdf: one simulation of the first batch's size, reused by every batch (Simulation.load)
+    stage = stage_of(times)
+    for k, chunk in enumerate(batches):
         if progress is not None:
             progress(0.0, "build")
         used = np.unique(obj[chunk])
-        for o in list(inputs):
-            if o < used[0]:
-                del inputs[o]  # batches follow object order: never needed again
+        for cache in (inputs, bodies):
+            for o in [o for o in cache if o < used[0]]:
+                del cache[o]  # batches follow object order: never needed again
         for o in used:
             if o not in inputs:
                 inputs[o] = object_inputs(assets[o], cfg)
-        out = simulate(hand, hand_usd, [inputs[o] for o in used], np.searchsorted(used, obj[chunk]), func_links,
-                       q[chunk], finger[chunk], cfg, device, recorder if k == 0 else None, times, progress,
-                       closed[chunk])
+        objects, world_object = [inputs[o] for o in used], np.searchsorted(used, obj[chunk])
+        if cfg.collider == "sdf" and reuse:
+            with stage("build"):
+                if sim is None:
+                    sim = Simulation(hand, hand_usd, objects, world_object, func_links, q[chunk], cfg, device,
+                                     recorder, closed[chunk], worlds=len(batches[0]))
+                else:
+                    for o in used:
+                        if o not in bodies:
+                            bodies[o] = object_body(inputs[o].stage, cfg, device)
+                    sim.load(objects, world_object, q[chunk], closed[chunk], [bodies[o] for o in used])
+        out = simulate(hand, hand_usd, objects, world_object, func_links, q[chunk], finger[chunk], cfg, device,
+                       recorder if k == 0 else None, times, progress, closed[chunk], sim=sim)
         for key, value in out.items():
             getattr(result, key)[chunk] = value
         result.func_success[chunk] = result.success[chunk] & (result.func_force[chunk] > cfg.func_force_threshold)

@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from adfg_warp.errors import ConfigError
+from adfg_warp.errors import ConfigError, SimulationError
 from adfg_warp.hands import layout
 from adfg_warp.objects.asset import ObjectAsset
 from adfg_warp.rotations import matrix_to_quat, rot6d_to_matrix
@@ -122,14 +122,63 @@ class WorldLayout:
             other.object_body, other.object_shapes, other.object_coord, other.coords, other.bodies, other.shapes)
 
 
+def _builder(cfg: SixAxisConfig):
+    """An empty Newton builder with the test's shape defaults (friction, contact gap) and MuJoCo attributes."""
+    import newton
+
+    builder = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
+    newton.solvers.SolverMuJoCo.register_custom_attributes(builder)
+    builder.default_shape_cfg.mu = cfg.friction
+    builder.default_shape_cfg.gap = cfg.contact_gap
+    return builder
+
+
+class ObjectBody(NamedTuple):
+    """One object's rigid body as a simulation's model holds it (from a one-body model that Newton builds from the
+    object's USD the way it builds each world's object), to swap it into a built simulation
+    (:meth:`~adfg_warp.validation.simulation.Simulation.load`)."""
+
+    mass: np.ndarray
+    """``body_mass``, ``body_inv_mass`` [2] float32 (after Newton's inertia checks)."""
+    inertia: np.ndarray
+    """``body_inertia``, ``body_inv_inertia`` [2, 3, 3] float32."""
+    com: np.ndarray
+    """``body_com`` [3] float32 (body frame)."""
+    shape: np.ndarray
+    """The collision shape's ``shape_transform`` [7], ``shape_scale`` [3], ``shape_margin`` and ``shape_gap``,
+    concatenated (float32): what must match the built model's object shape."""
+    mesh: object
+    """The collision mesh (``newton.Mesh``, finalized on the device: ``mesh.mesh.id`` is its ``wp.Mesh``)."""
+    model: object
+    """The one-body ``newton.Model`` (kept: it owns the device mesh)."""
+
+
+def object_body(object_usd, cfg: SixAxisConfig, device: str) -> ObjectBody:
+    """The :class:`ObjectBody` of an object USD stage (``ObjectInputs.stage``) on ``device``."""
+    builder = _builder(cfg)
+    body, shapes = add_object_usd(builder, object_usd)
+    if len(shapes) != 1:
+        raise SimulationError(f"object USD has {len(shapes)} collision shapes; a reused simulation needs exactly one")
+    model = builder.finalize(device)
+    b, s = body, shapes[0]
+    return ObjectBody(
+        mass=np.array([model.body_mass.numpy()[b], model.body_inv_mass.numpy()[b]], np.float32),
+        inertia=np.stack([model.body_inertia.numpy()[b], model.body_inv_inertia.numpy()[b]]).astype(np.float32),
+        com=model.body_com.numpy()[b].astype(np.float32),
+        shape=model_shape(model, s), mesh=model.shape_source[s], model=model)
+
+
+def model_shape(model, shape: int) -> np.ndarray:
+    """:attr:`ObjectBody.shape` of shape index ``shape`` of ``model``."""
+    return np.concatenate([model.shape_transform.numpy()[shape], model.shape_scale.numpy()[shape],
+                           [model.shape_margin.numpy()[shape], model.shape_gap.numpy()[shape]]]).astype(np.float32)
+
+
 def world_template(hand: HandArrays, hand_usd, object_usd, cfg: SixAxisConfig):
     """One world: the hand (drives set from ``cfg``) and the free object; returns ``(builder, WorldLayout)``."""
     import newton
 
-    template = newton.ModelBuilder(gravity=(0.0, 0.0, 0.0))
-    newton.solvers.SolverMuJoCo.register_custom_attributes(template)
-    template.default_shape_cfg.mu = cfg.friction
-    template.default_shape_cfg.gap = cfg.contact_gap
+    template = _builder(cfg)
     index = add_hand_usd(template, hand_usd, hand)
     obj_body, obj_shapes = add_object_usd(template, object_usd)
     mode = int(newton.JointTargetMode.POSITION)
