@@ -9,12 +9,15 @@ six_axis:
   max_rotation_deg: 15.0    # success: rotation from the settled pose below this at every phase end [deg]
   max_settle_displacement: 0.01 # success also needs the settle phase (closing, squeeze) to move the COM less [m]
   max_settle_rotation_deg: 10.0 # ... and to turn the object less than this from its grasp pose [deg]
-  squeeze: uniform          # settle targets: uniform = grasp + flex_extra; balanced = per-grasp, forces cancel
+  squeeze: uniform          # settle targets: uniform = grasp + flex_extra; balanced = per-grasp, forces cancel;
+                            # contact = each finger closed until it reaches the object, + squeeze_press
   flex_extra: 0.5           # uniform: added to every inward-flexion joint target [rad] (ScaleADFG)
   squeeze_force: 160.0      # balanced: summed normal force of the driven contacts [N] (docs/validation.md)
   squeeze_force_min: 1.0    # balanced: smallest normal force of a driven contact [N]
   squeeze_max_offset: 0.5   # balanced: largest joint target offset; larger forces are scaled down together [rad]
   squeeze_contact_gap: 0.003 # balanced: a hand primitive this close to the object is a contact [m]
+  squeeze_press: 0.2        # contact: added beyond where each finger reaches the object [rad]
+  squeeze_close_max: 0.6    # contact: farthest a finger is closed looking for the object [rad]
   squeeze_ramp_time: 0.0    # closing ramp: targets move linearly to the closed ones over this time [s] (0: step)
   joint_ke: 5.0             # finger PD stiffness [N m/rad]
   joint_kd: 0.1             # finger PD damping [N m s/rad]

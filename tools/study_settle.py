@@ -54,11 +54,18 @@ def _first_step_contacts(sim) -> list[dict]:
         mag = np.linalg.norm(force[mine], axis=1)
         net = np.linalg.norm((sign[mine, None] * force[mine]).sum(axis=0))
         touching = sorted({int(b) for b, m in zip(body[hand_shape[mine]], mag) if m > 0.01})
-        out.append({"bodies": len(touching), "contacts": int(mine.sum()),
+        out.append({"bodies": len(touching), "contacts": int(mine.sum()), "touching": touching,
                     "deepest_mm": round(1e3 * float(depth[mine].max()), 2) if mine.any() else 0.0,
                     "force_n": round(float(mag.sum()), 1),
                     "imbalance": round(float(net / mag.sum()), 3) if mag.sum() > 0 else 0.0})
     return out
+
+
+def _body_names(sim, hand) -> dict[int, str]:
+    """Hand link name of every (global) body index of the simulation's worlds."""
+    per_world = sim.model.body_count // sim.W
+    local = {int(b): hand.link_names[lk] for lk, b in enumerate(np.asarray(sim.world.hand.link_body))}
+    return {b: local[b % per_world] for b in range(sim.model.body_count) if b % per_world in local}
 
 
 def _gate_squeeze(sim, hand) -> None:
@@ -147,8 +154,13 @@ def study(path: str, overrides: list[str], limit: int | None = None,
                **{f"disp_mm_p50_step{m}": round(1e3 * float(np.median(at[m])), 2) for m in MARKS},
                **{f"first_{k}_p50": float(np.median([f[k] for f in first])) for k in first_keys},
                **{f"settled_{k}_p50": float(np.median([f[k] for f in last])) for k in first_keys}}
+    names = _body_names(sim, hand)
     rows = [{"row": int(inputs.rows[order[w]]), "disp_mm": round(float(disp[w]), 1), "rot_deg": round(float(rot[w]), 1),
-             **first[w], **{f"settled_{k}": last[w][k] for k in first_keys}} for w in range(sim.W)]
+             "disp_root_mm": [round(1e3 * float(v), 1) for v in com[w] - com_start[w]],
+             **{k: v for k, v in first[w].items() if k != "touching"},
+             "touch_first": [names[b] for b in first[w]["touching"]],
+             "touch_settled": [names[b] for b in last[w]["touching"]],
+             **{f"settled_{k}": last[w][k] for k in first_keys}} for w in range(sim.W)]
     return summary, rows
 
 

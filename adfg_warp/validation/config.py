@@ -17,7 +17,7 @@ from adfg_warp.validation.colliders import COLLIDERS
 AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
 """Push directions of the six phases, in order (+x, −x, +y, −y, +z, −z)."""
 AXIS_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
-SQUEEZE_MODES = ("uniform", "balanced")
+SQUEEZE_MODES = ("uniform", "balanced", "contact")
 """Values of ``six_axis.squeeze`` (adfg_warp/validation/squeeze.py)."""
 DETERMINISTIC_TRIANGLE_PAIRS = (1 << 20) - 1
 """Newton's limit on triangle pairs per collision pipeline with deterministic contact reduction."""
@@ -49,7 +49,8 @@ class SixAxisConfig:
     squeeze: str = "uniform"
     """Finger targets of the settle phase (adfg_warp/validation/squeeze.py): ``uniform``, the grasp's angles +
     ``flex_extra`` on every inward-flexion joint; ``balanced``, a per-grasp target whose drive torques press the
-    contacts with normal forces that cancel on the object."""
+    contacts with normal forces that cancel on the object; ``contact``, each finger closed until it reaches the
+    object, then ``squeeze_press`` beyond."""
     flex_extra: float = 0.5
     """Added to every inward-flexion joint's target by the ``uniform`` squeeze [rad]."""
     squeeze_force: float = 160.0
@@ -61,6 +62,11 @@ class SixAxisConfig:
     them scaled down together."""
     squeeze_contact_gap: float = 0.003
     """``balanced``: a hand primitive within this of the object surface is a contact [m]."""
+    squeeze_press: float = 0.2
+    """``contact``: added to every inward-flexion joint of a finger beyond where the finger reaches the object [rad]."""
+    squeeze_close_max: float = 0.6
+    """``contact``: the farthest a finger is closed (every inward-flexion joint, before the press) looking for the
+    object [rad]; a finger that does not reach it within this is closed by this much (+ the press)."""
     squeeze_ramp_time: float = 0.0
     """Closing ramp [s]: the finger targets move linearly from the grasp's angles to the closed ones over this time
     at the start of the settle phase (0: a step to the closed targets at t = 0; at most ``settle_time``)."""
@@ -150,7 +156,7 @@ class SixAxisConfig:
                     "max_settle_displacement", "max_settle_rotation_deg", "object_mass",
                     "link_density", "worlds_per_batch", "worlds_per_batch_cuda", "njmax", "nconmax",
                     "func_sample_every", "triangle_pairs_per_world", "squeeze_force", "squeeze_contact_gap",
-                    "squeeze_max_offset")
+                    "squeeze_max_offset", "squeeze_close_max")
         for key in positive:
             if not getattr(self, key) > 0:
                 raise ConfigError(f"validation config six_axis.{key} = {getattr(self, key)!r}: must be > 0")
@@ -160,6 +166,8 @@ class SixAxisConfig:
         if self.squeeze not in SQUEEZE_MODES:
             raise ConfigError(f"validation config six_axis.squeeze = {self.squeeze!r}: use "
                               f"{' or '.join(SQUEEZE_MODES)}")
+        if self.squeeze_press < 0:
+            raise ConfigError(f"validation config six_axis.squeeze_press = {self.squeeze_press!r}: must be >= 0")
         if self.squeeze_force_min < 0:
             raise ConfigError(f"validation config six_axis.squeeze_force_min = {self.squeeze_force_min!r}: must be "
                               ">= 0")

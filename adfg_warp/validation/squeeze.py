@@ -1,6 +1,6 @@
 """The squeeze of a grasp: the finger joint targets the six-axis test closes towards (and the export's squeeze pose).
 
-Two modes (``six_axis.squeeze``):
+Three modes (``six_axis.squeeze``):
 
 * ``uniform``: every inward-flexion joint at the grasp's angle + ``flex_extra``, clamped to the joint limits
   (ScaleADFG's +0.5 rad).
@@ -19,6 +19,13 @@ Two modes (``six_axis.squeeze``):
   does not; then clamped to the limits.
   Joints of fingers without a contact hold the grasp's angle. docs/validation.md ("Why closing moves the object")
   has the measurements.
+* ``contact``: a closing that stops at the object, then presses. Per finger (the links below one moved link whose
+  parent no joint moves), its inward-flexion joints are closed together from the grasp in steps of
+  :data:`CLOSE_STEP` up to ``squeeze_close_max`` until one of its collision primitives reaches the object surface
+  (the smallest primitive SDF over the object samples crosses 0, interpolated between steps; 0 if it touches at the
+  grasp); the target is that closing + ``squeeze_press`` on the finger's inward-flexion joints, clamped to the
+  limits. Fingers already touching get only the press; fingers that never reach it close by ``squeeze_close_max``
+  + the press.
 
 Everything is in the object's canonical frame at its scale (the frame of ``q``, docs/conventions.md).
 """
@@ -47,7 +54,9 @@ SURFACE_SAMPLES = 2048
 QP_ITERATIONS = 400
 """Projected-gradient iterations of the force distribution."""
 CHUNK = 512
-"""Grasps per batch of the contact search (bounds the [chunk, samples, primitives] SDF buffer)."""
+"""Hand poses per batch of the contact search (bounds the [chunk, samples, primitives] SDF buffer)."""
+CLOSE_STEP = 0.02
+"""Closing increment of the ``contact`` squeeze's search for the object [rad]."""
 
 
 class SqueezeObject(NamedTuple):
@@ -90,13 +99,16 @@ def squeeze_targets(spec, q: np.ndarray, objects: Sequence[SqueezeObject] | None
     q = np.asarray(q).reshape(-1, layout.q_width(hand.dof_count))
     if cfg.squeeze == "uniform":
         return uniform_targets(q, hand.flexion_dof, hand.joint_lower, hand.joint_upper, cfg.flex_extra)
-    if cfg.squeeze != "balanced":
+    if cfg.squeeze not in SQUEEZE_MODES:
         raise SimulationError(f"six_axis.squeeze = {cfg.squeeze!r}: use one of {', '.join(SQUEEZE_MODES)}")
     obj = np.asarray(grasp_object, np.int64).reshape(-1) if grasp_object is not None else None
     if objects is None or obj is None or obj.shape != (len(q),):
-        raise SimulationError("the balanced squeeze needs every grasp's object (squeeze_object) and its index")
+        raise SimulationError(f"the {cfg.squeeze} squeeze needs every grasp's object (squeeze_object) and its index")
     model = HandModel.from_spec(spec, device, point_count=1)
     tfk = TorchHandFK(model, dtype=torch.float64, device=wp.device_to_torch(device))
+    if cfg.squeeze == "contact":
+        return contact_targets(model, hand, finger_of_link(tfk.link_parent, driven_links(tfk)), q,
+                               [objects[o] for o in obj], cfg)
     out = np.empty((len(q), hand.dof_count))
     for start in range(0, len(q), CHUNK):
         rows = slice(start, start + CHUNK)
@@ -110,6 +122,50 @@ def driven_links(tfk: TorchHandFK) -> np.ndarray:
     for link in range(1, tfk.link_count):  # parents come first
         moved[link] = moved[tfk.link_parent[link]] or tfk.link_type[link] != JointType.FIXED
     return moved
+
+
+def finger_of_link(link_parent: Sequence[int], moved: np.ndarray) -> np.ndarray:
+    """Per link, its finger: the index of the first moved link on its chain from the root (the finger's base link),
+    −1 for links no joint moves (the palm), [L] int."""
+    finger = np.full(len(link_parent), -1, dtype=np.int64)
+    for link, parent in enumerate(link_parent):  # parents come first
+        if moved[link]:
+            finger[link] = finger[parent] if parent >= 0 and moved[parent] else link
+    return finger
+
+
+def contact_targets(model: HandModel, hand, finger: np.ndarray, q: np.ndarray, objects: list[SqueezeObject],
+                    cfg) -> np.ndarray:
+    """Joint targets [B, dof] float64 of the ``contact`` squeeze (module docstring) for grasps ``q [B, 9 + dof]``;
+    ``finger``: :func:`finger_of_link`; ``objects[b]``: grasp ``b``'s object."""
+    steps = int(np.ceil(cfg.squeeze_close_max / CLOSE_STEP - 1e-9))
+    closing = np.linspace(0.0, cfg.squeeze_close_max, steps + 1)  # [K]
+    flex = np.asarray(hand.flexion_dof, np.float64)
+    base = layout.joints(np.asarray(q)).astype(np.float64)
+    trial = np.repeat(np.asarray(q, np.float32)[:, None], len(closing), axis=1)  # [B, K, 9 + dof]
+    layout.joints(trial)[:] = np.clip(base[:, None] + closing[None, :, None] * flex, hand.joint_lower,
+                                      hand.joint_upper)
+    trial = trial.reshape(-1, trial.shape[-1])
+    points = np.stack([o.points for o in objects])
+    per_pose = np.arange(len(trial)) // len(closing)
+    sdf = np.concatenate([find_contacts(model, trial[rows], points[per_pose[rows]])[1].cpu().numpy()
+                          for rows in (slice(s, s + CHUNK) for s in range(0, len(trial), CHUNK))])
+    sdf = sdf.reshape(len(q), len(closing), -1).astype(np.float64)  # [B, K, C]
+    prim_finger = finger[model.prim_link.numpy()]
+    dof_finger = np.array([finger[hand.dof_owner(d)] for d in range(hand.dof_count)])
+    offset = np.zeros_like(base)
+    for f in np.unique(prim_finger[prim_finger >= 0]):
+        gap = sdf[:, :, prim_finger == f].min(axis=2)  # [B, K]: the finger's distance to the object
+        reached = gap <= 0.0
+        k = np.where(reached.any(axis=1), reached.argmax(axis=1), len(closing))
+        before = np.clip(k - 1, 0, len(closing) - 1)
+        after = np.clip(k, 0, len(closing) - 1)
+        g0, g1 = np.take_along_axis(gap, before[:, None], 1)[:, 0], np.take_along_axis(gap, after[:, None], 1)[:, 0]
+        fraction = np.clip(g0 / np.maximum(g0 - g1, 1e-12), 0.0, 1.0)
+        at = np.where(k == 0, 0.0, np.where(k == len(closing), cfg.squeeze_close_max,
+                                            closing[before] + fraction * (closing[after] - closing[before])))
+        offset[:, dof_finger == f] = (at + cfg.squeeze_press)[:, None]
+    return np.clip(base + offset * flex, hand.joint_lower, hand.joint_upper)
 
 
 def find_contacts(model: HandModel, q: np.ndarray, points: np.ndarray):

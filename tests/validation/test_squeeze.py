@@ -194,6 +194,10 @@ def test_bad_squeeze_keys_are_refused():
         SixAxisConfig.from_dict({"squeeze": "tight"})
     with pytest.raises(ConfigError, match="squeeze_force "):
         SixAxisConfig.from_dict({"squeeze_force": 0})
+    with pytest.raises(ConfigError, match="squeeze_press "):
+        SixAxisConfig.from_dict({"squeeze_press": -0.1})
+    with pytest.raises(ConfigError, match="squeeze_close_max "):
+        SixAxisConfig.from_dict({"squeeze_close_max": 0})
 
 
 def test_six_axis_runs_the_balanced_squeeze():
@@ -205,3 +209,71 @@ def test_six_axis_runs_the_balanced_squeeze():
     a = validate_grasps(spec, [_box("far")], q, obj, {**cfg, "squeeze": "balanced"}, "cpu")
     c = validate_grasps(spec, [_box("far")], q, obj, cfg, "cpu")
     assert np.isfinite(a.settle_displacement[0]) and a.settle_displacement[0] != c.settle_displacement[0]
+
+
+CONTACT = SixAxisConfig(squeeze="contact", squeeze_press=0.15, squeeze_close_max=0.6)
+
+
+def test_fingers_are_the_chains_below_the_palm():
+    _, model = _hand()
+    tfk = TorchHandFK(model, dtype=torch.float64)
+    finger = sq.finger_of_link(tfk.link_parent, sq.driven_links(tfk))
+    names = model.link_names
+    assert finger[names.index("palm")] == -1
+    for prefix in ("ff", "mf", "rf", "th"):
+        links = [i for i, n in enumerate(names) if n.startswith(prefix + "_")]
+        assert len(links) == 5 and {int(finger[i]) for i in links} == {names.index(prefix + "_base")}
+
+
+def _finger_gap(spec, q, obj, finger_prims):
+    """Smallest primitive SDF of each finger over the object samples, [B, fingers] (the reference search)."""
+    _, sdf = sq.find_contacts(HandModel.from_spec(spec, "cpu", point_count=1), q, np.stack([obj.points] * len(q)))
+    sdf = sdf.cpu().numpy()
+    return np.stack([sdf[:, p].min(axis=1) for p in finger_prims], axis=1)
+
+
+def test_contact_targets_stop_each_finger_at_the_surface_then_press():
+    """Every finger's target is where it reaches the object (its smallest primitive SDF over the object samples is
+    0, within the interpolation error; it is apart one closing step before) plus the press; fingers touching at the
+    grasp get the press alone; non-flexion joints hold; the same input gives the same targets."""
+    spec, model = _hand()
+    hand = hand_arrays_from_spec(spec)
+    tfk = TorchHandFK(model, dtype=torch.float64)
+    finger = sq.finger_of_link(tfk.link_parent, sq.driven_links(tfk))
+    prim_finger = finger[model.prim_link.numpy()]
+    roots = sorted(set(prim_finger[prim_finger >= 0].tolist()))
+    far = _box("far")
+    obj = sq.squeeze_object(far.vertices, far.faces)
+    q = np.stack([ENCLOSE, OPEN]).astype(np.float32)
+    q[1, layout.JOINT_START:] += 0.3 * hand.flexion_dof.astype(np.float32)  # the fingers nearer the box
+    got = sq.squeeze_targets(spec, q, [obj], np.zeros(2, np.int64), CONTACT)
+    np.testing.assert_array_equal(got, sq.squeeze_targets(spec, q, [obj], np.zeros(2, np.int64), CONTACT))
+    flex = hand.flexion_dof
+    dof_finger = np.array([finger[hand.dof_owner(d)] for d in range(hand.dof_count)])
+    free = (got > hand.joint_lower + 1e-6) & (got < hand.joint_upper - 1e-6)
+    offset = (got - layout.joints(q)) * flex  # closing along each joint's inward flexion
+    np.testing.assert_array_equal((got - layout.joints(q))[:, flex == 0], 0.0)
+    gap0 = _finger_gap(spec, q, obj, [prim_finger == r for r in roots])
+    reached = q.copy().astype(np.float64)
+    before = q.copy().astype(np.float64)
+    closing = np.zeros((2, len(roots)))
+    for j, r in enumerate(roots):
+        joints = (dof_finger == r) & (flex != 0)
+        at = offset[:, joints][np.arange(2), free[:, joints].argmax(axis=1)] - CONTACT.squeeze_press
+        closing[:, j] = at
+        for d in np.nonzero(joints)[0]:
+            col = layout.JOINT_START + d
+            reached[:, col] = np.clip(q[:, col] + at * flex[d], hand.joint_lower[d], hand.joint_upper[d])
+            before[:, col] = np.clip(q[:, col] + (at - sq.CLOSE_STEP) * flex[d], hand.joint_lower[d],
+                                     hand.joint_upper[d])
+    touching = gap0 <= 0
+    assert touching[0].any() and not touching[1].all()
+    np.testing.assert_allclose(closing[touching], 0.0, atol=1e-9)  # touching fingers: the press alone
+    moved = ~touching & (closing < CONTACT.squeeze_close_max - 1e-9)
+    assert moved.any()
+    gap_at = _finger_gap(spec, reached.astype(np.float32), obj, [prim_finger == r for r in roots])
+    gap_before = _finger_gap(spec, before.astype(np.float32), obj, [prim_finger == r for r in roots])
+    assert np.all(np.abs(gap_at[moved]) < 1.5e-3)  # at the surface (linear interpolation between steps)
+    assert np.all(gap_before[moved] > 0)  # not yet one step earlier
+    with pytest.raises(SimulationError, match="contact squeeze needs"):
+        sq.squeeze_targets(spec, q, None, None, CONTACT)
