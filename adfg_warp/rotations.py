@@ -160,21 +160,30 @@ def quat_from_rpy(rpy) -> tuple[float, float, float, float]:
             cr * cp * cy + sr * sp * sy)
 
 
-def matrix_to_rpy(matrix) -> tuple[float, float, float]:
-    """3×3 rotation matrix → URDF roll-pitch-yaw [rad] (gimbal lock: everything in yaw).
+def matrix_to_rpy(matrix) -> np.ndarray:
+    """Rotation matrices ``[..., 3, 3]`` → URDF roll-pitch-yaw ``[..., 3]`` [rad] (``R = Rz(y) Ry(p) Rx(r)``, also
+    called static x-y-z Euler angles, ``sxyz``); gimbal lock: everything in yaw.
 
     Pitch from ``atan2(-m20, cos(pitch))``, not ``asin(-m20)``: near ±90° the arcsine turns a 1e-11 change of ``m20``
     into 6e-6 rad, and roll and yaw stay well defined until ``cos(pitch)`` is at rounding level."""
     m = np.asarray(matrix, dtype=np.float64)
-    cos_pitch = math.hypot(m[0, 0], m[1, 0])
-    pitch = math.atan2(-m[2, 0], cos_pitch)
-    if cos_pitch > 1e-12:
-        roll = math.atan2(m[2, 1], m[2, 2])
-        yaw = math.atan2(m[1, 0], m[0, 0])
-    else:
-        roll = 0.0
-        yaw = math.atan2(-m[0, 1], m[1, 1])
-    return (roll, pitch, yaw)
+    cos_pitch = np.hypot(m[..., 0, 0], m[..., 1, 0])
+    pitch = np.arctan2(-m[..., 2, 0], cos_pitch)
+    regular = cos_pitch > 1e-12
+    roll = np.where(regular, np.arctan2(m[..., 2, 1], m[..., 2, 2]), 0.0)
+    yaw = np.where(regular, np.arctan2(m[..., 1, 0], m[..., 0, 0]), np.arctan2(-m[..., 0, 1], m[..., 1, 1]))
+    return np.stack([roll, pitch, yaw], axis=-1)
+
+
+def rpy_to_matrix(rpy) -> np.ndarray:
+    """Inverse of :func:`matrix_to_rpy`: ``[..., 3]`` → ``Rz(y) Ry(p) Rx(r)`` ``[..., 3, 3]``."""
+    a = np.asarray(rpy, dtype=np.float64)
+    cr, sr, cp, sp = np.cos(a[..., 0]), np.sin(a[..., 0]), np.cos(a[..., 1]), np.sin(a[..., 1])
+    cy, sy = np.cos(a[..., 2]), np.sin(a[..., 2])
+    rows = [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+            sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+            -sp, cp * sr, cp * cr]
+    return np.stack(rows, axis=-1).reshape(a.shape[:-1] + (3, 3))
 
 
 def is_torch(x: Any) -> bool:

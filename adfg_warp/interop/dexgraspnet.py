@@ -10,10 +10,10 @@ Layout under ``OUT``::
 
 A grasp: ``{"scale": s, "qpos": {...}, "adfg": {...}}``. ``qpos`` holds ``WRJTx/y/z`` (the root position [m]),
 ``WRJRx/y/z`` (static x-y-z Euler angles [rad]: ``R = Rz·Ry·Rx``, ``transforms3d.euler.euler2mat``'s default
-``sxyz``) and every joint under the tool's name (``robot0:FFJ3`` … for Shadow, ``joint_0.0`` … for Allegro; the
-hand's ``interop.dexgraspnet``). The pose is in the object frame with the mesh scaled by ``scale`` (our
-``scale_factor``), as DexGraspNet's ObjectModel scales ``decomposed.obj``. ``adfg`` carries the dataset row, the
-metrics and the six-axis results.
+``sxyz``, i.e. URDF roll-pitch-yaw: ``rotations.matrix_to_rpy``) and every joint under the tool's name
+(``robot0:FFJ3`` … for Shadow, ``joint_0.0`` … for Allegro; the hand's ``interop.dexgraspnet``).
+The pose is in the object frame with the mesh scaled by ``scale`` (our ``scale_factor``), as DexGraspNet's
+ObjectModel scales ``decomposed.obj``. ``adfg`` carries the dataset row, the metrics and the six-axis results.
 """
 
 from __future__ import annotations
@@ -24,33 +24,11 @@ from pathlib import Path
 import numpy as np
 
 from adfg_warp.interop.frames import OBJECT_FILE, Selection, conversion, to_tool, write_object_record
-from adfg_warp.rotations import quat_to_matrix
+from adfg_warp.rotations import matrix_to_rpy, quat_to_matrix
 
 FORMAT = "dexgraspnet"
 TRANSLATION_NAMES = ("WRJTx", "WRJTy", "WRJTz")
 ROTATION_NAMES = ("WRJRx", "WRJRy", "WRJRz")
-
-
-def matrix_to_euler_sxyz(r: np.ndarray) -> np.ndarray:
-    """Static-axes x-y-z Euler angles of rotations ``[N, 3, 3]`` (R = Rz·Ry·Rx), shape [N, 3]."""
-    r = np.asarray(r, np.float64)
-    sy = np.sqrt(r[:, 0, 0] ** 2 + r[:, 1, 0] ** 2)
-    regular = sy > 1e-6
-    x = np.where(regular, np.arctan2(r[:, 2, 1], r[:, 2, 2]), np.arctan2(-r[:, 1, 2], r[:, 1, 1]))
-    y = np.arctan2(-r[:, 2, 0], sy)
-    z = np.where(regular, np.arctan2(r[:, 1, 0], r[:, 0, 0]), 0.0)
-    return np.stack([x, y, z], axis=1)
-
-
-def euler_sxyz_to_matrix(euler: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`matrix_to_euler_sxyz`: ``[N, 3]`` → ``Rz(z)·Ry(y)·Rx(x)`` ``[N, 3, 3]``."""
-    x, y, z = (np.asarray(euler, np.float64)[:, i] for i in range(3))
-    cx, sx, cy, sy, cz, sz = np.cos(x), np.sin(x), np.cos(y), np.sin(y), np.cos(z), np.sin(z)
-    one, zero = np.ones_like(x), np.zeros_like(x)
-    rx = np.stack([one, zero, zero, zero, cx, -sx, zero, sx, cx], 1).reshape(-1, 3, 3)
-    ry = np.stack([cy, zero, sy, zero, one, zero, -sy, zero, cy], 1).reshape(-1, 3, 3)
-    rz = np.stack([cz, -sz, zero, sz, cz, zero, zero, zero, one], 1).reshape(-1, 3, 3)
-    return rz @ ry @ rx
 
 
 def export(path: str | Path, out: str | Path, *, accepted_only: bool = True, hand: str | Path | None = None) -> dict:
@@ -65,7 +43,7 @@ def export(path: str | Path, out: str | Path, *, accepted_only: bool = True, han
     out.mkdir(parents=True, exist_ok=True)
     pos, rot, joints = to_tool(conv, sel.joint_names, g["wrist_translation"][rows],
                                quat_to_matrix(g["wrist_quat"][rows].astype(np.float64)), g["joint_angles"][rows])
-    euler = matrix_to_euler_sxyz(rot)
+    euler = matrix_to_rpy(rot)
     written, catalogue = [], {}
     for o in sorted({int(o) for o in g["object_index"][rows]}):
         name = str(objects["name"][o])

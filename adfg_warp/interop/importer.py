@@ -22,7 +22,7 @@ from adfg_warp.hands.layout import make_q
 from adfg_warp.hands.spec import HandSpec, load_hand_spec, spec_to_dict
 from adfg_warp.interop import dexgraspnet
 from adfg_warp.interop.frames import OBJECT_FILE, RESULT_KEYS, conversion, from_tool
-from adfg_warp.rotations import matrix_to_quat, quat_to_matrix
+from adfg_warp.rotations import matrix_to_quat, quat_to_matrix, rpy_to_matrix
 
 FORMATS = ("dexgraspbench", "dexgraspnet")
 
@@ -153,7 +153,7 @@ def _dexgraspnet(folder: Path, objects: _Objects, conv) -> tuple[list[dict], np.
             pos.append([qpos[n] for n in dexgraspnet.TRANSLATION_NAMES])
             euler.append([qpos[n] for n in dexgraspnet.ROTATION_NAMES])
             joints.append([qpos[t] for t, _ in conv.joints])
-    return grasps, np.asarray(pos, float), dexgraspnet.euler_sxyz_to_matrix(np.asarray(euler, float)), \
+    return grasps, np.asarray(pos, float), rpy_to_matrix(np.asarray(euler, float)), \
         np.asarray(joints, float)
 
 

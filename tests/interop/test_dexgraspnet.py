@@ -12,9 +12,8 @@ from adfg_warp.cli import main
 from adfg_warp.errors import HandSpecError
 from adfg_warp.hands.layout import random_rotations
 from adfg_warp.hands.spec import load_hand_spec, spec_from_dict, spec_to_dict
-from adfg_warp.interop.dexgraspnet import euler_sxyz_to_matrix, matrix_to_euler_sxyz
 from adfg_warp.interop.frames import conversion, from_tool, to_tool
-from adfg_warp.rotations import quat_to_matrix
+from adfg_warp.rotations import matrix_to_rpy, quat_to_matrix, rpy_to_matrix
 
 
 def _rz_ry_rx(x, y, z):
@@ -60,10 +59,17 @@ def _quat(q_row):
 
 
 def test_euler_round_trip_and_gimbal():
+    """DexGraspNet's WRJR angles are ``rotations.matrix_to_rpy`` (sxyz: R = Rz·Ry·Rx), checked against
+    transforms3d's ``euler2mat`` convention written out: Rx, Ry, Rz composed by hand."""
     r = random_rotations(200, seed=5)
-    np.testing.assert_allclose(euler_sxyz_to_matrix(matrix_to_euler_sxyz(r)), r, atol=1e-9)
-    gimbal = euler_sxyz_to_matrix(np.array([[0.3, np.pi / 2, 0.0]]))
-    np.testing.assert_allclose(euler_sxyz_to_matrix(matrix_to_euler_sxyz(gimbal)), gimbal, atol=1e-6)
+    np.testing.assert_allclose(rpy_to_matrix(matrix_to_rpy(r)), r, atol=1e-9)
+    x, y, z = 0.4, -0.5, 0.6
+    rx = np.array([[1, 0, 0], [0, np.cos(x), -np.sin(x)], [0, np.sin(x), np.cos(x)]])
+    ry = np.array([[np.cos(y), 0, np.sin(y)], [0, 1, 0], [-np.sin(y), 0, np.cos(y)]])
+    rz = np.array([[np.cos(z), -np.sin(z), 0], [np.sin(z), np.cos(z), 0], [0, 0, 1]])
+    np.testing.assert_allclose(rpy_to_matrix([x, y, z]), rz @ ry @ rx, atol=1e-12)
+    gimbal = rpy_to_matrix(np.array([[0.3, np.pi / 2, 0.0]]))
+    np.testing.assert_allclose(rpy_to_matrix(matrix_to_rpy(gimbal)), gimbal, atol=1e-6)
 
 
 @pytest.mark.parametrize("hand,fmt", [("shadow", "dexgraspbench"), ("allegro", "dexgraspbench"),

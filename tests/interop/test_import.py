@@ -107,7 +107,7 @@ def test_foreign_dexgraspnet_layout(tmp_path):
     import trimesh
 
     from adfg_warp.hands.spec import load_hand_spec
-    from adfg_warp.interop.dexgraspnet import euler_sxyz_to_matrix
+    from adfg_warp.rotations import rpy_to_matrix
 
     (tmp_path / "data" / "meshdata" / "sem-Cup" / "coacd").mkdir(parents=True)
     (tmp_path / "data" / "dataset").mkdir()
@@ -124,7 +124,7 @@ def test_foreign_dexgraspnet_layout(tmp_path):
     g = GraspStore.open(back).read_grasps(["q", "joint_angles", "scale_factor"])
     np.testing.assert_allclose(g["q"][0, :3], [0.1, -0.2, 0.3], atol=1e-6)
     np.testing.assert_allclose(rot6d_to_matrix(g["q"][:1, 3:9].astype(float))[0],
-                               euler_sxyz_to_matrix(np.array([[0.4, -0.5, 0.6]]))[0], atol=1e-6)
+                               rpy_to_matrix(np.array([[0.4, -0.5, 0.6]]))[0], atol=1e-6)
     np.testing.assert_allclose(g["joint_angles"][0], 0.01 * np.arange(22), atol=1e-6)
     assert g["scale_factor"][0] == pytest.approx(0.08)
     assert str(GraspStore.open(back).read_objects()["name"][0]) == "sem-Cup"
