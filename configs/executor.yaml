@@ -33,8 +33,11 @@ sim:
   camera_distance: 0.45     # horizontal distance of each camera from the post's axis [m]
   camera_height: 0.35       # camera height above the post top + 5 cm [m]
   camera_azimuth0: 0.3      # azimuth of the first camera [rad]
-  pedestal: [0.5, 0.0, 0.12, 0.012]  # the post the object stands on: x, y, top height, half-width [m]
-  object_offset: 0.01       # the object's lowest point lands within this of the post's axis [m]
+  pedestal: [0.5, 0.0, 0.12, 0.012]  # the post the object stands on: x, y, top height, largest half-width [m]
+  pedestal_share: 0.5       # post half-width: this share of the object's narrowest underside half-width ...
+  pedestal_band: 0.005      # ... its underside: the vertices this close to its lowest point [m] ...
+  pedestal_min: 0.004       # ... but at least this [m] (a stand it stays on); docs/executor.md
+  object_offset: 0.01       # the object's centre of mass lands within this (and the post's half-width) of its axis [m]
   camera:
     width: 160
     height: 120

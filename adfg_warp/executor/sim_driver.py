@@ -1,16 +1,20 @@
 """The simulated robot (the default driver): a UR5e-like arm (:mod:`~adfg_warp.executor.arm`, Newton IK) carrying
-the hand, a table with a thin post on it, the object standing on the post at a random resting pose (a post rather
-than the table top, so that grasps wrapping the object's lower part stay clear of the support), depth cameras
-ray-casting the scene (:mod:`~adfg_warp.executor.camera`), and Newton contact physics for the hand and the object
-once the fingers close.
+the hand, a table with a post on it narrower than the object's underside (:func:`post_half_width`), the object
+standing on the post at a random resting pose with its centre of mass over the post's top (a post rather than the
+table top, so that grasps wrapping the object's lower part stay clear of the support), depth cameras ray-casting
+the scene (:mod:`~adfg_warp.executor.camera`), and Newton contact physics for the hand and the object once the
+fingers close. Trial ``k`` draws its pose and its camera noise from its own generator, seeded by ``(seed, k)``.
 
 The arm is kinematic: a commanded motion puts its joints at the target after ``duration`` (the speed limits were
 checked by the safety layer). Contact physics is the validation stage's Newton world (our USD hand articulation,
 the object as a free 1 kg body with its triangle-mesh collider, SolverMuJoCo) in the wrist frame: when the fingers
-are commanded to close, the object enters it at its true pose relative to the wrist; while the arm lifts and holds,
-gravity acts on the object as a force along the world's −z seen from the wrist (the hand moves slowly, so the
-wrist frame is nearly inertial), and the table no longer supports it. The force sensor reads the functional
-finger's contact force on the object's functional part (the validation readout), averaged over each motion.
+are commanded to close, the object enters it at its true pose relative to the wrist, and the finger targets move
+linearly from where they are to the commanded ones over the motion's duration (a hand controller's interpolation).
+While the arm carries the object, its weight acts on it as a force along the world's −z seen from the wrist, plus
+the inertial force of the wrist's acceleration along a minimum-jerk profile of each arm motion (the wrist frame
+accelerates; its rotation during the lift is none), and the post no longer supports it. The force sensor reads the
+functional finger's contact force on the object's functional part (the validation readout), averaged over each
+motion.
 """
 
 from __future__ import annotations
@@ -29,6 +33,30 @@ from adfg_warp.objects.asset import ObjectAsset
 from adfg_warp.rotations import matrix_from_axis_angle, quat_to_matrix
 
 GRAVITY = 9.81
+CHUNK_STEPS = 10
+"""Physics steps between two updates of the finger targets and of the inertial force during a motion."""
+
+
+def post_half_width(vertices: np.ndarray, rotations: list[np.ndarray], *, band: float, share: float,
+                    lower: float, upper: float) -> float:
+    """The post's half-width [m] for an object: ``share`` × half the narrowest horizontal width of its underside
+    (its vertices within ``band`` [m] of its lowest point; widths over 36 directions), the smallest over its
+    resting ``rotations``, clamped to ``[lower, upper]``. A lab's stand for the object: narrower than what rests on
+    it, so that fingers wrapping the object's lower part pass beside it, but not narrower than ``lower``."""
+    a = np.linspace(0.0, np.pi, 36, endpoint=False)
+    dirs = np.stack([np.cos(a), np.sin(a)], axis=1)
+    half = np.inf
+    for R in rotations:
+        V = np.asarray(vertices, np.float64) @ R.T
+        proj = V[V[:, 2] < V[:, 2].min() + band, :2] @ dirs.T
+        half = min(half, 0.5 * float((proj.max(axis=0) - proj.min(axis=0)).min()))
+    return float(np.clip(share * half, lower, upper))
+
+
+def min_jerk(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum-jerk profile at normalised times ``tau`` ∈ [0, 1]: (position share, its second derivative in
+    ``tau``)."""
+    return 10 * tau**3 - 15 * tau**4 + 6 * tau**5, 60 * tau - 180 * tau**2 + 120 * tau**3
 
 
 def _mesh(vertices: np.ndarray, faces: np.ndarray, device: str) -> wp.Mesh:
@@ -43,12 +71,15 @@ class SimDriver:
     table_height = 0.0
 
     def __init__(self, spec, asset: ObjectAsset, cfg: dict, *, seed: int = 0, device: str = "cpu"):
+        import trimesh
+
+        from adfg_warp.errors import ConfigError
         from adfg_warp.usd.convert import hand_arrays_from_spec
         from adfg_warp.validation.config import SixAxisConfig
         from adfg_warp.validation.world import functional_links, hand_stage, object_inputs
 
-        self.spec, self.asset, self.cfg, self.device = spec, asset, cfg, device
-        self.rng = np.random.default_rng(seed)
+        self.spec, self.asset, self.cfg, self.device, self.seed = spec, asset, cfg, device, int(seed)
+        self.rng = np.random.default_rng([self.seed, 0])
         self.dt = float(cfg["physics_dt"])
         self.physics = replace(SixAxisConfig.from_dict(cfg["physics"]), dt=self.dt)
         self.hand = hand_arrays_from_spec(spec)
@@ -61,8 +92,16 @@ class SimDriver:
         self.hand_lower = np.asarray(self.hand.joint_lower, np.float64)
         self.hand_upper = np.asarray(self.hand.joint_upper, np.float64)
         self.camera = CameraModel(**cfg["camera"])
-        self.pedestal = tuple(float(v) for v in cfg["pedestal"])
         self.rest = resting_rotations(asset.vertices, asset.faces, 3)
+        x, y, top, widest = (float(v) for v in cfg["pedestal"])
+        lower = float(cfg["pedestal_min"])
+        if not 0.0 < lower <= widest:
+            raise ConfigError(f"executor config sim.pedestal_min = {lower!r}: must be in (0, the pedestal's "
+                              f"half-width {widest!r}]")
+        self.pedestal = (x, y, top, post_half_width(asset.vertices, self.rest, band=float(cfg["pedestal_band"]),
+                                                    share=float(cfg["pedestal_share"]), lower=lower, upper=widest))
+        mesh = trimesh.Trimesh(asset.vertices, asset.faces, process=False)
+        self.com = np.asarray(mesh.center_mass if mesh.is_volume else asset.vertices.mean(axis=0), np.float64)
         self.time = 0.0
         self.hand_q = np.clip(np.zeros(self.hand.dof_count), self.hand_lower, self.hand_upper)
         self.sim = None
@@ -73,19 +112,21 @@ class SimDriver:
     # --- trial set-up -------------------------------------------------------------------------------------------
     def begin_trial(self, trial: int) -> None:
         """The object standing on the post at a random resting pose (one of its three most probable, random yaw),
-        its lowest point within ``object_offset`` of the post's axis; the arm at home; the hand open."""
+        its centre of mass over the post's top within ``object_offset`` of its axis; the arm at home; the hand
+        open. The pose and this trial's camera noise come from a generator seeded by ``(seed, trial)``."""
         from adfg_warp.executor.arm import HOME
 
+        self.rng = np.random.default_rng([self.seed, int(trial)])
         R = matrix_from_axis_angle(np.array([0.0, 0.0, 1.0]), self.rng.uniform(0, 2 * np.pi)) @ \
             self.rest[int(self.rng.integers(len(self.rest)))]
         V = self.asset.vertices @ R.T
-        low = V[V[:, 2] < V[:, 2].min() + 1e-3].mean(axis=0)
-        x, y, top, _ = self.pedestal
-        r = float(self.cfg["object_offset"]) * np.sqrt(self.rng.random())
+        com = R @ self.com
+        x, y, top, half = self.pedestal
+        r = min(float(self.cfg["object_offset"]), half) * np.sqrt(self.rng.random())
         a = self.rng.uniform(0, 2 * np.pi)
         T = np.eye(4)
         T[:3, :3] = R
-        T[:3, 3] = [x + r * np.cos(a) - low[0], y + r * np.sin(a) - low[1], top - V[:, 2].min()]
+        T[:3, 3] = [x + r * np.cos(a) - com[0], y + r * np.sin(a) - com[1], top - V[:, 2].min()]
         self.object_T = T
         self.arm.q = HOME.copy()
         self.hand_q = np.clip(np.zeros(self.hand.dof_count), self.hand_lower, self.hand_upper)
@@ -157,19 +198,33 @@ class SimDriver:
         return self.arm.solve(wrist, seed)
 
     def move_arm(self, arm_q: np.ndarray, duration: float) -> None:
+        start = self.wrist_pose()[:3, 3]
         self.arm.q = np.asarray(arm_q, np.float64).copy()
-        if self.sim is not None:
-            self.lifted = True  # the arm carries the object: the table no longer holds it
-        self._advance(duration)
+        if self.sim is None:
+            self._advance(duration)
+            return
+        self.lifted = True  # the arm carries the object: the post no longer holds it
+        travel = self.wrist_pose()[:3, 3] - start
+        steps = max(1, int(round(duration / self.dt)))
+        for lo in range(0, steps, CHUNK_STEPS):  # the wrist's acceleration along a minimum-jerk profile
+            n = min(CHUNK_STEPS, steps - lo)
+            _, acc = min_jerk(np.array((lo + 0.5 * n) / steps))
+            self._advance_steps(n, travel * float(acc) / (steps * self.dt) ** 2)
 
     def move_hand(self, hand_q: np.ndarray, duration: float) -> None:
         hand_q = np.asarray(hand_q, np.float64)
+        start = self.hand_q.copy()
         if self.sim is None and self._near_object():
-            self._start_contact(hand_q)
-        elif self.sim is not None:
-            self._set_targets(hand_q)
+            self._start_contact(start)
         self.hand_q = hand_q.copy()
-        self._advance(duration)
+        if self.sim is None:
+            self._advance(duration)
+            return
+        steps = max(1, int(round(duration / self.dt)))
+        for lo in range(0, steps, CHUNK_STEPS):  # the targets move linearly over the motion
+            n = min(CHUNK_STEPS, steps - lo)
+            self._set_targets(start + (hand_q - start) * (lo + n) / steps)
+            self._advance_steps(n, np.zeros(3))
 
     def wait(self, seconds: float) -> None:
         self._advance(seconds)
@@ -198,13 +253,17 @@ class SimDriver:
         self.sim.control.joint_target_q.assign(ctrl)
 
     def _advance(self, seconds: float) -> None:
-        steps = max(1, int(round(seconds / self.dt)))
+        self._advance_steps(max(1, int(round(seconds / self.dt))), np.zeros(3))
+
+    def _advance_steps(self, steps: int, wrist_acc: np.ndarray) -> None:
+        """``steps`` physics steps with the wrist accelerating at ``wrist_acc`` [m/s², world]: the object's weight
+        (once lifted) and its inertial force, both seen from the wrist."""
         self.time += steps * self.dt
         if self.sim is None:
             return
         force = None
         if self.lifted:
-            g_wrist = self.wrist_pose()[:3, :3].T @ np.array([0.0, 0.0, -GRAVITY * self.physics.object_mass])
-            force = g_wrist[None].astype(np.float32)
+            g = np.array([0.0, 0.0, -GRAVITY]) - wrist_acc
+            force = (self.wrist_pose()[:3, :3].T @ (g * self.physics.object_mass))[None].astype(np.float32)
         func = self.sim.advance(steps, force, sample_func=True)
         self.func_force = float(func.max()) if func.size else 0.0
