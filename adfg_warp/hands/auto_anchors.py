@@ -47,6 +47,7 @@ from adfg_warp.errors import HandSpecError
 from adfg_warp.hands.host_kinematics import Kinematics, cast_rays, flexed_angles, self_collision_pairs
 from adfg_warp.hands.sampling import primitive_area, sample_surface
 from adfg_warp.hands.spec_types import HandSpec
+from adfg_warp.rotations import quat_to_matrix
 
 __all__ = ["Derivation", "derive_sets"]
 
@@ -79,6 +80,10 @@ WRAP_REACH = 0.088
 """Phalanges farther than this [m] from the knuckle carry no grasp anchors: about half the circumference of a
 28 mm handle, where a wrapping finger leaves the grasping part (Shadow: all three, pad 86 mm; Allegro: the inner two,
 its distal phalanx 101 mm)."""
+WRAP_SPACING = 0.02
+"""A phalanx carries one grasp anchor per this length [m] of its largest primitive, evenly spread (at least one):
+Shadow's 45 mm proximal phalanges two, at 15 and 30 mm, its 25 mm middle ones one, as hand-written; Allegro's 54 mm
+proximal two (hand-written 15 and 40 mm), its 38 mm medial one."""
 WRAP_DEPTH = 0.005
 """Phalanges whose palm side lies deeper than this [m] behind (or above) the palm face at rest carry no grasp
 anchors: they do not reach the handle the palm touches (LEAP's phalanges sit 7 mm behind its palm plates)."""
@@ -134,6 +139,16 @@ def _fingers(kin: Kinematics) -> list[_Finger]:
         if len(movable) >= 2 and with_geometry:
             out.append(_Finger(path, with_geometry[-1], movable))
     return out
+
+
+def _prim_axis(prim) -> tuple[np.ndarray, float]:
+    """A primitive's long axis (link frame, unit) and its length [m]: a capsule's segment, a box's longest side, a
+    sphere's diameter (along its local z)."""
+    rot = quat_to_matrix(prim.quat)
+    if prim.type == "box":
+        k = int(np.argmax(prim.size[:3]))
+        return rot[:, k], 2.0 * float(prim.size[k])
+    return rot[:, 2], 2.0 * float(prim.size[1] if prim.type == "capsule" else prim.size[0])
 
 
 def _geometry_centre(spec: HandSpec, li: int) -> np.ndarray:
@@ -411,10 +426,11 @@ class Derivation:
             local = self.rot[li].T @ (world - self.pos[li])
         return {"link": self.spec.links[li].name, "xyz": [_num(c) for c in local]}
 
-    def _side_point(self, f: _Finger, li: int) -> tuple[dict, list[float]] | None:
-        """The palm-side surface point in the middle of link ``li`` of finger ``f`` and its normal (link frame): the
-        direction in which the next flexion joint below the link (the last one above it for the distal link) moves
-        the fingertip, cast onto the link at its largest primitive's centre."""
+    def _side_point(self, f: _Finger, li: int, count: int = 1) -> tuple[list[dict], list[float]] | None:
+        """Palm-side surface points of link ``li`` of finger ``f`` and their normal (link frame): the direction in
+        which the next flexion joint below the link (the last one above it for the distal link) moves the fingertip,
+        cast onto the link's largest primitive at its centre (``count`` 1) or at ``count`` points evenly along its
+        axis (a capsule's segment, a box's longest side)."""
         if not self.spec.links[li].collision:
             return None
         k = f.links.index(li)
@@ -427,13 +443,16 @@ class Derivation:
         if np.linalg.norm(v) < 1e-6:
             return None
         u = self.rot[li].T @ _unit(f.flex[j] * v)  # where that joint moves the fingertip
-        centre = np.asarray(max(self.spec.links[li].collision, key=lambda p: primitive_area(p.type, p.size)).xyz)
+        prim = max(self.spec.links[li].collision, key=lambda p: primitive_area(p.type, p.size))
+        axis, length = _prim_axis(prim)
+        offsets = [((i + 1) / (count + 1) - 0.5) * length for i in range(count)]
         link, local, _ = self.samples
         height = float((local[link == li] @ u).max()) + 0.01
-        hit = cast_rays(self.spec, li, (centre + height * u)[None], -u)[0]
-        if hit is None:
+        origins = np.array([np.asarray(prim.xyz) + t * axis + height * u for t in offsets])
+        hits = [h for h in cast_rays(self.spec, li, origins, -u) if h is not None]
+        if not hits:
             return None
-        return self._point(li, local=hit), [_num(c) for c in u]
+        return [self._point(li, local=h) for h in hits], [_num(c) for c in u]
 
     def _phalanges(self, f: _Finger) -> list[int]:
         """The links of finger ``f`` from the child of its third-last flexion joint on (proximal, middle, distal
@@ -442,15 +461,23 @@ class Derivation:
         first = f.links.index(flex[-3] if len(flex) >= 3 else flex[0]) if flex else len(f.links) - 1
         return f.links[first:]
 
-    def _wrapping(self, f: _Finger, sides: list, pad_centre: dict) -> list[dict]:
-        """Grasp anchors off the palm on finger ``f`` (not the index): the palm side of each phalanx that is level
-        with the palm face at rest (within ``WRAP_DEPTH`` of its plane) and within ``WRAP_REACH`` of the knuckle;
-        the pad centre stands for a distal link; never the thumb's distal link."""
+    def _wrapping(self, f: _Finger, pad_centre: dict) -> list[dict]:
+        """Grasp anchors off the palm on finger ``f`` (not the index): on the palm side of each phalanx that is level
+        with the palm face at rest (within ``WRAP_DEPTH`` of its plane) and within ``WRAP_REACH`` of the knuckle, one
+        per ``WRAP_SPACING`` of its largest primitive's length (at least one); the pad centre stands for a distal
+        link; never the thumb's distal link."""
         if f.name == "index":
             return []
         knuckle = self.pos[self._phalanges(f)[0]]
         face = float(np.mean(self.palm_points, axis=0) @ self.normal)
-        out = [(li, side[0]) for li, side in sides]
+        out = []
+        for li in self._phalanges(f):
+            if li == f.distal:
+                continue
+            prim = max(self.spec.links[li].collision, key=lambda p: primitive_area(p.type, p.size), default=None)
+            count = max(1, int(_prim_axis(prim)[1] // WRAP_SPACING)) if prim is not None else 1
+            side = self._side_point(f, li, count)
+            out += [(li, p) for p in side[0]] if side is not None else []
         if f is not self.thumb:
             out.append((f.distal, pad_centre))
         world = [(self._world(li, np.asarray(p["xyz"])), p) for li, p in out]
@@ -473,10 +500,9 @@ class Derivation:
             link = f.distal
             centre = self._point(link, local=pad["centre"])
             pad_point[f.name] = centre
-            sides = [(li, self._side_point(f, li)) for li in self._phalanges(f) if li != link]
-            sides = [(li, side) for li, side in sides if side is not None]
-            contacts += [{**side[0], "normal": side[1]} for _, side in sides]
-            grasp += self._wrapping(f, sides, centre)
+            sides = [self._side_point(f, li) for li in self._phalanges(f) if li != link]
+            contacts += [{**side[0][0], "normal": side[1]} for side in sides if side is not None]
+            grasp += self._wrapping(f, centre)
             normal = [_num(c) for c in pad["normal"]]
             contacts += [{**self._point(link, local=p), "normal": normal} for p in pad["contacts"]]
         start = self._point(root, world=self.grasp_centre)

@@ -62,6 +62,25 @@ def test_derived_contacts_and_grasp_anchors_sit_where_the_hand_written_ones_do(h
     assert np.linalg.norm(ours - theirs) < 0.003, (ours, theirs)
 
 
+def test_shadow_phalanx_grasp_anchors_are_the_hand_written_ones():
+    spec = load_hand_spec("shadow")
+    sets, _ = derive_sets(spec)
+
+    def by_link(points):
+        out: dict[str, list] = {}
+        for link, xyz in points:
+            if link != spec.root:
+                out.setdefault(link, []).append(np.asarray(xyz))
+        return out
+
+    ours = by_link((a["link"], a["xyz"]) for a in sets["anchors"]["grasp"])
+    theirs = by_link((a.link, a.xyz) for a in spec.anchor_grasp)
+    assert set(ours) == set(theirs)
+    for link, points in theirs.items():  # two on each 45 mm proximal phalanx, one on the others
+        assert len(ours[link]) == len(points), link
+        assert max(np.linalg.norm(a - b) for a, b in zip(ours[link], points)) < 0.002, link
+
+
 @pytest.mark.parametrize("hand", ["shadow", "allegro", "leap"])
 def test_pads_face_the_palm_in_the_closed_posture(hand):
     d = Derivation(load_hand_spec(hand))
