@@ -36,7 +36,8 @@ The derivation, all on the host in float64 in the root (wrist) frame:
    contact exclusions between links at most two joints apart.
 
 Warnings name suspicious inputs: primitives far from where the same primitive sits on the sibling fingers, and the
-importer adds zero-mass links and joints without limits.
+importer adds zero-mass links and joints without limits. The pads and the palm patch (with their ``PAD_*``,
+``PALM_SPACING`` and ``GRASP_CENTRE_*`` constants) are in :mod:`adfg_warp.hands.auto_pads`.
 """
 
 from __future__ import annotations
@@ -44,6 +45,8 @@ from __future__ import annotations
 import numpy as np
 
 from adfg_warp.errors import HandSpecError
+from adfg_warp.hands.auto_pads import pad, palm_patch
+from adfg_warp.hands.auto_pads import unit as _unit
 from adfg_warp.hands.host_kinematics import Kinematics, cast_rays, flexed_angles, self_collision_pairs
 from adfg_warp.hands.sampling import primitive_area, sample_surface
 from adfg_warp.hands.spec_types import HandSpec
@@ -64,18 +67,6 @@ PINCH_GAIN = 0.5
 (the closed posture should pinch)."""
 MIN_FLEX_RANGE = 0.5
 """Joints with less range than this [rad] are not used for flexion."""
-PAD_COS = 0.8
-"""Surface samples whose normal is within acos(0.8) ≈ 37° of the pad direction form the pad."""
-PAD_DEPTH = 0.0015
-"""The pad is the facing surface within this depth [m] of the link's outermost point along the pad normal."""
-PAD_ALONG = 0.6
-"""The pad centre sits at this fraction of the pad surface's length towards the fingertip (where the hand-written
-Shadow and Allegro pads sit: 0.56-0.62)."""
-PAD_SPACING = 0.003
-"""Spacing of the 3 × 3 pad-anchor grid [m] along the finger (and across it where the surface stays flat)."""
-PAD_SAG = 0.0003
-"""Across the finger the grid narrows (in 0.25 mm steps, to 1 mm) until its side points lie within this depth [m] of
-the centre (Shadow's 7 mm fingertip: 2 mm, as hand-written)."""
 WRAP_REACH = 0.088
 """Phalanges farther than this [m] from the knuckle carry no grasp anchors: about half the circumference of a
 28 mm handle, where a wrapping finger leaves the grasping part (Shadow: all three, pad 86 mm; Allegro: the inner two,
@@ -87,14 +78,6 @@ proximal two (hand-written 15 and 40 mm), its 38 mm medial one."""
 WRAP_DEPTH = 0.005
 """Phalanges whose palm side lies deeper than this [m] behind (or above) the palm face at rest carry no grasp
 anchors: they do not reach the handle the palm touches (LEAP's phalanges sit 7 mm behind its palm plates)."""
-PALM_SPACING = 0.02
-"""Spacing of the 3 × 3 palm grid [m] (at most a quarter of the palm face's length; across it, at most half the
-knuckle spacing: Shadow 11, Allegro 20 mm as hand-written)."""
-GRASP_CENTRE_DEPTH = 0.032
-"""Distance of the grasp centre (GF start) in front of the palm face [m] (hand-written: Shadow 29, Allegro 34 mm)."""
-GRASP_CENTRE_LIFT = 0.2
-"""The grasp centre sits this fraction of the way from the palm patch centre towards the finger bases (hand-written:
-Shadow 0.21, Allegro 0.22)."""
 CLOSED_PAD_ANGLE = np.pi - 0.1
 """Closed posture (``init.axes_flex``): the index pad normal has turned this far [rad] from its rest direction, so
 that it faces back along it, towards the wrist, as on a pulled trigger (Shadow 0.65, the tuned default; Allegro 0.64,
@@ -113,10 +96,6 @@ def _num(x: float) -> float:
     arithmetic, e.g. a pad 2e-06 m off a symmetry plane; the YAML then says 0). Readers of dataset attributes no
     longer need it: ``spec.spec_from_attrs`` reads their JSON as JSON."""
     return 0.0 if abs(x) < 1e-4 else round(float(x), 6)
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / max(float(np.linalg.norm(v)), 1e-12)
 
 
 class _Finger:
@@ -173,8 +152,9 @@ class Derivation:
         self._palm_normal()
         self._thumb()
         self._name_fingers()
-        self.pads = {f.name: self._pad(f) for f in self.fingers}
-        self._palm_patch()
+        self._thumb_flexion()
+        self.pads = {f.name: pad(self, f) for f in self.fingers}
+        palm_patch(self)
         self.axes_flex = self._pad_turn_fraction(CLOSED_PAD_ANGLE)
         self.flex = self._pad_turn_fraction(PREGRASP_PAD_ANGLE)
         self._pinch()
@@ -246,55 +226,6 @@ class Derivation:
         self.thumb.name = "thumb"
         self.side = side if thumb_side else -side  # points from the little finger towards the thumb/index side
 
-    def _pad_direction(self, f: _Finger) -> tuple[np.ndarray, np.ndarray]:
-        """Pad normal and finger direction (joint → the link's largest primitive, normal to the joint axis) of
-        ``f`` in its distal link frame."""
-        flex = [li for li in f.joints if li in f.flex]
-        last = flex[-1] if flex else f.joints[-1]
-        sign = f.flex.get(last, 1.0)
-        r_d = self.rot[f.distal]
-        axis = r_d.T @ (self.rot[last] @ np.asarray(self.kin.joint[last].axis))
-        joint_in_d = r_d.T @ (self.pos[last] - self.pos[f.distal])
-        tip = max(self.spec.links[f.distal].collision, key=lambda p: primitive_area(p.type, p.size))
-        along = np.asarray(tip.xyz) - joint_in_d
-        along = _unit(along - axis * (along @ axis))  # in the joint's plane of motion
-        return _unit(sign * np.cross(axis, along)), along
-
-    def _pad(self, f: _Finger) -> dict:
-        if f is self.thumb:
-            self._thumb_flexion()
-        u, along = self._pad_direction(f)
-        link, local, normal = self.samples
-        mine = link == f.distal
-        pts, nrm = local[mine], normal[mine]
-        facing = nrm @ u > PAD_COS
-        if not facing.any():
-            raise HandSpecError(f"{self.spec.source}: link {self.spec.links[f.distal].name!r} has no surface facing "
-                                "its closing direction; give its pad by hand (functional/anchors)")
-        pts = pts[facing]
-        front = pts @ u >= (pts @ u).max() - PAD_DEPTH  # the outermost facing surface, not a recessed face behind it
-        pts = pts[front]
-        across = _unit(np.cross(u, along))
-        t, w = pts @ along, pts @ across
-        centre = (t.min() + PAD_ALONG * np.ptp(t)) * along + 0.5 * (w.min() + w.max()) * across
-        height = float((local[mine] @ u).max()) + 0.01  # rays start outside the link and run along -u
-        cast = lambda offsets: cast_rays(self.spec, f.distal, centre + offsets + height * u, -u)  # noqa: E731
-        hit = cast(np.zeros((1, 3)))[0]
-        if hit is None:
-            raise HandSpecError(f"{self.spec.source}: link {self.spec.links[f.distal].name!r}: no surface under its "
-                                "pad centre; give its pad by hand (functional/anchors)")
-        spacing = PAD_SPACING  # across the pad: narrower on a thin, round fingertip (its surface drops away)
-        while spacing > 0.0011:
-            side = cast(np.array([across, -across]) * spacing)
-            if all(s is not None and (hit - s) @ u <= PAD_SAG for s in side):
-                break
-            spacing -= 0.00025
-        grid = np.array([a * along * PAD_SPACING + b * across * spacing for a in (-1, 0, 1) for b in (-1, 0, 1)])
-        anchors = [a if a is not None else hit for a in cast(grid)]
-        contacts = [c if c is not None else hit for c in cast(np.array([along, -along]) * 0.004)]
-        return {"link": f.distal, "centre": hit, "normal": u, "along": along, "anchors": anchors,
-                "contacts": contacts}
-
     def _thumb_flexion(self) -> None:
         """A thumb joint flexes when it moves the tip along the palm normal (opposition) or towards the index tip
         (closing the pinch); a joint whose axis runs through the tip at rest (a roll) counts by its range's
@@ -316,38 +247,6 @@ class Derivation:
                 self.thumb.flex[li] = float(np.sign(v @ self.normal))
             elif abs(v @ to_index) > THUMB_FLEX_COS:
                 self.thumb.flex[li] = float(np.sign(v @ to_index))
-
-    def _palm_patch(self) -> None:
-        link, local, normal = self.samples
-        rigid = [0] + [li for li in range(1, len(self.spec.links)) if self._rigid_to_root(li)]
-        mine = np.isin(link, rigid)
-        pts = np.array([self._world(li, p) for li, p in zip(link[mine], local[mine])])
-        nrm = np.array([self.rot[li] @ v for li, v in zip(link[mine], normal[mine])])
-        facing = nrm @ self.normal > 0.9
-        pts = pts[facing]
-        front = pts @ self.normal >= (pts @ self.normal).max() - 0.003
-        face = pts[front]
-        a = face @ self.along
-        fingers = [f for f in self.fingers if f is not self.thumb]
-        bases = np.array([self.pos[self._phalanges(f)[0]] for f in fingers])  # the knuckles
-        largest = max(self.spec.links[0].collision, key=lambda p: primitive_area(p.type, p.size))
-        target = (float(np.asarray(largest.xyz) @ self.along), float(np.asarray(largest.xyz) @ self.side))
-        top = float((face @ self.normal).max())
-        centre = self._on_face(face, target[0] * self.along + target[1] * self.side + top * self.normal)
-        spacing = np.diff(np.sort(bases @ self.side))
-        sa = min(PALM_SPACING, 0.25 * float(np.ptp(a)))
-        sb = min(PALM_SPACING, 0.5 * float(np.median(spacing))) if len(spacing) else sa
-        grid = [centre + i * sa * self.along + k * sb * self.side for i in (-1, 0, 1) for k in (-1, 0, 1)]
-        self.palm_points = [self._on_face(face, g) for g in grid]
-        lift = GRASP_CENTRE_LIFT * float((bases.mean(0) - centre) @ self.along)
-        self.grasp_centre = centre + self.normal * GRASP_CENTRE_DEPTH + self.along * lift
-
-    def _on_face(self, face: np.ndarray, g: np.ndarray) -> np.ndarray:
-        """``g`` moved along the palm normal onto the face samples ``face``; the nearest sample where ``g`` lies more
-        than 3 mm beside them."""
-        near = face[np.argmin(np.linalg.norm(face - g, axis=1))]
-        off = (near - g) @ self.normal
-        return g + off * self.normal if np.linalg.norm(near - g - off * self.normal) < 0.003 else near
 
     def _rigid_to_root(self, li: int) -> bool:
         while li > 0:
