@@ -12,6 +12,16 @@ of the model build, the settle phase and the six push phases.
         --set six_axis.collider_max_faces=2000
     python tools/bench_validate.py --device cuda:0 --data grasps.h5 --grasps 4096 --worlds 4096 --profile 20 \
         --set six_axis.collider=sdf
+    python tools/bench_validate.py --device cuda:0 --data grasps.h5 --grasps 32768 --worlds 4096 --end-to-end \
+        --fresh --set six_axis.collider=sdf
+
+``--build-profile OBJECTS`` profiles one simulation build at each ``--worlds`` over OBJECTS objects, then one
+``Simulation.load`` of it with the next OBJECTS objects (the sdf collider's reuse), by part (solver set-up and its
+``put_data``, world templates, ``replicate``, ``finalize``, collider and grids, ``notify_model_changed``, ...).
+
+``--end-to-end`` validates every accepted grasp of ``--data`` (all its objects, tiled to ``--grasps``) with
+``validate_grasps``, object set-up and model build included (the issue's end-to-end figure); ``--fresh`` runs it
+again with a new simulation per batch and says whether the reused simulation gave the same results bit for bit.
 
 ``--profile STEPS`` times STEPS eager simulation steps after ``--profile-after`` steps of settling, per world count:
 collide and solve apart (device synchronised), and on CUDA every kernel (Warp's ``wp.timing_begin`` /
@@ -62,6 +72,103 @@ def data_case(path: str, count: int):
     rows = np.flatnonzero(inputs.grasp_object == top)
     pick = rows[np.arange(count) % len(rows)]
     return inputs.spec, [inputs.assets[top]], inputs.q[pick], inputs.grasp_finger[pick]
+
+
+def mixed_case(path: str, count: int):
+    """Every accepted grasp of the dataset (all its objects), tiled to ``count`` (0: each once; ``validate_grasps``
+    sorts them by object, so a batch holds a run of objects, as ``adfg-warp validate`` of the file does)."""
+    from adfg_warp.validation.commands import load_validation_inputs
+
+    inputs = load_validation_inputs(path)
+    if len(inputs.q) == 0:
+        raise SystemExit(f"{path}: no accepted grasps to validate")
+    pick = np.arange(count or len(inputs.q)) % len(inputs.q)
+    return inputs.spec, inputs.assets, inputs.q[pick], inputs.grasp_object[pick], inputs.grasp_finger[pick]
+
+
+def end_to_end(spec, assets, q, obj, finger, cfg, device: str, worlds: int, fresh: bool) -> dict:
+    """``validate_grasps`` of all of ``q`` in simulations of ``worlds`` worlds, object set-up and model build
+    included; with ``fresh`` again with one new simulation per batch (``reuse=False``), and whether the two agree
+    bit for bit."""
+    import dataclasses
+
+    from adfg_warp.timing import StageTimes
+    from adfg_warp.validation.six_axis import simulation_batches, validate_grasps
+
+    run_cfg = dataclasses.replace(cfg, worlds_per_batch=worlds, worlds_per_batch_cuda=worlds)
+    out = {"grasps": len(q), "objects": int(len(np.unique(obj))), "worlds_per_simulation": worlds,
+           "simulations": len(simulation_batches(obj, run_cfg, device)),
+           "objects_per_simulation_max": max(len(np.unique(obj[c])) for c in simulation_batches(obj, run_cfg, device))}
+    results = {}
+    for reuse in (True, False) if fresh else (True,):
+        times = StageTimes(device)
+        t0 = time.perf_counter()
+        results[reuse] = validate_grasps(spec, assets, q, obj, run_cfg, device, grasp_finger=finger, times=times,
+                                         reuse=reuse)
+        seconds = time.perf_counter() - t0
+        key = "reused" if reuse else "fresh"
+        out[key] = {"seconds": round(seconds, 3), "grasps_per_s": round(len(q) / seconds, 3),
+                    "timings_s": times.rounded(), "success_rate": float(results[reuse].success.mean())}
+    if fresh:
+        a, b = results[True].as_dict(), results[False].as_dict()
+        out["reused_identical_to_fresh"] = all(np.array_equal(a[k], b[k], equal_nan=a[k].dtype.kind == "f")
+                                               for k in a)
+    return out
+
+
+BUILD_PARTS = {"solver": ("solver_mujoco.py", "__init__"), "solver_put_data": ("io.py", "put_data"),
+               "world_templates": ("world.py", "world_template"), "replicate": ("builder.py", "replicate"),
+               "finalize": ("builder.py", "finalize"), "collider": ("colliders.py", "make_collider"),
+               "collider_grids": ("sdf_collider.py", "_fill_grids"), "object_bodies": ("world.py", "object_body"),
+               "notify_model_changed": ("solver_mujoco.py", "notify_model_changed"),
+               "reset_data": ("io.py", "reset_data"), "set_grasps": ("simulation.py", "_set_grasps")}
+"""Functions whose cumulative time ``--build-profile`` reports: part name → (file name, function name)."""
+
+
+def build_profile(spec, assets, q, obj, cfg, device: str, worlds: int, objects: int) -> dict:
+    """cProfile of building one simulation of ``worlds`` worlds over the first ``objects`` objects of ``q`` (each
+    object's grasps tiled), then of loading it with the next ``objects`` objects (``Simulation.load``, their
+    ``object_body`` included): seconds in total and in each of :data:`BUILD_PARTS`. A warm-up build and load of 2
+    worlds first (imports, module loads)."""
+    import cProfile
+    import pstats
+
+    from adfg_warp.usd.convert import hand_arrays_from_spec
+    from adfg_warp.validation.simulation import Simulation
+    from adfg_warp.validation.world import functional_links, hand_stage, object_body, object_inputs
+
+    hand = hand_arrays_from_spec(spec)
+    hand_usd, links = hand_stage(hand, cfg), functional_links(spec, hand)
+    ids = np.unique(obj)
+
+    def batch(group):
+        rows = np.concatenate([np.flatnonzero(obj == o) for o in group])
+        pick = rows[np.arange(worlds) % len(rows)]
+        pick = pick[np.argsort(obj[pick], kind="stable")]
+        return [object_inputs(assets[o], cfg) for o in group], np.searchsorted(group, obj[pick]), q[pick]
+
+    first, second = batch(ids[:objects]), batch(ids[objects:2 * objects] if len(ids) > objects else ids[:objects])
+    warm = Simulation(hand, hand_usd, first[0][:1], np.zeros(2, np.int64), links, first[2][:2], cfg, device, None)
+    warm.load(first[0][:1], np.zeros(2, np.int64), first[2][:2])
+
+    def profiled(fn) -> dict:
+        prof = cProfile.Profile()
+        t0 = time.perf_counter()
+        prof.runcall(fn)
+        out = {"seconds": round(time.perf_counter() - t0, 3)}
+        stats = pstats.Stats(prof).stats
+        for part, (file, func) in BUILD_PARTS.items():
+            cum = sum(v[3] for (f, _, name), v in stats.items() if f.endswith("/" + file) and name == func)
+            if cum:
+                out[part] = round(cum, 3)
+        return out
+
+    sim = []
+    build = profiled(lambda: sim.append(Simulation(hand, hand_usd, first[0], first[1], links, first[2], cfg, device,
+                                                   None)))
+    load = profiled(lambda: sim[0].load(second[0], second[1], second[2],
+                                        bodies=[object_body(o.stage, cfg, device) for o in second[0]]))
+    return {"worlds": worlds, "objects": objects, "build": build, "load": load}
 
 
 def kernel_profile(spec, asset, q, cfg, device: str, steps: int, after: int) -> dict:
@@ -123,6 +230,14 @@ def main(argv: list[str] | None = None) -> int:
                         help="instead: per-step collide/solve time and (CUDA) per-kernel time at each --worlds")
     parser.add_argument("--profile-after", type=int, default=50, metavar="STEPS",
                         help="settling steps before --profile starts timing (the fingers reach the object)")
+    parser.add_argument("--end-to-end", action="store_true",
+                        help="instead: validate_grasps of every accepted grasp of --data (mixed objects), tiled to "
+                             "--grasps, in simulations of --worlds worlds, object set-up and model build included")
+    parser.add_argument("--fresh", action="store_true",
+                        help="with --end-to-end: also run with a new simulation per batch (no reuse) and compare")
+    parser.add_argument("--build-profile", type=int, default=0, metavar="OBJECTS",
+                        help="instead: cProfile of one simulation build of --worlds worlds over OBJECTS objects of "
+                             "--data and of one Simulation.load with the next OBJECTS objects, by part")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--quiet", action="store_true",
@@ -143,10 +258,28 @@ def main(argv: list[str] | None = None) -> int:
         wp.config.log_level = wp.LOG_WARNING
     device = resolve_device(args.device)
     cfg = SixAxisConfig.from_dict(load_stage_config("validation", None, args.overrides)["six_axis"])
-    spec, assets, q, finger = data_case(args.data, args.grasps) if args.data else box_case(args.grasps, args.seed)
-    obj = np.zeros(len(q), dtype=np.int64)
     name = wp.get_device(device).name if wp.get_device(device).is_cuda else "CPU"
     worlds = [int(w) for w in args.worlds.split(",") if w] or [cfg.batch_size(device)]
+    if args.end_to_end or args.build_profile:
+        if not args.data:
+            raise SystemExit("--end-to-end and --build-profile need --data FILE.h5 (its accepted grasps, all objects)")
+        spec, assets, q, obj, finger = mixed_case(args.data, 0 if args.build_profile else args.grasps)
+        if args.build_profile:
+            for w in worlds:
+                prof = build_profile(spec, assets, q, obj, cfg, device, w, args.build_profile)
+                print(json.dumps({"device": device, "device_name": name, "hand": spec.name, "case": args.data,
+                                  "collider": cfg.collider, **prof}), flush=True)
+            return 0
+        t0 = time.perf_counter()
+        validate_grasps(spec, assets, q[:1], obj[:1], cfg, device, grasp_finger=finger[:1])
+        warmup = time.perf_counter() - t0
+        for w in worlds:
+            print(json.dumps({"device": device, "device_name": name, "hand": spec.name, "case": args.data,
+                              "collider": cfg.collider, "steps": cfg.test_steps, "warmup_seconds": round(warmup, 3),
+                              **end_to_end(spec, assets, q, obj, finger, cfg, device, w, args.fresh)}), flush=True)
+        return 0
+    spec, assets, q, finger = data_case(args.data, args.grasps) if args.data else box_case(args.grasps, args.seed)
+    obj = np.zeros(len(q), dtype=np.int64)
     if args.probe:
         for w in worlds:
             probe = contact_probe(spec, assets[0], q[:w], cfg, device, steps=args.probe)

@@ -147,15 +147,15 @@ class Simulation:
         return np.arange(self.W) >= self.grasps
 
     def load(self, objects: list[ObjectInputs], world_object: np.ndarray, q: np.ndarray,
-             closed: np.ndarray | None = None, bodies: list[ObjectBody] | None = None) -> None:
+             closed: np.ndarray | None = None, bodies: list[ObjectBody] | None = None, recorder=None) -> None:
         """Hold other grasps (at most ``W``; the rest of the worlds are padding) of other objects, as a new
         simulation of them would, without building one: the model, solver, collider buffers and captured step are
         kept; the objects' mass properties are written in place (``notify_model_changed``), MuJoCo Warp's data is
         reset, the states and targets are set as the constructor sets them and the collider takes the objects'
         meshes. ``collider: sdf`` only: the object's geometry then lives in the collider alone (the mesh collider
         collides the model's own shapes). ``bodies``: the objects' :func:`~adfg_warp.validation.world.object_body`
-        (made here when not given). The results are bit-identical to a new simulation's
-        (tests/validation/test_sdf_reuse.py)."""
+        (made here when not given); ``recorder``: as the constructor's, for these grasps. The results are
+        bit-identical to a new simulation's (tests/validation/test_sdf_reuse.py)."""
         import mujoco_warp
         import newton
 
@@ -196,9 +196,9 @@ class Simulation:
                                      world_object):
             self.graph = None  # the collider's grids moved: capture the step again
         self.collider.set_decided(self.padding)
-        if self.recorder is not None:  # only a simulation's first batch is recorded; its steps ran eagerly
-            self.recorder = None
-            self.use_graph = wp.get_device(self.device).is_cuda and self.cfg.cuda_graph
+        if (self.recorder is None) != (recorder is None):  # recorded steps run eagerly
+            self.use_graph = wp.get_device(self.device).is_cuda and self.cfg.cuda_graph and recorder is None
+        self.recorder = recorder
 
     def _step(self, sample: bool) -> None:
         """One step; no allocation and no host sync (so it can be captured)."""

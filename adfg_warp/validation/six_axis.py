@@ -137,14 +137,14 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
         objects, world_object = [inputs[o] for o in used], np.searchsorted(used, obj[chunk])
         if cfg.collider == "sdf" and reuse:
             with stage("build"):
-                if sim is None:
-                    sim = Simulation(hand, hand_usd, objects, world_object, func_links, q[chunk], cfg, device,
-                                     recorder, closed[chunk], worlds=len(batches[0]))
-                else:
-                    for o in used:
-                        if o not in bodies:
-                            bodies[o] = object_body(inputs[o].stage, cfg, device)
-                    sim.load(objects, world_object, q[chunk], closed[chunk], [bodies[o] for o in used])
+                if sim is None:  # built with one object in every world (one world template), then loaded
+                    sim = Simulation(hand, hand_usd, objects[:1], np.zeros(len(chunk), np.int64), func_links,
+                                     q[chunk], cfg, device, None, closed[chunk], worlds=len(batches[0]))
+                for o in used:
+                    if o not in bodies:
+                        bodies[o] = object_body(inputs[o].stage, cfg, device)
+                sim.load(objects, world_object, q[chunk], closed[chunk], [bodies[o] for o in used],
+                         recorder if k == 0 else None)
         out = simulate(hand, hand_usd, objects, world_object, func_links, q[chunk], finger[chunk], cfg, device,
                        recorder if k == 0 else None, times, progress, closed[chunk], sim=sim)
         for key, value in out.items():

@@ -1,6 +1,6 @@
-"""One sdf simulation reused across batches (``Simulation.load``): the same grasps validated in one batch, or split
-across batches of one reused simulation (other objects swapped in, the last batch padded), give bit-identical
-results; the mesh collider is refused."""
+"""One sdf simulation reused across batches (``Simulation.load``): the same grasps validated in one new simulation,
+or split across batches of one reused simulation (other objects swapped in, the last batch padded), give
+bit-identical results; the mesh collider is refused."""
 
 from __future__ import annotations
 
@@ -33,8 +33,9 @@ def _shifted_box() -> ObjectAsset:
 
 
 def test_reused_batches_match_one_batch(monkeypatch):
-    """Five grasps of two objects: one simulation of all five against three batches of two worlds in one reused
-    simulation (batch 2 swaps the second object into world 1, batch 3 holds one grasp and one padding world)."""
+    """Five grasps of two objects: one new simulation of all five (``reuse=False``, the path without ``load``)
+    against three batches of two worlds in one reused simulation (built with the first object, loaded with each
+    batch: batch 2 swaps the second object into world 1, batch 3 holds one grasp and one padding world)."""
     spec = load_hand_spec("allegro")
     assets = [box("far"), _shifted_box()]
     q = np.stack([ENCLOSE, PINCH, OPEN, ENCLOSE, PINCH]).astype(np.float32)
@@ -42,9 +43,10 @@ def test_reused_batches_match_one_batch(monkeypatch):
     loads = []
     original = Simulation.load
     monkeypatch.setattr(Simulation, "load", lambda self, *a, **k: loads.append(len(a[2])) or original(self, *a, **k))
-    one = validate_grasps(spec, assets, q, obj, replace(CFG, worlds_per_batch=8), "cpu")
+    one = validate_grasps(spec, assets, q, obj, replace(CFG, worlds_per_batch=8), "cpu", reuse=False)
+    assert loads == []
     split = validate_grasps(spec, assets, q, obj, replace(CFG, worlds_per_batch=2), "cpu")
-    assert loads == [2, 1]  # the first batch builds the simulation, the other two reuse it
+    assert loads == [2, 2, 1]  # one simulation, loaded with each batch
     for key, ref in one.as_dict().items():
         np.testing.assert_array_equal(getattr(split, key), ref, err_msg=key)
     # Every grasp moves its object its own way (a mixed-up world or object would show), the second box included.
