@@ -119,7 +119,7 @@ def end_to_end(spec, assets, q, obj, finger, cfg, device: str, worlds: int, fres
 BUILD_PARTS = {"solver": ("solver_mujoco.py", "__init__"), "solver_put_data": ("io.py", "put_data"),
                "world_templates": ("world.py", "world_template"), "replicate": ("builder.py", "replicate"),
                "finalize": ("builder.py", "finalize"), "collider": ("colliders.py", "make_collider"),
-               "collider_grids": ("sdf_collider.py", "_fill_grids"), "object_bodies": ("world.py", "object_body"),
+               "collider_grids": ("sdf_collider.py", "_fill_grids"), "object_bodies": ("world.py", "object_bodies"),
                "notify_model_changed": ("solver_mujoco.py", "notify_model_changed"),
                "reset_data": ("io.py", "reset_data"), "set_grasps": ("simulation.py", "_set_grasps")}
 """Functions whose cumulative time ``--build-profile`` reports: part name → (file name, function name)."""
@@ -128,14 +128,14 @@ BUILD_PARTS = {"solver": ("solver_mujoco.py", "__init__"), "solver_put_data": ("
 def build_profile(spec, assets, q, obj, cfg, device: str, worlds: int, objects: int) -> dict:
     """cProfile of building one simulation of ``worlds`` worlds over the first ``objects`` objects of ``q`` (each
     object's grasps tiled), then of loading it with the next ``objects`` objects (``Simulation.load``, their
-    ``object_body`` included): seconds in total and in each of :data:`BUILD_PARTS`. A warm-up build and load of 2
+    ``object_bodies`` included): seconds in total and in each of :data:`BUILD_PARTS`. A warm-up build and load of 2
     worlds first (imports, module loads)."""
     import cProfile
     import pstats
 
     from adfg_warp.usd.convert import hand_arrays_from_spec
     from adfg_warp.validation.simulation import Simulation
-    from adfg_warp.validation.world import functional_links, hand_stage, object_body, object_inputs
+    from adfg_warp.validation.world import functional_links, hand_stage, object_bodies, object_inputs
 
     hand = hand_arrays_from_spec(spec)
     hand_usd, links = hand_stage(hand, cfg), functional_links(spec, hand)
@@ -167,7 +167,7 @@ def build_profile(spec, assets, q, obj, cfg, device: str, worlds: int, objects: 
     build = profiled(lambda: sim.append(Simulation(hand, hand_usd, first[0], first[1], links, first[2], cfg, device,
                                                    None)))
     load = profiled(lambda: sim[0].load(second[0], second[1], second[2],
-                                        bodies=[object_body(o.stage, cfg, device) for o in second[0]]))
+                                        bodies=object_bodies([o.stage for o in second[0]], cfg, device)))
     return {"worlds": worlds, "objects": objects, "build": build, "load": load}
 
 

@@ -27,7 +27,7 @@ from adfg_warp.validation.world import (
     ObjectInputs,
     WorldLayout,
     model_shape,
-    object_body,
+    object_bodies,
     set_grasp_state,
     world_template,
 )
@@ -153,7 +153,7 @@ class Simulation:
         kept; the objects' mass properties are written in place (``notify_model_changed``), MuJoCo Warp's data is
         reset, the states and targets are set as the constructor sets them and the collider takes the objects'
         meshes. ``collider: sdf`` only: the object's geometry then lives in the collider alone (the mesh collider
-        collides the model's own shapes). ``bodies``: the objects' :func:`~adfg_warp.validation.world.object_body`
+        collides the model's own shapes). ``bodies``: the objects' :func:`~adfg_warp.validation.world.object_bodies`
         (made here when not given); ``recorder``: as the constructor's, for these grasps. The results are
         bit-identical to a new simulation's (tests/validation/test_sdf_reuse.py)."""
         import mujoco_warp
@@ -168,7 +168,7 @@ class Simulation:
                                   f"simulation of {self.W} worlds")
         self.grasps = len(q)
         world_object, q, closed, _ = _padded(world_object, q, closed, self.W)
-        bodies = bodies or [object_body(o.stage, self.cfg, self.device) for o in objects]
+        bodies = bodies or object_bodies([o.stage for o in objects], self.cfg, self.device)
         model, solver = self.model, self.solver
         obj_shape = self.world.object_shapes[0]
         built = model_shape(model, obj_shape)
@@ -192,7 +192,7 @@ class Simulation:
             wp.copy(getattr(solver.mjw_data.contact, name), values)
         self._set_grasps(objects, world_object, q, closed)
         self.bodies = bodies  # their device meshes must outlive the steps that query them
-        if self.collider.set_objects([b.mesh.mesh.id for b in bodies], [b.mesh.vertices for b in bodies],
+        if self.collider.set_objects([b.mesh_id for b in bodies], [b.vertices for b in bodies],
                                      world_object):
             self.graph = None  # the collider's grids moved: capture the step again
         self.collider.set_decided(self.padding)

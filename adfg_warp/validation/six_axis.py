@@ -52,7 +52,7 @@ from adfg_warp.validation.world import (
     collision_asset,
     functional_links,
     hand_stage,
-    object_body,
+    object_bodies,
     object_inputs,
     object_pose_in_wrist,
 )
@@ -140,9 +140,8 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
                 if sim is None:  # built with one object in every world (one world template), then loaded
                     sim = Simulation(hand, hand_usd, objects[:1], np.zeros(len(chunk), np.int64), func_links,
                                      q[chunk], cfg, device, None, closed[chunk], worlds=len(batches[0]))
-                for o in used:
-                    if o not in bodies:
-                        bodies[o] = object_body(inputs[o].stage, cfg, device)
+                new = [o for o in used if o not in bodies]
+                bodies.update(zip(new, object_bodies([inputs[o].stage for o in new], cfg, device), strict=True))
                 sim.load(objects, world_object, q[chunk], closed[chunk], [bodies[o] for o in used],
                          recorder if k == 0 else None)
         out = simulate(hand, hand_usd, objects, world_object, func_links, q[chunk], finger[chunk], cfg, device,

@@ -134,8 +134,8 @@ def _builder(cfg: SixAxisConfig):
 
 
 class ObjectBody(NamedTuple):
-    """One object's rigid body as a simulation's model holds it (from a one-body model that Newton builds from the
-    object's USD the way it builds each world's object), to swap it into a built simulation
+    """One object's rigid body as a simulation's model holds it (from a model of free bodies that Newton builds
+    from the objects' USD the way it builds each world's object), to swap it into a built simulation
     (:meth:`~adfg_warp.validation.simulation.Simulation.load`)."""
 
     mass: np.ndarray
@@ -147,25 +147,30 @@ class ObjectBody(NamedTuple):
     shape: np.ndarray
     """The collision shape's ``shape_transform`` [7], ``shape_scale`` [3], ``shape_margin`` and ``shape_gap``,
     concatenated (float32): what must match the built model's object shape."""
-    mesh: object
-    """The collision mesh (``newton.Mesh``, finalized on the device: ``mesh.mesh.id`` is its ``wp.Mesh``)."""
+    mesh_id: int
+    """The collision mesh's ``wp.Mesh`` on the device (the model's ``shape_source_ptr``)."""
+    vertices: np.ndarray
+    """The collision mesh's vertices [V, 3] (object frame)."""
     model: object
-    """The one-body ``newton.Model`` (kept: it owns the device mesh)."""
+    """The ``newton.Model`` it was read from (kept: it owns the device mesh)."""
 
 
-def object_body(object_usd, cfg: SixAxisConfig, device: str) -> ObjectBody:
-    """The :class:`ObjectBody` of an object USD stage (``ObjectInputs.stage``) on ``device``."""
+def object_bodies(object_usds, cfg: SixAxisConfig, device: str) -> list[ObjectBody]:
+    """The :class:`ObjectBody` of each object USD stage (``ObjectInputs.stage``) on ``device``, from one model of all
+    their bodies (one ``finalize``)."""
     builder = _builder(cfg)
-    body, shapes = add_object_usd(builder, object_usd)
-    if len(shapes) != 1:
-        raise SimulationError(f"object USD has {len(shapes)} collision shapes; a reused simulation needs exactly one")
+    added = [add_object_usd(builder, stage) for stage in object_usds]
+    if any(len(shapes) != 1 for _, shapes in added):
+        raise SimulationError("an object USD has several collision shapes; a reused simulation needs exactly one")
     model = builder.finalize(device)
-    b, s = body, shapes[0]
-    return ObjectBody(
-        mass=np.array([model.body_mass.numpy()[b], model.body_inv_mass.numpy()[b]], np.float32),
-        inertia=np.stack([model.body_inertia.numpy()[b], model.body_inv_inertia.numpy()[b]]).astype(np.float32),
-        com=model.body_com.numpy()[b].astype(np.float32),
-        shape=model_shape(model, s), mesh=model.shape_source[s], model=model)
+    ptr = model.shape_source_ptr.numpy()  # Newton finalizes a mesh once however many shapes hold an equal one
+    mass, inv_mass = model.body_mass.numpy(), model.body_inv_mass.numpy()
+    inertia, inv_inertia, com = model.body_inertia.numpy(), model.body_inv_inertia.numpy(), model.body_com.numpy()
+    return [ObjectBody(mass=np.array([mass[b], inv_mass[b]], np.float32),
+                       inertia=np.stack([inertia[b], inv_inertia[b]]).astype(np.float32),
+                       com=com[b].astype(np.float32), shape=model_shape(model, shapes[0]),
+                       mesh_id=int(ptr[shapes[0]]), vertices=np.asarray(model.shape_source[shapes[0]].vertices),
+                       model=model) for b, shapes in added]
 
 
 def model_shape(model, shape: int) -> np.ndarray:

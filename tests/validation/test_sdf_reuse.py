@@ -35,11 +35,12 @@ def _shifted_box() -> ObjectAsset:
 def test_reused_batches_match_one_batch(monkeypatch):
     """Five grasps of two objects: one new simulation of all five (``reuse=False``, the path without ``load``)
     against three batches of two worlds in one reused simulation (built with the first object, loaded with each
-    batch: batch 2 swaps the second object into world 1, batch 3 holds one grasp and one padding world)."""
+    batch: batch 1 holds both objects, batch 2 swaps the second into world 0, batch 3 holds one grasp and one
+    padding world)."""
     spec = load_hand_spec("allegro")
     assets = [box("far"), _shifted_box()]
     q = np.stack([ENCLOSE, PINCH, OPEN, ENCLOSE, PINCH]).astype(np.float32)
-    obj = np.array([0, 0, 0, 1, 1])
+    obj = np.array([0, 1, 1, 1, 1])
     loads = []
     original = Simulation.load
     monkeypatch.setattr(Simulation, "load", lambda self, *a, **k: loads.append(len(a[2])) or original(self, *a, **k))
@@ -49,8 +50,10 @@ def test_reused_batches_match_one_batch(monkeypatch):
     assert loads == [2, 2, 1]  # one simulation, loaded with each batch
     for key, ref in one.as_dict().items():
         np.testing.assert_array_equal(getattr(split, key), ref, err_msg=key)
-    # Every grasp moves its object its own way (a mixed-up world or object would show), the second box included.
-    assert len(np.unique(one.displacement[:, 0])) == 5 and len(np.unique(one.settle_displacement)) == 5
+    # Every grasp moves its object its own way (a mixed-up world or object would show), the same grasp of the same
+    # object (rows 1 and 4: worlds 1 and 0, batches 1 and 3) the same way.
+    assert len(np.unique(one.displacement[:4, 0])) == 4 and len(np.unique(one.settle_displacement[:4])) == 4
+    np.testing.assert_array_equal(split.displacement[4], split.displacement[1])
 
 
 def test_load_needs_the_sdf_collider():
