@@ -55,7 +55,8 @@ class Simulation:
 
     Worlds are built per object (``ModelBuilder.replicate`` of a hand + object template, one call per object, in
     ``world_object`` order), so every world has the same bodies, joints and shape count and only the object's mesh
-    and mass properties differ between worlds.
+    and mass properties differ between worlds. ``worlds`` (at least ``len(q)``) pads the batch with copies of its last
+    grasp (:attr:`padding`, never collided); :meth:`load` gives a built simulation other grasps (collider sdf).
 
     A step is: clear forces, apply the phase's object force, collide, solve, copy the new state into ``state_0``
     (``State.assign`` rather than swapping references, so one captured step can be replayed any number of times).

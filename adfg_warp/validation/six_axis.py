@@ -18,7 +18,8 @@ triangles, so concave parts stay concave).
 
 Grasps are sorted by object and chunked into batches (``worlds_per_batch`` on the CPU, ``worlds_per_batch_cuda`` on
 CUDA, at most what the deterministic triangle-pair budget allows); one batch is one simulation, whose worlds may hold
-different objects. Worlds never interact, so a grasp's result does not depend on its batch companions.
+different objects. Worlds never interact, so a grasp's result does not depend on its batch companions. With the sdf
+collider one simulation is built and reused by every batch (``Simulation.load``; same results, no rebuild).
 
 This module holds the entry points; the parts live beside it: ``config`` (:class:`SixAxisConfig`,
 :class:`SixAxisResult`), ``world`` (USD stages, object inputs, world template and initial state), ``colliders``
