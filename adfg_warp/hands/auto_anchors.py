@@ -26,9 +26,9 @@ The derivation, all on the host in float64 in the root (wrist) frame:
    **Palm patch** (A_H_G and the palm contacts): a 3 × 3 grid (``PALM_SPACING``; across at most half the knuckle
    spacing) on the root link's face pointing along ``n``, centred on its largest primitive; the *grasp centre*
    (GF start) lies ``GRASP_CENTRE_DEPTH`` in front of the patch, ``GRASP_CENTRE_LIFT`` of the way towards the
-   knuckles. Grasp anchors off the palm: the phalanx contacts of every finger but the index (the pad centre for a
-   distal link; not the thumb's distal link) that lie level with the palm face (``WRAP_DEPTH``) within
-   ``WRAP_REACH`` of the knuckle.
+   knuckles. Grasp anchors off the palm: on the phalanges of every finger but the index, cast like the contacts,
+   one per ``WRAP_SPACING`` along the largest primitive (the pad centre for a distal link; not the thumb's distal
+   link), where they lie level with the palm face (``WRAP_DEPTH``) within ``WRAP_REACH`` of the knuckle.
 6. **Postures** (``synthesis.init``): the closed posture the GF/FA axes are measured in (``axes_flex``) is the
    smallest flexion fraction at which the index pad normal has turned ``CLOSED_PAD_ANGLE`` (it faces back, as on a
    pulled trigger); the pre-grasp (``flex``) the one at which it has turned ``PREGRASP_PAD_ANGLE``.
