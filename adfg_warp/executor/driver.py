@@ -68,8 +68,8 @@ class RobotDriver(Protocol):
     """The post the object stands on, ``(x, y, top height, half-width)`` [m], or ``None`` (on the table)."""
 
     def begin_trial(self, trial: int) -> None:
-        """Get ready for trial ``trial`` (simulation: place the object at a new random pose; hardware: wait for the
-        operator; replay: move to that trial of the log)."""
+        """Get ready for trial ``trial`` (simulation: place the object at the random pose of this trial's own seed;
+        hardware: wait for the operator; replay: move to that trial of the log)."""
 
     def now(self) -> float:
         """Driver clock [s] (log timestamps)."""
