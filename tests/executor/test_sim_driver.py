@@ -84,3 +84,52 @@ def test_trial_pose_and_noise_come_from_the_trial_seed(driver):
     np.testing.assert_array_equal(driver.capture()[0].points, cloud)
     driver.begin_trial(3)
     assert not np.allclose(driver.object_pose(), pose)
+
+
+class _Recorder:
+    """Stands in for the contact simulation: records each advance's steps and external force."""
+
+    def __init__(self):
+        self.calls = []
+
+    def advance(self, steps, force, sample_func=False):
+        self.calls.append((steps, None if force is None else np.asarray(force, np.float64)[0].copy()))
+        return np.zeros((1, 1))
+
+
+def test_hand_targets_interpolate_and_the_lift_adds_the_wrists_inertial_force(driver, monkeypatch):
+    from adfg_warp.executor.arm import HOME
+    from adfg_warp.executor.sim_driver import CHUNK_STEPS, GRAVITY
+
+    driver.begin_trial(0)
+    targets = []
+    monkeypatch.setattr(driver, "_set_targets", lambda q: targets.append(np.asarray(q, np.float64).copy()))
+    driver.sim, driver.lifted = _Recorder(), False
+    q0 = driver.hand_q.copy()
+    q1 = np.clip(q0 + 0.2, driver.hand_lower, driver.hand_upper)
+    driver.move_hand(q1, 5 * CHUNK_STEPS * driver.dt)  # five chunks: the targets move linearly to q1
+    for k, t in enumerate(targets, start=1):
+        np.testing.assert_allclose(t, q0 + (q1 - q0) * k / 5)
+    assert all(f is None for _, f in driver.sim.calls)  # not lifted: no load yet
+
+    driver.sim.calls.clear()
+    driver.arm.q = HOME.copy()
+    start = driver.wrist_pose()
+    target = HOME.copy()
+    target[1] -= 0.1  # the shoulder lifts the wrist
+    duration = 0.5
+    driver.move_arm(target, duration)
+    steps = int(round(duration / driver.dt))
+    travel = driver.wrist_pose()[:3, 3] - start[:3, 3]
+    R = driver.wrist_pose()[:3, :3]
+    m = driver.physics.object_mass
+    assert sum(n for n, _ in driver.sim.calls) == steps
+    lo = 0
+    for n, f in driver.sim.calls:
+        _, acc = min_jerk(np.array((lo + 0.5 * n) / steps))
+        a = travel * float(acc) / duration**2
+        np.testing.assert_allclose(f, R.T @ (m * (np.array([0.0, 0.0, -GRAVITY]) - a)), rtol=1e-5, atol=1e-5)
+        lo += n
+    # the wrist starts and ends at rest: the inertial impulses cancel over the motion
+    impulse = sum(n * driver.dt * (R @ f - m * np.array([0.0, 0.0, -GRAVITY])) for n, f in driver.sim.calls)
+    assert np.linalg.norm(impulse) < 1e-3 * m * np.linalg.norm(travel) / duration
