@@ -30,7 +30,7 @@ class SixAxisConfig:
     dt: float = 0.002
     """Physics time step [s]."""
     settle_time: float = 0.3
-    """Settle phase: the fingers close by ``flex_extra`` and squeeze, no external force [s]."""
+    """Settle phase: the fingers close and squeeze (``squeeze``), no external force [s]."""
     phase_time: float = 0.15
     """Duration of each of the six force phases [s] (0.3 gave the same verdicts on 111 grasps, docs/validation.md)."""
     force: float = 10.0
@@ -48,9 +48,9 @@ class SixAxisConfig:
     """... and to turn the object less than this [deg]."""
     squeeze: str = "uniform"
     """Finger targets of the settle phase (adfg_warp/validation/squeeze.py): ``uniform``, the grasp's angles +
-    ``flex_extra`` on every inward-flexion joint; ``balanced``, a per-grasp target whose drive torques press the
-    contacts with normal forces that cancel on the object; ``contact``, each finger closed until it reaches the
-    object, then ``squeeze_press`` beyond."""
+    ``flex_extra`` on every inward-flexion joint; ``contact``, each finger closed until it reaches the object, then
+    ``squeeze_press`` beyond; ``balanced``, a per-grasp target whose drive torques press the contacts with normal
+    forces that cancel on the object."""
     flex_extra: float = 0.5
     """Added to every inward-flexion joint's target by the ``uniform`` squeeze [rad]."""
     squeeze_force: float = 160.0

@@ -149,7 +149,7 @@ def test_uniform_targets_are_the_flex_formula():
     spec = load_hand_spec("allegro")
     hand = hand_arrays_from_spec(spec)
     q = np.stack([ENCLOSE, OPEN]).astype(np.float32)
-    got = sq.squeeze_targets(spec, q, None, None, SixAxisConfig())
+    got = sq.squeeze_targets(spec, q, None, None, SixAxisConfig(squeeze="uniform"))
     want = np.clip(layout.joints(q).astype(np.float64) + 0.5 * hand.flexion_dof, hand.joint_lower, hand.joint_upper)
     np.testing.assert_array_equal(got, want)
 
@@ -200,14 +200,15 @@ def test_bad_squeeze_keys_are_refused():
         SixAxisConfig.from_dict({"squeeze_close_max": 0})
 
 
-def test_six_axis_runs_the_balanced_squeeze():
-    """validate_grasps drives the worlds to the balanced targets (the targets' determinism is tested above): a
+@pytest.mark.parametrize("mode", ["balanced", "contact"])
+def test_six_axis_runs_the_squeeze(mode):
+    """validate_grasps drives the worlds to the mode's targets (the targets' determinism is tested above): a
     different settle motion from the uniform squeeze."""
     cfg = {"settle_time": 0.05, "phase_time": 0.02, "max_settle_displacement": 1.0, "max_settle_rotation_deg": 180.0}
     spec = load_hand_spec("allegro")
     q, obj = ENCLOSE[None], np.zeros(1, np.int64)
-    a = validate_grasps(spec, [_box("far")], q, obj, {**cfg, "squeeze": "balanced"}, "cpu")
-    c = validate_grasps(spec, [_box("far")], q, obj, cfg, "cpu")
+    a = validate_grasps(spec, [_box("far")], q, obj, {**cfg, "squeeze": mode}, "cpu")
+    c = validate_grasps(spec, [_box("far")], q, obj, {**cfg, "squeeze": "uniform"}, "cpu")
     assert np.isfinite(a.settle_displacement[0]) and a.settle_displacement[0] != c.settle_displacement[0]
 
 
