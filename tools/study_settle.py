@@ -9,7 +9,9 @@ displacement median after 1, 5, 25 and 50 steps (how fast the shove happens), an
 contact, deepest penetration [mm], summed contact force [N] and the imbalance ``|Σf| / Σ|f|`` of the contact forces
 on the object (0: balanced; 1: every force pushes the same way), and the same at the last settle step (``settled_…``:
 the squeeze's force once closed). The squeeze targets come from ``six_axis.squeeze`` (validation/squeeze.py), as in
-the test. ``--detail`` adds one line per grasp.
+the test. ``--detail`` adds one line per grasp, with the settle motion of the object's centre of mass in the wrist
+(root link) frame, ``disp_root_mm``, and the hand links touching the object at the first and the last settle step,
+``touch_first`` / ``touch_settled`` (where the closing takes the object, docs/validation.md).
 """
 
 from __future__ import annotations
