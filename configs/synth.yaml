@@ -17,6 +17,8 @@ init:
   search_chunk: 262144    # (candidate x distance) rows per launch of the approach search
   roll_candidates: 8      # rolls about GF searched when placing the hand (the FA-aligned roll is the first)
   contact_margin: 0.004   # "first contact": max hand penetration accepted at the chosen approach distance [m]
+  fa_first: []            # functional fingers whose grasps align FA exactly, GF in the plane orthogonal to it
+                          # (the others: GF exactly, as ScaleADFG; docs/hands.md "Knobs that matter")
   jitter_rotation: 0.25   # uniform jitter of the rotation about the GF axis [rad] (± this)
   jitter_tilt: 0.08       # jitter of the GF axis itself [rad]
   jitter_translation: 0.005  # uniform jitter of the wrist position [m] (± this, each axis)

@@ -78,6 +78,10 @@ proximal two (hand-written 15 and 40 mm), its 38 mm medial one."""
 WRAP_DEPTH = 0.005
 """Phalanges whose palm side lies deeper than this [m] behind (or above) the palm face at rest carry no grasp
 anchors: they do not reach the handle the palm touches (LEAP's phalanges sit 7 mm behind its palm plates)."""
+FA_FIRST = ("index",)
+"""Functional fingers whose grasps the synthesis aligns by FA first (``init.fa_first``): an index pad far from its
+joint (LEAP: 37 mm) tilts 30-65° off a trigger face when GF is aligned exactly, and the optimizer does not lay it
+flat (docs/hands.md, "Knobs that matter")."""
 CLOSED_PAD_ANGLE = np.pi - 0.1
 """Closed posture (``init.axes_flex``): the index pad normal has turned this far [rad] from its rest direction, so
 that it faces back along it, towards the wrist, as on a pulled trigger (Shadow 0.65, the tuned default; Allegro 0.64,
@@ -385,7 +389,7 @@ class Derivation:
 
     def sets(self) -> dict:
         """The named sets as the hand-spec YAML keys (``anchors``, ``functional``, ``contacts``, ``flexion``,
-        ``collision_ignore``) plus ``synthesis: {init: {flex, axes_flex}}``."""
+        ``collision_ignore``) plus ``synthesis: {init: {flex, axes_flex, fa_first}}``."""
         root = 0
         palm = [self._point(root, world=p) for p in self.palm_points]
         n_root = [_num(c) for c in self.normal]
@@ -416,7 +420,7 @@ class Derivation:
                 "fa": {**pad_point[name], "dir": [_num(c) for c in pad["normal"]]}}
         return {"collision_ignore": self.ignore, "anchors": {"grasp": grasp}, "functional": functional,
                 "contacts": contacts, "flexion": dict(self.flexion()),
-                "synthesis": {"init": {"flex": self.flex, "axes_flex": self.axes_flex}}}
+                "synthesis": {"init": {"flex": self.flex, "axes_flex": self.axes_flex, "fa_first": list(FA_FIRST)}}}
 
 
 def derive_sets(spec: HandSpec, *, file_excludes: tuple[tuple[str, str], ...] = (),

@@ -8,6 +8,7 @@ from typing import NamedTuple
 import numpy as np
 import warp as wp
 
+from adfg_warp.errors import ConfigError
 from adfg_warp.hands.fk import HandFK
 from adfg_warp.hands.layout import make_q
 from adfg_warp.hands.model import HandModel
@@ -73,14 +74,24 @@ def _hand_axes(ctx: SynthContext, joints: np.ndarray) -> HandAxes:
     return HandAxes(start, end, fa_p, fa_n, normal, centre)
 
 
+def _finger_index(ctx: SynthContext, name) -> int:
+    """Index of the functional finger ``name`` of the hand (``init.fa_first`` entries), or a ConfigError."""
+    fingers = list(ctx.hand.functional_fingers)
+    if name not in fingers:
+        raise ConfigError(f"synth config init.fa_first: {name!r} is not a functional finger of this hand; "
+                          f"its functional fingers: {fingers}")
+    return fingers.index(name)
+
+
 def initialize(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndarray, seed: int) -> InitialGrasps:
     """Axis-alignment initialization (ScaleADFG) of ``B`` grasps.
 
     Per grasp: the category's functional finger; a GF option of that finger (cycled by ``grasp_index``, so a thumb
     with three options uses all three); R aligning the hand GF exactly with the object GF (tilted by a small random
-    jitter) and the hand FA with the object FA in the plane orthogonal to GF; the hand's grasp centre on the
-    grasping part's centroid; then the approach search: the hand retreats along its palm normal to the nearest
-    candidate distance whose grid-SDF penetration is within ``init.contact_margin`` ("first contact").
+    jitter) and the hand FA with the object FA in the plane orthogonal to GF (the other way round for the functional
+    fingers in ``init.fa_first``); the hand's grasp centre on the grasping part's centroid; then the approach
+    search: the hand retreats along its palm normal to the nearest candidate distance whose grid-SDF penetration
+    is within ``init.contact_margin`` ("first contact").
 
     When GF and FA are nearly parallel (a drill's trigger is pulled back towards the handle) the roll about GF is
     ill-defined, so ``init.roll_candidates`` rolls about GF are searched too (the FA-aligned roll first) and the one
@@ -108,7 +119,10 @@ def initialize(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndar
     fa_o = ctx.object_fa[object_index]
     tilt = axis_angle_matrix(rng.normal(size=(B, 3)), rng.uniform(-1, 1, B) * float(ic["jitter_tilt"]))
     gf_o = np.einsum("bij,bj->bi", tilt, gf_o)
-    aligned = align_rotation(gf_h, fa_h, gf_o, fa_o)
+    # init.fa_first: these functional fingers' grasps align FA exactly and GF within the plane orthogonal to it.
+    fa_first = np.isin(finger, [_finger_index(ctx, name) for name in ic["fa_first"]])
+    aligned = np.where(fa_first[:, None, None], align_rotation(fa_h, gf_h, fa_o, gf_o),
+                       align_rotation(gf_h, fa_h, gf_o, fa_o))
     rolls = int(ic["roll_candidates"])
     steps = int(ic["retreat_steps"])
     distances = np.linspace(0.0, float(ic["retreat_max"]), steps)
