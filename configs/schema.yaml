@@ -140,6 +140,9 @@ executor:
     camera_distance: {gt: 0}
     camera_height: {min: 0}
     object_offset: {min: 0}
+    pedestal_share: {gt: 0, max: 1}
+    pedestal_band: {gt: 0}
+    pedestal_min: {gt: 0}
     camera:
       width: {min: 8}
       height: {min: 8}
