@@ -119,7 +119,9 @@ def initialize(ctx: SynthContext, object_index: np.ndarray, grasp_index: np.ndar
     fa_o = ctx.object_fa[object_index]
     tilt = axis_angle_matrix(rng.normal(size=(B, 3)), rng.uniform(-1, 1, B) * float(ic["jitter_tilt"]))
     gf_o = np.einsum("bij,bj->bi", tilt, gf_o)
-    # init.fa_first: these functional fingers' grasps align FA exactly and GF within the plane orthogonal to it.
+    # init.fa_first: these functional fingers' grasps align FA exactly and GF within the plane orthogonal to it. The
+    # roll search and the spin below still turn about GF, so FA is exact for the first roll and before the spin only:
+    # turning them about FA instead accepted 33 instead of 41 of 150 LEAP grasps (seed 5, docs/hands.md).
     fa_first = np.isin(finger, [_finger_index(ctx, name) for name in ic["fa_first"]])
     aligned = np.where(fa_first[:, None, None], align_rotation(fa_h, gf_h, fa_o, gf_o),
                        align_rotation(gf_h, fa_h, gf_o, fa_o))
