@@ -13,8 +13,8 @@ linearly from where they are to the commanded ones over the motion's duration (a
 While the arm carries the object, its weight acts on it as a force along the world's −z seen from the wrist, plus
 the inertial force of the wrist's acceleration along a minimum-jerk profile of each arm motion (the wrist frame
 accelerates; its rotation during the lift is none), and the post no longer supports it. The force sensor reads the
-functional finger's contact force on the object's functional part (the validation readout), averaged over each
-motion.
+functional finger's contact force on the object's functional part (the validation readout): the largest sample of
+the last stepped chunk (10 steps).
 """
 
 from __future__ import annotations
@@ -71,8 +71,6 @@ class SimDriver:
     table_height = 0.0
 
     def __init__(self, spec, asset: ObjectAsset, cfg: dict, *, seed: int = 0, device: str = "cpu"):
-        import trimesh
-
         from adfg_warp.errors import ConfigError
         from adfg_warp.usd.convert import hand_arrays_from_spec
         from adfg_warp.validation.config import SixAxisConfig
@@ -100,8 +98,7 @@ class SimDriver:
                               f"half-width {widest!r}]")
         self.pedestal = (x, y, top, post_half_width(asset.vertices, self.rest, band=float(cfg["pedestal_band"]),
                                                     share=float(cfg["pedestal_share"]), lower=lower, upper=widest))
-        mesh = trimesh.Trimesh(asset.vertices, asset.faces, process=False)
-        self.com = np.asarray(mesh.center_mass if mesh.is_volume else asset.vertices.mean(axis=0), np.float64)
+        self.com = np.asarray(self.inputs.com_local, np.float64)  # the physics' own (usd.mass), in the model frame
         self.time = 0.0
         self.hand_q = np.clip(np.zeros(self.hand.dof_count), self.hand_lower, self.hand_upper)
         self.sim = None

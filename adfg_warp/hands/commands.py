@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from pathlib import Path
 
 from adfg_warp.device import resolve_device
 from adfg_warp.errors import HandSpecError
@@ -58,17 +57,9 @@ def _export(args: argparse.Namespace) -> dict:
 
     spec = load_hand_spec(args.hand)
     options = {"free_root": True} if args.free_root and args.format == "mjcf" else {}
-    _out_dir(args.out)
     path = export_hand(spec, args.out, args.format, **options)
     print(f"wrote {path} ({args.format}, {len(spec.links)} links)")
     return {"command": "hands export", "hand": spec.name, "format": args.format, "out": str(path)}
-
-
-def _out_dir(out: str) -> Path:
-    """``out`` as a path, its folder created (as ``hands preview`` does)."""
-    path = Path(out)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return path
 
 
 def _import(args: argparse.Namespace) -> dict:
@@ -87,7 +78,7 @@ def _import(args: argparse.Namespace) -> dict:
     spec = import_hand(args.file, anchors, seed=args.seed, auto_anchors=args.auto_anchors, warnings=warnings)
     for w in warnings:
         print(f"warning: {w}", file=sys.stderr)
-    path = save_hand_spec(spec, _out_dir(args.out))
+    path = save_hand_spec(spec, args.out)
     print(f"wrote {path}: {spec.name}, {len(spec.links)} links, dof {spec.dof_count}"
           + (f", {len(warnings)} warning(s)" if warnings else ""))
     return {"command": "hands import", "hand": spec.name, "dof": spec.dof_count, "links": len(spec.links),

@@ -118,8 +118,9 @@ def spec_to_dict(spec: HandSpec) -> dict:
 
 
 def save_hand_spec(spec: HandSpec, path: str | Path) -> Path:
-    """Write ``spec`` as YAML (loadable with :func:`load_hand_spec`)."""
+    """Write ``spec`` as YAML (loadable with :func:`load_hand_spec`); the folder is created if missing."""
     path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     data = spec_to_dict(spec)
     if spec.synthesis:  # not part of spec_to_dict: datasets record the merged synthesis config instead
         data["synthesis"] = spec.synthesis

@@ -108,6 +108,7 @@ def test_hand_targets_interpolate_and_the_lift_adds_the_wrists_inertial_force(dr
     q0 = driver.hand_q.copy()
     q1 = np.clip(q0 + 0.2, driver.hand_lower, driver.hand_upper)
     driver.move_hand(q1, 5 * CHUNK_STEPS * driver.dt)  # five chunks: the targets move linearly to q1
+    assert len(targets) == 5
     for k, t in enumerate(targets, start=1):
         np.testing.assert_allclose(t, q0 + (q1 - q0) * k / 5)
     assert all(f is None for _, f in driver.sim.calls)  # not lifted: no load yet
