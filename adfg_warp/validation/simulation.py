@@ -167,7 +167,7 @@ class Simulation:
         if not 0 < len(q) <= self.W or world_object.shape != (len(q),):
             raise SimulationError(f"Simulation.load: {len(q)} grasps ({world_object.shape} objects) for a "
                                   f"simulation of {self.W} worlds")
-        self.grasps = len(q)
+        grasps = len(q)
         world_object, q, closed, _ = _padded(world_object, q, closed, self.W)
         bodies = bodies or object_bodies([o.stage for o in objects], self.cfg, self.device)
         model, solver = self.model, self.solver
@@ -177,6 +177,7 @@ class Simulation:
             if not np.array_equal(bodies[o].shape, built):
                 raise SimulationError("Simulation.load: an object's collision shape frame, scale, margin or gap "
                                       "differs from the built model's; build a new simulation for it")
+        self.grasps, self.on_step = grasps, None  # set once the batch is accepted; no stale progress callback
         rows = self.obj_rows
         for name, values in (("body_mass", [b.mass[0] for b in bodies]), ("body_inv_mass", [b.mass[1] for b in bodies]),
                              ("body_inertia", [b.inertia[0] for b in bodies]),

@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import trimesh
+import warp as wp
 from validation_cases import ENCLOSE, OPEN, PINCH, box
 
 from adfg_warp.errors import SimulationError
@@ -32,28 +33,39 @@ def _shifted_box() -> ObjectAsset:
     return ObjectAsset("shifted_box", "test", np.asarray(mesh.vertices), np.asarray(mesh.faces), labels)
 
 
-def test_reused_batches_match_one_batch(monkeypatch):
-    """Five grasps of two objects: one new simulation of all five (``reuse=False``, the path without ``load``)
+def _third_box() -> ObjectAsset:
+    """A third object, first seen in the second batch (a stale mesh or grid of world 1 would show)."""
+    mesh = trimesh.creation.box(extents=(0.05, 0.09, 0.05)).subdivide()
+    mesh.apply_translation((-0.002, 0.0, 0.003))
+    labels = np.where(mesh.triangles_center[:, 0] > 0.02, PartLabel.FUNCTIONAL, PartLabel.GRASP).astype(np.int8)
+    return ObjectAsset("third_box", "test", np.asarray(mesh.vertices), np.asarray(mesh.faces), labels)
+
+
+@pytest.mark.parametrize("device", ["cpu", pytest.param("cuda:0", marks=pytest.mark.skipif(
+    not wp.is_cuda_available(), reason="no CUDA device: the captured graph replayed after a load is GPU-only"))])
+def test_reused_batches_match_one_batch(monkeypatch, device):
+    """Five grasps of three objects: one new simulation of all five (``reuse=False``, the path without ``load``)
     against three batches of two worlds in one reused simulation (built with the first object, loaded with each
-    batch: batch 1 holds both objects, batch 2 swaps the second into world 0, batch 3 holds one grasp and one
-    padding world)."""
+    batch: batch 1 holds objects 0 and 1, batch 2 swaps object 1 into world 0 and the new object 2 into world 1,
+    batch 3 holds one grasp of object 2 and one padding world). On a CUDA device the captured step is replayed
+    after each load."""
     spec = load_hand_spec("allegro")
-    assets = [box("far"), _shifted_box()]
+    assets = [box("far"), _shifted_box(), _third_box()]
     q = np.stack([ENCLOSE, PINCH, OPEN, ENCLOSE, PINCH]).astype(np.float32)
-    obj = np.array([0, 1, 1, 1, 1])
+    obj = np.array([0, 1, 1, 2, 2])
     loads = []
     original = Simulation.load
     monkeypatch.setattr(Simulation, "load", lambda self, *a, **k: loads.append(len(a[2])) or original(self, *a, **k))
-    one = validate_grasps(spec, assets, q, obj, replace(CFG, worlds_per_batch=8), "cpu", reuse=False)
+    cfg = replace(CFG, worlds_per_batch=8, worlds_per_batch_cuda=8)
+    one = validate_grasps(spec, assets, q, obj, cfg, device, reuse=False)
     assert loads == []
-    split = validate_grasps(spec, assets, q, obj, replace(CFG, worlds_per_batch=2), "cpu")
+    split = validate_grasps(spec, assets, q, obj, replace(cfg, worlds_per_batch=2, worlds_per_batch_cuda=2), device)
     assert loads == [2, 2, 1]  # one simulation, loaded with each batch
     for key, ref in one.as_dict().items():
         np.testing.assert_array_equal(getattr(split, key), ref, err_msg=key)
-    # Every grasp moves its object its own way (a mixed-up world or object would show), the same grasp of the same
-    # object (rows 1 and 4: worlds 1 and 0, batches 1 and 3) the same way.
-    assert len(np.unique(one.displacement[:4, 0])) == 4 and len(np.unique(one.settle_displacement[:4])) == 4
-    np.testing.assert_array_equal(split.displacement[4], split.displacement[1])
+    # Every grasp moves its object its own way, so a mixed-up world or object would show; the same grasp (PINCH,
+    # rows 1 and 4) on objects 1 and 2 too.
+    assert len(np.unique(one.displacement[:, 0])) == 5 and len(np.unique(one.settle_displacement)) == 5
 
 
 def test_load_needs_the_sdf_collider():
