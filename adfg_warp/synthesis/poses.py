@@ -100,7 +100,7 @@ def grasp_poses(spec: HandSpec, q: np.ndarray, object_points: list[np.ndarray], 
     surface samples [N, 3] in the frame of ``q`` (at its scale, see :func:`object_samples`).
     ``flex_extra``: a uniform squeeze of this many radians instead of the validation config's squeeze.
     ``objects[b]``: grasp ``b``'s :class:`~adfg_warp.validation.squeeze.SqueezeObject` (``squeeze_object`` of its
-    mesh at its scale), needed by the ``balanced`` squeeze."""
+    mesh at its scale), needed by the ``balanced`` and ``contact`` squeezes."""
     q = np.asarray(q, dtype=np.float64).reshape(-1, layout.q_width(spec.dof_count))
     hand = hand_arrays_from_spec(spec)
     cfg = six_axis_config()

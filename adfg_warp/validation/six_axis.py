@@ -157,8 +157,8 @@ def validate_grasps(hand_spec, assets: Sequence[ObjectAsset], grasps_q: np.ndarr
 
 def _squeeze_objects(assets: Sequence[ObjectAsset], grasp_object: np.ndarray,
                      cfg: SixAxisConfig) -> list[SqueezeObject | None] | None:
-    """What the ``balanced`` squeeze needs of the objects the grasps use (``None`` for the others, and for every
-    object under the ``uniform`` squeeze)."""
+    """What the ``balanced`` and ``contact`` squeezes need of the objects the grasps use (``None`` for the others,
+    and for every object under the ``uniform`` squeeze)."""
     if cfg.squeeze == "uniform":
         return None
     used = set(np.unique(grasp_object).tolist())

@@ -60,7 +60,7 @@ CLOSE_STEP = 0.02
 
 
 class SqueezeObject(NamedTuple):
-    """What the balanced squeeze needs of one object at its scale (canonical frame, metres)."""
+    """What the balanced and contact squeezes need of one object at its scale (canonical frame, metres)."""
 
     points: np.ndarray
     """Area-weighted surface samples [N, 3] [m]."""
@@ -106,13 +106,13 @@ def squeeze_targets(spec, q: np.ndarray, objects: Sequence[SqueezeObject] | None
         raise SimulationError(f"the {cfg.squeeze} squeeze needs every grasp's object (squeeze_object) and its index")
     model = HandModel.from_spec(spec, device, point_count=1)
     tfk = TorchHandFK(model, dtype=torch.float64, device=wp.device_to_torch(device))
-    if cfg.squeeze == "contact":
-        return contact_targets(model, hand, finger_of_link(tfk.link_parent, driven_links(tfk)), q,
-                               [objects[o] for o in obj], cfg)
+    finger = finger_of_link(tfk.link_parent, driven_links(tfk)) if cfg.squeeze == "contact" else None
     out = np.empty((len(q), hand.dof_count))
-    for start in range(0, len(q), CHUNK):
+    for start in range(0, len(q), CHUNK):  # chunks of grasps: memory (object samples, trial poses) stays bounded
         rows = slice(start, start + CHUNK)
-        out[rows] = _balanced(model, tfk, q[rows], [objects[o] for o in obj[rows]], cfg)
+        chunk = [objects[o] for o in obj[rows]]
+        out[rows] = (contact_targets(model, hand, finger, q[rows], chunk, cfg) if finger is not None
+                     else _balanced(model, tfk, q[rows], chunk, cfg))
     return np.clip(out, hand.joint_lower, hand.joint_upper)
 
 
