@@ -134,6 +134,12 @@ def finger_of_link(link_parent: Sequence[int], moved: np.ndarray) -> np.ndarray:
     return finger
 
 
+def finger_of_dof(hand, finger: np.ndarray) -> np.ndarray:
+    """Per joint dof of ``hand`` (HandArrays), the finger of the link it moves (``finger``: :func:`finger_of_link`),
+    [dof] int."""
+    return np.array([finger[hand.dof_owner(d)] for d in range(hand.dof_count)], dtype=np.int64)
+
+
 def contact_targets(model: HandModel, hand, finger: np.ndarray, q: np.ndarray, objects: list[SqueezeObject],
                     cfg) -> np.ndarray:
     """Joint targets [B, dof] float64 of the ``contact`` squeeze (module docstring) for grasps ``q [B, 9 + dof]``;
@@ -152,7 +158,7 @@ def contact_targets(model: HandModel, hand, finger: np.ndarray, q: np.ndarray, o
                           for rows in (slice(s, s + CHUNK) for s in range(0, len(trial), CHUNK))])
     sdf = sdf.reshape(len(q), len(closing), -1).astype(np.float64)  # [B, K, C]
     prim_finger = finger[model.prim_link.numpy()]
-    dof_finger = np.array([finger[hand.dof_owner(d)] for d in range(hand.dof_count)])
+    dof_finger = finger_of_dof(hand, finger)
     offset = np.zeros_like(base)
     for f in np.unique(prim_finger[prim_finger >= 0]):
         gap = sdf[:, :, prim_finger == f].min(axis=2)  # [B, K]: the finger's distance to the object

@@ -250,7 +250,7 @@ def test_contact_targets_stop_each_finger_at_the_surface_then_press():
     got = sq.squeeze_targets(spec, q, [obj], np.zeros(2, np.int64), CONTACT)
     np.testing.assert_array_equal(got, sq.squeeze_targets(spec, q, [obj], np.zeros(2, np.int64), CONTACT))
     flex = hand.flexion_dof
-    dof_finger = np.array([finger[hand.dof_owner(d)] for d in range(hand.dof_count)])
+    dof_finger = sq.finger_of_dof(hand, finger)
     free = (got > hand.joint_lower + 1e-6) & (got < hand.joint_upper - 1e-6)
     offset = (got - layout.joints(q)) * flex  # closing along each joint's inward flexion
     np.testing.assert_array_equal((got - layout.joints(q))[:, flex == 0], 0.0)
@@ -276,5 +276,7 @@ def test_contact_targets_stop_each_finger_at_the_surface_then_press():
     gap_before = _finger_gap(spec, before.astype(np.float32), obj, [prim_finger == r for r in roots])
     assert np.all(np.abs(gap_at[moved]) < 1.5e-3)  # at the surface (linear interpolation between steps)
     assert np.all(gap_before[moved] > 0)  # not yet one step earlier
+    far = ~touching & ~moved  # closed the whole squeeze_close_max: they must never have reached the object
+    assert far.any() and np.all(gap_at[far] > 0)
     with pytest.raises(SimulationError, match="contact squeeze needs"):
         sq.squeeze_targets(spec, q, None, None, CONTACT)
