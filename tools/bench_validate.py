@@ -96,9 +96,9 @@ def end_to_end(spec, assets, q, obj, finger, cfg, device: str, worlds: int, fres
     from adfg_warp.validation.six_axis import simulation_batches, validate_grasps
 
     run_cfg = dataclasses.replace(cfg, worlds_per_batch=worlds, worlds_per_batch_cuda=worlds)
+    batches = simulation_batches(obj, run_cfg, device)
     out = {"grasps": len(q), "objects": int(len(np.unique(obj))), "worlds_per_simulation": worlds,
-           "simulations": len(simulation_batches(obj, run_cfg, device)),
-           "objects_per_simulation_max": max(len(np.unique(obj[c])) for c in simulation_batches(obj, run_cfg, device))}
+           "simulations": len(batches), "objects_per_simulation_max": max(len(np.unique(obj[c])) for c in batches)}
     results = {}
     for reuse in (True, False) if fresh else (True,):
         times = StageTimes(device)
