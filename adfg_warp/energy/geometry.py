@@ -41,6 +41,8 @@ class HandGeometry:
     contact_count: int
     finger_count: int
     device: str
+    palm_index: wp.array | None = None
+    """Contact candidates on the root link (the palm patch), shape [Pp], int32; ``None`` when the hand has none."""
 
     @property
     def prim_count(self) -> int:
@@ -61,8 +63,10 @@ class HandGeometry:
         anchor_grasp_count: int,
         contact_count: int,
         device: str,
+        contact_link: np.ndarray | None = None,
     ) -> HandGeometry:
-        """Build from host arrays (shapes as in docs/conventions.md; ``prim_X_link`` as [C, 7] p + quat xyzw)."""
+        """Build from host arrays (shapes as in docs/conventions.md; ``prim_X_link`` as [C, 7] p + quat xyzw).
+        ``contact_link`` (optional, [K]): the link of each contact candidate, for the palm patch (link 0)."""
         prim_link = np.asarray(prim_link, dtype=np.int32).reshape(-1)
         count = len(prim_link)
         prim_type = np.asarray(prim_type, dtype=np.int32).reshape(-1)
@@ -88,6 +92,13 @@ class HandGeometry:
         if len(offsets) < 2 or offsets[0] != 0 or np.any(np.diff(offsets) < 0):
             raise KernelInputError("HandGeometry: anchor_func_offsets must be CSR offsets [0, …, Af] with F ≥ 1 "
                                    "fingers")
+        palm = None
+        if contact_link is not None:
+            contact_link = np.asarray(contact_link, dtype=np.int32).reshape(-1)
+            if len(contact_link) != contact_count:
+                raise KernelInputError(f"HandGeometry: contact_link has {len(contact_link)} entries but "
+                                       f"contact_count is {contact_count}")
+            palm = np.flatnonzero(contact_link == 0).astype(np.int32)
         order = np.argsort(surface_link, kind="stable").astype(np.int32)
         link_offsets = np.zeros(link_count + 1, dtype=np.int32)
         np.cumsum(np.bincount(surface_link, minlength=link_count), out=link_offsets[1:])
@@ -118,6 +129,7 @@ class HandGeometry:
             contact_count=int(contact_count),
             finger_count=len(offsets) - 1,
             device=device,
+            palm_index=arr(palm, wp.int32) if palm is not None and len(palm) else None,
         )
 
     @classmethod
@@ -142,6 +154,7 @@ class HandGeometry:
             anchor_grasp_count=len(host("anchor_grasp_link")),
             contact_count=len(host("contact_link")),
             device=device or str(model.prim_link.device),
+            contact_link=host("contact_link"),
         )
 
 
@@ -163,6 +176,8 @@ class HandBatch:
     """Contact candidates [m], shape [B, K], vec3."""
     grasp_finger: wp.array
     """Functional finger (CSR group of ``anchor_func``) each grasp optimizes, shape [B], int32."""
+    palm_grasp: wp.array | None = None
+    """Grasps the palm-contact term applies to (≠ 0: a power grasp), shape [B], int32; ``None``: none."""
 
     @property
     def grasp_count(self) -> int:

@@ -36,7 +36,7 @@ def synthesize_batch(ctx: SynthContext, object_index: np.ndarray, grasp_index: n
     with stage("init"):
         init = initialize(ctx, object_index, np.asarray(grasp_index), seed)
     with stage("optimize"):
-        result = optimize(ctx, init.q0, object_index, init.finger)
+        result = optimize(ctx, init.q0, object_index, init.finger, option=init.option)
     with stage("metrics"):
         return _records(ctx, init, result)
 

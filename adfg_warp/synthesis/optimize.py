@@ -20,6 +20,7 @@ from adfg_warp.hands.fk import HandFK
 from adfg_warp.hands.layout import JOINT_START, ROTATION, TRANSLATION, joint_slice
 from adfg_warp.kernels import optim as optim_kernels
 from adfg_warp.synthesis.context import SynthContext
+from adfg_warp.synthesis.palm import power_grasps
 
 ADAM_EPS = 1.0e-8
 """Adam's denominator guard (``kernels/optim.py`` ``eps``)."""
@@ -37,7 +38,8 @@ class OptimizeResult(NamedTuple):
     """Grasps whose gradients stayed finite at every step [B], bool."""
 
 
-def hand_batch(fk: HandFK, grasp_object: wp.array, grasp_finger: wp.array) -> HandBatch:
+def hand_batch(fk: HandFK, grasp_object: wp.array, grasp_finger: wp.array,
+               palm_grasp: wp.array | None = None) -> HandBatch:
     """FK's point sets of the last ``fk.forward`` as a :class:`HandBatch` (launches the point transforms)."""
     surface, _ = fk.points("surface")
     anchor_func, _ = fk.points("anchor_func")
@@ -45,7 +47,7 @@ def hand_batch(fk: HandFK, grasp_object: wp.array, grasp_finger: wp.array) -> Ha
     contact, _ = fk.points("contact")
     return HandBatch(grasp_object=grasp_object, surface_points=surface, link_X_world=fk.link_q,
                      anchor_func=anchor_func, anchor_grasp=anchor_grasp, contact_points=contact,
-                     grasp_finger=grasp_finger)
+                     grasp_finger=grasp_finger, palm_grasp=palm_grasp)
 
 
 def lr_schedule(steps: int, lr_final: float) -> np.ndarray:
@@ -69,7 +71,8 @@ class AdamProgram:
     rest by graph replay when ``graph``). ``q [B, 9+dof]`` holds the current parameters.
     """
 
-    def __init__(self, ctx: SynthContext, q0: np.ndarray, object_index: np.ndarray, finger: np.ndarray):
+    def __init__(self, ctx: SynthContext, q0: np.ndarray, object_index: np.ndarray, finger: np.ndarray,
+                 option: np.ndarray | None = None):
         oc = ctx.config["optimize"]
         self.device = d = ctx.device
         hand = ctx.hand
@@ -91,6 +94,7 @@ class AdamProgram:
         self.finite = wp.ones(B, dtype=wp.int32, device=d)
         self.grasp_object = wp.array(np.asarray(object_index, np.int32), dtype=wp.int32, device=d)
         self.grasp_finger = wp.array(np.asarray(finger, np.int32), dtype=wp.int32, device=d)
+        self.palm_grasp = palm_grasp_mask(ctx, option)
         self.fk = HandFK(hand, B, requires_grad=True)
         self.energy = GraspEnergy(ctx.objects, ctx.geometry, B, weights=ctx.loss.weights, options=ctx.loss.options)
         self.seed_grad = wp.ones(B, dtype=float, device=d)
@@ -110,7 +114,7 @@ class AdamProgram:
         tape = wp.Tape()
         with tape:
             self.fk.forward(self.q)
-            batch = hand_batch(self.fk, self.grasp_object, self.grasp_finger)
+            batch = hand_batch(self.fk, self.grasp_object, self.grasp_finger, self.palm_grasp)
             total = self.energy.evaluate(batch, check=check)
         tape.backward(grads={total: self.seed_grad})
         self.adam_update()
@@ -146,16 +150,25 @@ class AdamProgram:
     def final_batch(self) -> HandBatch:
         """FK at the current ``q`` and its :class:`HandBatch` (outside any tape)."""
         self.fk.forward(self.q)
-        return hand_batch(self.fk, self.grasp_object, self.grasp_finger)
+        return hand_batch(self.fk, self.grasp_object, self.grasp_finger, self.palm_grasp)
+
+
+def palm_grasp_mask(ctx: SynthContext, option: np.ndarray | None) -> wp.array | None:
+    """The :attr:`HandBatch.palm_grasp` marks of a batch: its power grasps (GF option on the palm, synthesis/palm.py)
+    when ``weights.lambda_palm`` ≠ 0 and the GF options are known; else ``None`` (the term is off)."""
+    if option is None or ctx.loss.weights.lambda_palm == 0.0 or ctx.geometry.palm_index is None:
+        return None
+    return wp.array(power_grasps(ctx.hand, option).astype(np.int32), dtype=wp.int32, device=ctx.device)
 
 
 def optimize(ctx: SynthContext, q0: np.ndarray, object_index: np.ndarray, finger: np.ndarray, *,
-             graph: bool | None = None) -> OptimizeResult:
+             graph: bool | None = None, option: np.ndarray | None = None) -> OptimizeResult:
     """Adam on the weighted energy for ``optimize.steps`` steps; joints projected to their limits every step.
 
-    ``graph``: capture the step as a CUDA graph (default :func:`use_cuda_graph`; ignored on the CPU).
+    ``graph``: capture the step as a CUDA graph (default :func:`use_cuda_graph`; ignored on the CPU). ``option``:
+    the grasps' GF options, which mark the power grasps for the palm-contact term (without it the term is off).
     """
-    program = AdamProgram(ctx, q0, object_index, finger)
+    program = AdamProgram(ctx, q0, object_index, finger, option)
     if graph is None:
         graph = use_cuda_graph(ctx.device, ctx.config)
     graph = bool(graph) and wp.get_device(ctx.device).is_cuda
