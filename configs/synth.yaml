@@ -35,7 +35,6 @@ weights:                  # loss configuration, part 1: λ of each energy term (
   lambda_ip: 300.0
   lambda_pen: 300.0
   lambda_sp: 10.0
-  lambda_palm: 0.0        # palm contact of power grasps (issue 15; 0 = off): pulls the palm onto the object
 loss_options:             # loss configuration, part 2: numerical options of the energy (docs/synthesis.md)
   fc_eps: 1.0e-6
   contact_max_dist: 1.0
@@ -43,7 +42,8 @@ loss_options:             # loss configuration, part 2: numerical options of the
   contact_grid_fd_cells: 0.5
   contact_grid_max_depth_cells: 1.0
   exact_max_dist_scale: 2.0
-  palm_target: 0.0        # palm contact: the palm gap [m] below which lambda_palm pulls no further
+  palm_weight: 0.0        # palm contact of power grasps (issue 15; 0 = off): pulls the palm onto the object [1/m]
+  palm_target: 0.0        # palm contact: the palm gap [m] below which it pulls no further
 batch:
   unit_grasps_cpu: 64     # grasps per work unit (the resume granularity) on the CPU
   unit_grasps_cuda: 16384 # and on a GPU

@@ -69,9 +69,6 @@ class LossWeights(_PackagedDefaults):
     lambda_ip: float | None = None
     lambda_pen: float | None = None
     lambda_sp: float | None = None
-    lambda_palm: float | None = None
-    """Palm contact of power grasps (kernels/palm.py; not a :data:`TERM_NAMES` column: added to the total only,
-    and only for the grasps the optimizer marks, see docs/synthesis.md "Palm contact"). 0 (default): off."""
 
     def of(self, term: str) -> float:
         """The weight of term ``term`` (a :data:`TERM_NAMES` entry)."""
@@ -95,6 +92,9 @@ class LossOptions(_PackagedDefaults):
     contact_grid_fd_cells: float | None = None
     contact_grid_max_depth_cells: float | None = None
     exact_max_dist_scale: float | None = None
+    palm_weight: float | None = None
+    """Weight of the palm contact of power grasps (kernels/palm.py; not a :data:`TERM_NAMES` column: added to the
+    total only, for the grasps the optimizer marks; docs/synthesis.md "Palm contact"). 0 (default): off."""
     palm_target: float | None = None
 
 

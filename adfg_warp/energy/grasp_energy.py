@@ -256,8 +256,8 @@ class GraspEnergy:
             self.self_penetration(batch, w)
         wp.launch(reduce_kernels.energy_total_kernel, dim=self.grasp_count, inputs=[self.energy],
                   outputs=[self.total], device=self.device)
-        if w.lambda_palm != 0.0 and batch.palm_grasp is not None:
-            self.palm.add(batch, w.lambda_palm, self.options.palm_target, self.total)
+        if self.options.palm_weight != 0.0 and batch.palm_grasp is not None:
+            self.palm.add(batch, self.options.palm_weight, self.options.palm_target, self.total)
         return self.total
 
     def _chamfer(self, batch: HandBatch, anchors: wp.array, s: _ChamferSet) -> None:

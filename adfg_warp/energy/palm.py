@@ -1,4 +1,4 @@
-"""The palm-contact term of power grasps (issue 15; kernels/palm.py): off unless ``weights.lambda_palm`` ≠ 0."""
+"""The palm-contact term of power grasps (issue 15; kernels/palm.py): off unless ``loss_options.palm_weight`` ≠ 0."""
 
 from __future__ import annotations
 

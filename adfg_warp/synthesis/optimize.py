@@ -155,8 +155,8 @@ class AdamProgram:
 
 def palm_grasp_mask(ctx: SynthContext, option: np.ndarray | None) -> wp.array | None:
     """The :attr:`HandBatch.palm_grasp` marks of a batch: its power grasps (GF option on the palm, synthesis/palm.py)
-    when ``weights.lambda_palm`` ≠ 0 and the GF options are known; else ``None`` (the term is off)."""
-    if option is None or ctx.loss.weights.lambda_palm == 0.0 or ctx.geometry.palm_index is None:
+    when ``loss_options.palm_weight`` ≠ 0 and the GF options are known; else ``None`` (the term is off)."""
+    if option is None or ctx.loss.options.palm_weight == 0.0 or ctx.geometry.palm_index is None:
         return None
     return wp.array(power_grasps(ctx.hand, option).astype(np.int32), dtype=wp.int32, device=ctx.device)
 

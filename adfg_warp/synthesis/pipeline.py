@@ -320,26 +320,13 @@ def local_results(job: _SynthJob, todo: list[WorkUnit]) -> Iterator[tuple[WorkUn
         yield (unit, *job.unit_records(unit))
 
 
-LATE_OPTIONS = {"weights": ("lambda_palm",), OPTIONS_SECTION: ("palm_target",)}
-"""Keys added to the synthesis config after datasets were written with it, off by default (issue 15's palm
-contact): :func:`dataset_config` leaves each out while it has its packaged value."""
-
-
 def dataset_config(config: dict) -> dict:
     """The config as a dataset records it (its ``config`` attribute and plan hash): ``loss_options`` is left out
-    while it equals the packaged defaults, and each :data:`LATE_OPTIONS` key while it has its packaged value, so
-    that a dataset written before they were part of the synthesis config keeps its plan hash (and resumes); any
-    changed option is recorded in full."""
-    packaged = load_stage_config("synth")
-    out = dict(config)
-    for section, keys in LATE_OPTIONS.items():
-        if isinstance(out.get(section), dict):
-            out[section] = {k: v for k, v in out[section].items()
-                            if not (k in keys and v == packaged[section][k])}
-    if out.get(OPTIONS_SECTION) == {k: v for k, v in packaged[OPTIONS_SECTION].items()
-                                    if k not in LATE_OPTIONS[OPTIONS_SECTION]}:
-        out.pop(OPTIONS_SECTION)
-    return out
+    while it equals the packaged defaults, so that a dataset written before the loss options were part of the
+    synthesis config keeps its plan hash (and resumes); any changed option is recorded in full."""
+    if config.get(OPTIONS_SECTION) == load_stage_config("synth").get(OPTIONS_SECTION):
+        return {k: v for k, v in config.items() if k != OPTIONS_SECTION}
+    return config
 
 
 def run_synth(req: SynthRequest, *, results: UnitResults | None = None) -> dict:

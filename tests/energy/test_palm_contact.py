@@ -12,7 +12,7 @@ import warp as wp
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "kernels"))
 import kernel_cases as kc  # noqa: E402
 
-from adfg_warp.energy import GraspEnergy, LossWeights, grid_object_sdf  # noqa: E402
+from adfg_warp.energy import GraspEnergy, LossOptions, grid_object_sdf  # noqa: E402
 from adfg_warp.energy.geometry import HandGeometry  # noqa: E402
 from adfg_warp.energy.palm import PalmContact  # noqa: E402
 
@@ -123,11 +123,10 @@ def test_deterministic(device):
 def test_energy_adds_the_term_only_when_weighted_and_marked(device):
     objects, _, batch = _case(device, seed=3)
     hand = _hand(device)
-    off = GraspEnergy(objects, hand, batch.grasp_count)  # packaged weights: lambda_palm = 0
-    assert off.weights.lambda_palm == 0.0
+    off = GraspEnergy(objects, hand, batch.grasp_count)  # packaged options: palm_weight = 0
+    assert off.options.palm_weight == 0.0
     base = off.evaluate(batch).numpy().copy()
-    weights = LossWeights(lambda_palm=50.0)
-    on = GraspEnergy(objects, hand, batch.grasp_count, weights=weights)
+    on = GraspEnergy(objects, hand, batch.grasp_count, options=LossOptions(palm_weight=50.0))
     with_term = on.evaluate(batch).numpy()
     energy, _, _ = _reference(objects, batch, 50.0, on.options.palm_target)
     np.testing.assert_allclose(with_term - base, energy, rtol=1e-4, atol=1e-6)
