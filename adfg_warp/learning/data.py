@@ -2,7 +2,9 @@
 
 A :class:`GraspData` reads one or more grasp datasets (HDF5, through the store's read API) into memory: per object
 one seeded surface sample (its points scale linearly with the grasp's ``scale_factor``, so every scale reuses it),
-per grasp its ``q``. :class:`GraspDataset` is the torch ``Dataset`` over a subset of its rows (a split by object).
+per grasp its ``q``. :class:`GraspRows` holds a subset of its rows (a split by object) on the training device as
+tensors, so a training step's batch is a few gathers there; :class:`GraspDataset` is the torch ``Dataset`` of the
+same items (one item at a time, on the host).
 """
 
 from __future__ import annotations
@@ -197,3 +199,39 @@ class GraspDataset(torch.utils.data.Dataset):
         out = [self[int(i)] for i in items]
         return {k: torch.stack([o[k] for o in out]) for k in out[0]}
 
+
+
+class GraspRows:
+    """A subset of a :class:`GraspData`'s rows as tensors on one device, for batches gathered there.
+
+    Holds the object clouds ``[C, N, 3]`` and features ``[C, N, D]`` once, and per row its cloud, scale factor and
+    ``q``; with ``hand_points`` (``q [R, 9+dof]`` → ``[R, P, 3]``, e.g. :meth:`ScaleADFGNet.hand_points`) also every
+    row's ground-truth hand points, computed once (in chunks of ``chunk`` rows; ``R × P × 12`` bytes on the device)."""
+
+    def __init__(self, data: GraspData, rows: np.ndarray, device: str, *, hand_points=None, chunk: int = 1024):
+        self.rows = np.asarray(rows, np.int64)
+        """The :class:`GraspData` rows, in order (host)."""
+        self.device = device
+        self.points = torch.as_tensor(np.stack([c.points for c in data.clouds]), device=device)
+        self.features = torch.as_tensor(np.stack([c.features for c in data.clouds]), device=device)
+        self.cloud = torch.as_tensor(data.cloud[self.rows], device=device)
+        self.scale_factor = torch.as_tensor(data.scale_factor[self.rows], device=device)
+        self.q = torch.as_tensor(data.q[self.rows], device=device)
+        self.hand: torch.Tensor | None = None
+        """Ground-truth hand points ``[R, P, 3]`` [m] (when built with ``hand_points``)."""
+        if hand_points is not None and len(self.rows):
+            with torch.no_grad():
+                self.hand = torch.cat([hand_points(self.q[s:s + chunk]) for s in range(0, len(self.rows), chunk)])
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def batch(self, positions: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The rows at ``positions [B]`` (a device tensor of positions into :attr:`rows`): ``points [B, N, 3]`` (at the
+        grasp's scale), ``features [B, N, D]``, ``q [B, 9+dof]`` and ``hand [B, P, 3]`` (when cached)."""
+        cloud = self.cloud[positions]
+        out = {"points": self.points[cloud] * self.scale_factor[positions][:, None, None],
+               "features": self.features[cloud], "q": self.q[positions]}
+        if self.hand is not None:
+            out["hand"] = self.hand[positions]
+        return out

@@ -38,7 +38,8 @@ class _Entries:
                                          sdf_res=int(oc["sdf_res"]), affordance_point_count=affordance_points)
         self.data = data
 
-    def of(self, rows: torch.Tensor) -> np.ndarray:
+    def of(self, rows: np.ndarray | torch.Tensor) -> np.ndarray:
+        """The entry of each of the :class:`GraspData` rows ``rows [B]`` (host array, or tensor: read back)."""
         d = self.data
         return np.array([self.entry[(int(d.cloud[r]), float(d.scale_factor[r]))] for r in rows.tolist()], np.int32)
 
@@ -49,7 +50,7 @@ class Penetration:
     def __init__(self, data: GraspData, rows: np.ndarray, device: str):
         self.entries = _Entries(data, rows, device, affordance_points=0)
 
-    def __call__(self, rows: torch.Tensor, hand: torch.Tensor) -> torch.Tensor:
+    def __call__(self, rows: np.ndarray | torch.Tensor, hand: torch.Tensor) -> torch.Tensor:
         from adfg_warp.energy.torch_ops import grid_sdf
 
         idx = torch.as_tensor(self.entries.of(rows), device=hand.device)
@@ -82,7 +83,7 @@ class PartChamfer:
                                 for a in self.entries.assets], np.int32)
         self.columns = [self.energy.term_names.index("func"), self.energy.term_names.index("grasp")]
 
-    def __call__(self, rows: torch.Tensor, q: torch.Tensor) -> torch.Tensor:
+    def __call__(self, rows: np.ndarray | torch.Tensor, q: torch.Tensor) -> torch.Tensor:
         from adfg_warp.rotations import matrix_to_quat
 
         idx = self.entries.of(rows)

@@ -38,21 +38,51 @@ def mlp(widths: list[int], *, last_activation: bool) -> nn.Sequential:
 
 
 class PointNet(nn.Module):
-    """Shared per-point MLP and a max pool: ``[B, N, C]`` → ``[B, widths[-1]]``."""
+    """Shared per-point MLP (ReLU after every layer) and a max pool: ``[B, N, C]`` → ``[B, widths[-1]]``.
+
+    The last ReLU is applied after the pool (``max ∘ relu = relu ∘ max``) and the pool keeps its argmax: the same
+    values and gradients (ties aside) without a ``[B, N, W]`` activation in the backward pass."""
 
     def __init__(self, in_dim: int, widths: list[int]):
         super().__init__()
-        self.point_mlp = mlp([in_dim, *widths], last_activation=True)
+        self.point_mlp = mlp([in_dim, *widths], last_activation=False)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.point_mlp(x).amax(dim=1)
+        return torch.relu(self.point_mlp(x).max(dim=1).values)
+
+
+NEAREST_CHUNK = 1 << 25
+"""Distance-matrix elements per chunk of the nearest-neighbour search (128 MiB of float32)."""
+
+
+@torch.no_grad()
+def nearest(a: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Nearest neighbours between point clouds ``a [B, P, 3]`` and ``b [B, Q, 3]``: for every ``a`` point the index of
+    the nearest ``b`` point ``[B, P]``, and for every ``b`` point that of the nearest ``a`` point ``[B, Q]``.
+
+    Ranked by ``|y|² − 2 x·y`` (the squared distance less the query's own ``|x|²``), one fused batched product per
+    direction so each reduction runs along contiguous memory, in chunks of whole batch rows of at most
+    :data:`NEAREST_CHUNK` elements."""
+    rows = max(1, NEAREST_CHUNK // max(a.shape[1] * b.shape[1], 1))
+    to_b, to_a = [], []
+    for s in range(0, a.shape[0], rows):
+        x, y = a[s:s + rows], b[s:s + rows]
+        to_b.append(torch.baddbmm(y.square().sum(-1)[:, None, :], x, y.transpose(1, 2), alpha=-2.0).argmin(dim=2))
+        to_a.append(torch.baddbmm(x.square().sum(-1)[:, None, :], y, x.transpose(1, 2), alpha=-2.0).argmin(dim=2))
+    return torch.cat(to_b), torch.cat(to_a)
 
 
 def chamfer(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     """Squared Chamfer distance [m²] per batch row of point clouds ``a [B, P, 3]`` and ``b [B, Q, 3]`` → ``[B]``:
-    mean over ``a`` of the squared distance to the nearest ``b`` point, plus the same from ``b`` to ``a``."""
-    d = torch.cdist(a, b).square()
-    return d.amin(dim=2).mean(dim=1) + d.amin(dim=1).mean(dim=1)
+    mean over ``a`` of the squared distance to the nearest ``b`` point, plus the same from ``b`` to ``a``.
+
+    The neighbours are found without autograd (:func:`nearest`); only the matched pairs' squared distances are
+    differentiated, which is the gradient of the min over the distance matrix (ties aside) at ``[B, P + Q, 3]``
+    cost instead of ``[B, P, Q]`` in the backward pass."""
+    to_b, to_a = nearest(a.detach(), b.detach())
+    near_b = torch.gather(b, 1, to_b[..., None].expand(-1, -1, 3))
+    near_a = torch.gather(a, 1, to_a[..., None].expand(-1, -1, 3))
+    return (a - near_b).square().sum(-1).mean(dim=1) + (b - near_a).square().sum(-1).mean(dim=1)
 
 
 def kld(mu: torch.Tensor, logvar: torch.Tensor) -> torch.Tensor:
@@ -127,12 +157,14 @@ class ScaleADFGNet(nn.Module):
         return self.fk.points("surface", pos, rot)[0]
 
     # ------------------------------------------------------------------ training / inference
-    def forward(self, points: torch.Tensor, features: torch.Tensor, q_true: torch.Tensor, eps: torch.Tensor
-                ) -> dict[str, torch.Tensor]:
+    def forward(self, points: torch.Tensor, features: torch.Tensor, q_true: torch.Tensor, eps: torch.Tensor,
+                hand_true: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
         """Reconstruction of ground-truth grasps ``q_true`` with posterior noise ``eps [B, N_z]``; per-row loss
-        terms ``chamfer`` [m²] and ``kld``, and ``q`` / ``hand`` (predicted) for optional extra terms."""
-        with torch.no_grad():
-            hand_true = self.hand_points(q_true)
+        terms ``chamfer`` [m²] and ``kld``, and ``q`` / ``hand`` (predicted) for optional extra terms.
+        ``hand_true [B, P, 3]``: the ground truth's hand points when the caller has them (else FK of ``q_true``)."""
+        if hand_true is None:
+            with torch.no_grad():
+                hand_true = self.hand_points(q_true)
         c = self.condition(points, features)
         mu, logvar = self.encode(c, points, features, hand_true)
         z = mu + (0.5 * logvar).exp() * eps

@@ -9,7 +9,7 @@ from learning_cases import small_config
 
 from adfg_warp.cli import main
 from adfg_warp.dataset.store import GraspStore
-from adfg_warp.learning.data import GraspData, GraspDataset, sample_object, split_objects
+from adfg_warp.learning.data import GraspData, GraspDataset, GraspRows, sample_object, split_objects
 from adfg_warp.objects.asset import PartLabel
 
 
@@ -40,6 +40,12 @@ def test_items_are_the_stored_object_at_the_grasp_scale(tiny_data):
         assert np.all(pts >= lo - 1e-6) and np.all(pts <= hi + 1e-6)
         assert torch.equal(item["q"], torch.from_numpy(g["q"][i]))
     one_hot = data.clouds[0].features
+    rows = np.array([len(data.q) - 1, 0, 3])  # the device batch: the same items, and the FK of their q once
+    on_device = GraspRows(data, rows, "cpu", hand_points=lambda q: q[:, None, :3] * 2.0, chunk=2)
+    b = on_device.batch(torch.tensor([2, 0, 0]))
+    for k in ("points", "features", "q"):
+        assert torch.equal(b[k], torch.stack([items[int(rows[i])][k] for i in (2, 0, 0)])), k
+    assert torch.equal(b["hand"], b["q"][:, None, :3] * 2.0)
     assert np.all(one_hot.sum(1) == 1) and one_hot[:, PartLabel.FUNCTIONAL].sum() > 0
 
 

@@ -10,7 +10,7 @@ import torch
 from learning_cases import small_config
 
 from adfg_warp.learning.checkpoint import load_checkpoint
-from adfg_warp.learning.data import GraspData, GraspDataset
+from adfg_warp.learning.data import GraspData, GraspRows
 from adfg_warp.learning.predict import Predictor, dataset_targets
 from adfg_warp.learning.train import TrainRequest, reconstruction_chamfer, step_batch, train
 
@@ -18,7 +18,8 @@ from adfg_warp.learning.train import TrainRequest, reconstruction_chamfer, step_
 def _chamfer(path, data_path) -> float:
     ckpt = load_checkpoint(path)
     data = GraspData([str(data_path)], ckpt.config["data"], seed=ckpt.seed)
-    return reconstruction_chamfer(ckpt.build_model(), GraspDataset(data, np.arange(len(data.q))), "cpu")
+    net = ckpt.build_model()
+    return reconstruction_chamfer(net, GraspRows(data, np.arange(len(data.q)), "cpu", hand_points=net.hand_points))
 
 
 def test_overfits_tiny_dataset(tiny_data, tmp_path):
@@ -49,6 +50,10 @@ def test_resume_is_exact_and_logs(tiny_data, tmp_path):
     assert straight.with_suffix(".png").stat().st_size > 0
     logged = json.loads(straight.with_suffix(".log.json").read_text())
     assert [r["step"] for r in logged] == [1, 5, 10, 12] and logged == a.log
+    resumed = {r["step"]: r for r in b.log}  # the same loss curve, run to run and across the resume
+    for r in a.log:
+        assert {k: v for k, v in r.items() if k != "seconds"} == {k: v for k, v in resumed[r["step"]].items()
+                                                                   if k != "seconds"}, r["step"]
 
 
 def test_checkpoint_round_trip_is_bit_exact(small_model, tiny_data, tmp_path):
@@ -92,3 +97,36 @@ def test_warp_terms_are_trained_and_logged(tiny_data, tmp_path):
     r = log[-1]
     expected = 1e4 * r["chamfer"] + 1e-3 * r["kld"] + 100 * r["penetration"] + 10 * r["part_chamfer"]
     assert np.isclose(r["loss"], expected, rtol=1e-4)
+
+
+def test_chamfer_matches_the_full_distance_matrix(monkeypatch):
+    from adfg_warp.learning import model
+
+    gen = torch.Generator().manual_seed(0)
+    a = torch.rand(3, 200, 3, generator=gen, dtype=torch.float64, requires_grad=True)
+    b = torch.rand(3, 150, 3, generator=gen, dtype=torch.float64)
+    d = torch.cdist(a, b).square()
+    ref = d.amin(dim=2).mean(dim=1) + d.amin(dim=1).mean(dim=1)
+    (ref_grad,) = torch.autograd.grad(ref.sum(), a)
+    for chunk in (model.NEAREST_CHUNK, 200 * 150):  # whole batch at once, and one batch row per chunk
+        monkeypatch.setattr(model, "NEAREST_CHUNK", chunk)
+        value = model.chamfer(a, b)
+        (grad,) = torch.autograd.grad(value.sum(), a)
+        torch.testing.assert_close(value, ref, rtol=1e-12, atol=1e-15)
+        torch.testing.assert_close(grad, ref_grad, rtol=1e-12, atol=1e-15)
+    assert torch.equal(model.chamfer(a, b), model.chamfer(a, b))  # deterministic
+
+
+def test_pointnet_pools_before_its_last_relu_with_the_same_values_and_gradients():
+    from adfg_warp.learning.model import PointNet, mlp
+
+    torch.manual_seed(0)
+    net = PointNet(6, [16, 32, 64]).double()
+    reference = mlp([6, 16, 32, 64], last_activation=True).double()  # relu on every point, then the max pool
+    reference.load_state_dict(net.point_mlp.state_dict())  # the same Linear keys: checkpoints load unchanged
+    x = torch.rand(4, 300, 6, dtype=torch.float64)
+    value, expected = net(x), reference(x).amax(dim=1)
+    assert torch.equal(value, expected) and (expected == 0).any() and (expected > 0).any()
+    for g, h in zip(torch.autograd.grad(value.square().sum(), list(net.parameters())),
+                    torch.autograd.grad(expected.square().sum(), list(reference.parameters()))):
+        torch.testing.assert_close(g, h, rtol=1e-12, atol=1e-15)

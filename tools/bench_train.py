@@ -1,0 +1,104 @@
+"""Training-step throughput of ScaleADFG-Net on a dataset file (synthesizes nothing); prints one JSON line.
+
+    python tools/bench_train.py --data train.h5 --device cuda:0 --batch-size 256 --steps 200 [--warmup 20] \
+        [--profile 10] [--set model.latent=64 ...]
+
+Builds the training job exactly as ``adfg-warp train`` does (``learning.train.Trainer``: data on the device,
+ground-truth hand points cached, the packaged learning config plus ``--set``), runs ``--warmup`` steps, then times
+``--steps`` steps between two device synchronisations (no checkpoint, no log row, no validation inside the timed
+loop). With ``--profile K``, K more steps run under ``torch.profiler`` and the top operators (by self device time on
+CUDA, self CPU time on the CPU) go to stderr. Nothing is written next to ``--data``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def sync(device: str) -> None:
+    import torch
+
+    if str(device).startswith("cuda"):
+        torch.cuda.synchronize(device)
+
+
+def bench(args: argparse.Namespace) -> dict:
+    import torch
+
+    from adfg_warp.config import load_stage_config
+    from adfg_warp.learning.train import Trainer, TrainRequest
+
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    config = load_stage_config("learning", overrides=list(args.set))
+    config["train"]["batch_size"] = args.batch_size
+    config["train"]["steps"] = args.warmup + args.steps + args.profile
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        job = Trainer(TrainRequest(data=[args.data], out=Path(tmp) / "bench.pt", config=config, device=args.device,
+                                   seed=args.seed, overwrite=True, progress=False))
+        sync(job.device)
+        setup_s = time.perf_counter() - t0
+        for _ in range(args.warmup):
+            terms = job.step()
+        sync(job.device)
+        t1 = time.perf_counter()
+        for _ in range(args.steps):
+            terms = job.step()
+        sync(job.device)
+        seconds = time.perf_counter() - t1
+        totals = job.totals(terms)
+        if args.profile:
+            profile(job, args.profile)
+    memory = torch.cuda.max_memory_allocated(job.device) if str(job.device).startswith("cuda") else None
+    hand_cache = job.trainset.hand
+    return {"data": args.data, "device": job.device, "batch_size": args.batch_size, "steps": args.steps,
+            "warmup": args.warmup, "seconds": round(seconds, 4), "steps_per_s": round(args.steps / seconds, 2),
+            "grasps_per_s": round(args.steps * args.batch_size / seconds, 1), "setup_s": round(setup_s, 3),
+            "train_grasps": int(len(job.train_rows)), "last_chamfer": totals[1], "last_kld": totals[2],
+            "hand_cache_mib": round(hand_cache.numel() * 4 / 2**20, 1) if hand_cache is not None else 0.0,
+            "max_memory_allocated_mib": round(memory / 2**20, 1) if memory is not None else None,
+            "torch": torch.__version__, "threads": torch.get_num_threads(),
+            "gpu": torch.cuda.get_device_name(job.device) if str(job.device).startswith("cuda") else None}
+
+
+def profile(job, steps: int) -> None:
+    """``steps`` training steps under torch.profiler; the top-25 operator table goes to stderr."""
+    from torch.profiler import ProfilerActivity
+    from torch.profiler import profile as torch_profile
+
+    cuda = str(job.device).startswith("cuda")
+    activities = [ProfilerActivity.CPU, *([ProfilerActivity.CUDA] if cuda else [])]
+    with torch_profile(activities=activities) as prof:
+        for _ in range(steps):
+            job.step()
+        sync(job.device)
+    key = "self_cuda_time_total" if cuda else "self_cpu_time_total"
+    print(f"torch.profiler, {steps} steps:", file=sys.stderr)
+    print(prof.key_averages().table(sort_by=key, row_limit=25), file=sys.stderr)
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--data", required=True, help="a dataset written by `adfg-warp synth` (one hand)")
+    p.add_argument("--device", default="cuda:0")
+    p.add_argument("--batch-size", type=int, default=256)
+    p.add_argument("--steps", type=int, default=200, help="timed steps")
+    p.add_argument("--warmup", type=int, default=20, help="untimed steps first (allocator, kernels)")
+    p.add_argument("--profile", type=int, default=0, metavar="K", help="K more steps under torch.profiler")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: torch's default)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="learning config override")
+    return p
+
+
+if __name__ == "__main__":
+    import warp as wp
+
+    wp.config.log_level = wp.LOG_WARNING
+    print(json.dumps(bench(parser().parse_args()), sort_keys=True))
