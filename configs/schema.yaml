@@ -37,8 +37,7 @@ synth:
     contact_grid_fd_cells: {gt: 0}
     contact_grid_max_depth_cells: {min: 0}
     exact_max_dist_scale: {gt: 0}
-    palm_weight: {min: 0}
-    palm_target: {min: 0}
+    "opposition_*": {min: 0}
   batch:
     "*": {min: 1}
   objects:

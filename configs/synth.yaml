@@ -42,8 +42,9 @@ loss_options:             # loss configuration, part 2: numerical options of the
   contact_grid_fd_cells: 0.5
   contact_grid_max_depth_cells: 1.0
   exact_max_dist_scale: 2.0
-  palm_weight: 0.0        # palm contact of power grasps (issue 15; 0 = off): pulls the palm onto the object [1/m]
-  palm_target: 0.0        # palm contact: the palm gap [m] below which it pulls no further
+  opposition_palm_weight: 0.0   # opposition contact (issue 15; 0 = off): pulls the palm of power grasps onto
+  opposition_pinch_weight: 0.0  # the object / the partner pad of pinch grasps [1/m] (docs/synthesis.md)
+  opposition_target: 0.0        # opposition contact: the gap [m] below which it pulls no further
 batch:
   unit_grasps_cpu: 64     # grasps per work unit (the resume granularity) on the CPU
   unit_grasps_cuda: 16384 # and on a GPU

@@ -92,10 +92,11 @@ class LossOptions(_PackagedDefaults):
     contact_grid_fd_cells: float | None = None
     contact_grid_max_depth_cells: float | None = None
     exact_max_dist_scale: float | None = None
-    palm_weight: float | None = None
-    """Weight of the palm contact of power grasps (kernels/palm.py; not a :data:`TERM_NAMES` column: added to the
-    total only, for the grasps the optimizer marks; docs/synthesis.md "Palm contact"). 0 (default): off."""
-    palm_target: float | None = None
+    opposition_palm_weight: float | None = None
+    opposition_pinch_weight: float | None = None
+    """Weights of the opposition contact of power / pinch grasps (kernels/opposition.py; no :data:`TERM_NAMES`
+    column: added to the total only; docs/synthesis.md "Opposition contact"). 0 (default): off."""
+    opposition_target: float | None = None
 
 
 @dataclass(frozen=True)

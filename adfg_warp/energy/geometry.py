@@ -41,8 +41,8 @@ class HandGeometry:
     contact_count: int
     finger_count: int
     device: str
-    palm_index: wp.array | None = None
-    """Contact candidates on the root link (the palm patch), shape [Pp], int32; ``None`` when the hand has none."""
+    contact_link: wp.array | None = None
+    """Link of each contact candidate, shape [K], int32 (the opposition patches); ``None`` when not given."""
 
     @property
     def prim_count(self) -> int:
@@ -66,7 +66,7 @@ class HandGeometry:
         contact_link: np.ndarray | None = None,
     ) -> HandGeometry:
         """Build from host arrays (shapes as in docs/conventions.md; ``prim_X_link`` as [C, 7] p + quat xyzw).
-        ``contact_link`` (optional, [K]): the link of each contact candidate, for the palm patch (link 0)."""
+        ``contact_link`` (optional, [K]): the link of each contact candidate (the opposition-contact patches)."""
         prim_link = np.asarray(prim_link, dtype=np.int32).reshape(-1)
         count = len(prim_link)
         prim_type = np.asarray(prim_type, dtype=np.int32).reshape(-1)
@@ -92,13 +92,11 @@ class HandGeometry:
         if len(offsets) < 2 or offsets[0] != 0 or np.any(np.diff(offsets) < 0):
             raise KernelInputError("HandGeometry: anchor_func_offsets must be CSR offsets [0, …, Af] with F ≥ 1 "
                                    "fingers")
-        palm = None
         if contact_link is not None:
             contact_link = np.asarray(contact_link, dtype=np.int32).reshape(-1)
             if len(contact_link) != contact_count:
                 raise KernelInputError(f"HandGeometry: contact_link has {len(contact_link)} entries but "
                                        f"contact_count is {contact_count}")
-            palm = np.flatnonzero(contact_link == 0).astype(np.int32)
         order = np.argsort(surface_link, kind="stable").astype(np.int32)
         link_offsets = np.zeros(link_count + 1, dtype=np.int32)
         np.cumsum(np.bincount(surface_link, minlength=link_count), out=link_offsets[1:])
@@ -129,7 +127,7 @@ class HandGeometry:
             contact_count=int(contact_count),
             finger_count=len(offsets) - 1,
             device=device,
-            palm_index=arr(palm, wp.int32) if palm is not None and len(palm) else None,
+            contact_link=arr(contact_link, wp.int32) if contact_link is not None and len(contact_link) else None,
         )
 
     @classmethod
@@ -176,8 +174,10 @@ class HandBatch:
     """Contact candidates [m], shape [B, K], vec3."""
     grasp_finger: wp.array
     """Functional finger (CSR group of ``anchor_func``) each grasp optimizes, shape [B], int32."""
-    palm_grasp: wp.array | None = None
-    """Grasps the palm-contact term applies to (≠ 0: a power grasp), shape [B], int32; ``None``: none."""
+    patch_link: wp.array | None = None
+    """Opposition contact: the link whose contact candidates each grasp pulls onto the object, shape [B], int32."""
+    patch_weight: wp.array | None = None
+    """Opposition contact: its weight per grasp [1/m] (0: off), shape [B]; ``None``: the term is off."""
 
     @property
     def grasp_count(self) -> int:

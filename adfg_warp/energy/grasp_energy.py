@@ -40,7 +40,7 @@ from adfg_warp.energy.config import (
     term_column,
 )
 from adfg_warp.energy.geometry import HandBatch, HandGeometry
-from adfg_warp.energy.palm import PalmContact
+from adfg_warp.energy.opposition import OppositionContact
 from adfg_warp.energy.penetration import primitive_penetration_depth
 from adfg_warp.energy.queries import check_array, exact_penetration_depth
 from adfg_warp.errors import KernelInputError
@@ -173,7 +173,7 @@ class GraspEnergy:
         self.sp_active = wp.zeros((B, S), dtype=wp.int32, device=d)
         self.ip_active = wp.zeros((B, hand.prim_count), dtype=wp.int32, device=d)
         self.pen_depth = buf(B, max(hand.surface_count, 1))
-        self.palm = PalmContact(objects, hand, B)
+        self.opposition = OppositionContact(objects, hand, B)
         self._aliases: dict = {}
         self._internal = [self.energy, self.total, *self.values.values(), *self._func.float_buffers(),
                           *self._grasp.float_buffers(), self._normals, self._closest, self._torques, self._cdist,
@@ -256,8 +256,8 @@ class GraspEnergy:
             self.self_penetration(batch, w)
         wp.launch(reduce_kernels.energy_total_kernel, dim=self.grasp_count, inputs=[self.energy],
                   outputs=[self.total], device=self.device)
-        if self.options.palm_weight != 0.0 and batch.palm_grasp is not None:
-            self.palm.add(batch, self.options.palm_weight, self.options.palm_target, self.total)
+        if batch.patch_weight is not None:
+            self.opposition.add(batch, self.options.opposition_target, self.total)
         return self.total
 
     def _chamfer(self, batch: HandBatch, anchors: wp.array, s: _ChamferSet) -> None:

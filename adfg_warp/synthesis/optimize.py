@@ -20,7 +20,7 @@ from adfg_warp.hands.fk import HandFK
 from adfg_warp.hands.layout import JOINT_START, ROTATION, TRANSLATION, joint_slice
 from adfg_warp.kernels import optim as optim_kernels
 from adfg_warp.synthesis.context import SynthContext
-from adfg_warp.synthesis.palm import power_grasps
+from adfg_warp.synthesis.opposition import opposition_patches
 
 ADAM_EPS = 1.0e-8
 """Adam's denominator guard (``kernels/optim.py`` ``eps``)."""
@@ -39,7 +39,7 @@ class OptimizeResult(NamedTuple):
 
 
 def hand_batch(fk: HandFK, grasp_object: wp.array, grasp_finger: wp.array,
-               palm_grasp: wp.array | None = None) -> HandBatch:
+               patch: tuple[wp.array, wp.array] | None = None) -> HandBatch:
     """FK's point sets of the last ``fk.forward`` as a :class:`HandBatch` (launches the point transforms)."""
     surface, _ = fk.points("surface")
     anchor_func, _ = fk.points("anchor_func")
@@ -47,7 +47,8 @@ def hand_batch(fk: HandFK, grasp_object: wp.array, grasp_finger: wp.array,
     contact, _ = fk.points("contact")
     return HandBatch(grasp_object=grasp_object, surface_points=surface, link_X_world=fk.link_q,
                      anchor_func=anchor_func, anchor_grasp=anchor_grasp, contact_points=contact,
-                     grasp_finger=grasp_finger, palm_grasp=palm_grasp)
+                     grasp_finger=grasp_finger, patch_link=patch[0] if patch else None,
+                     patch_weight=patch[1] if patch else None)
 
 
 def lr_schedule(steps: int, lr_final: float) -> np.ndarray:
@@ -94,7 +95,7 @@ class AdamProgram:
         self.finite = wp.ones(B, dtype=wp.int32, device=d)
         self.grasp_object = wp.array(np.asarray(object_index, np.int32), dtype=wp.int32, device=d)
         self.grasp_finger = wp.array(np.asarray(finger, np.int32), dtype=wp.int32, device=d)
-        self.palm_grasp = palm_grasp_mask(ctx, option)
+        self.patch = opposition_patches(ctx, option)
         self.fk = HandFK(hand, B, requires_grad=True)
         self.energy = GraspEnergy(ctx.objects, ctx.geometry, B, weights=ctx.loss.weights, options=ctx.loss.options)
         self.seed_grad = wp.ones(B, dtype=float, device=d)
@@ -114,7 +115,7 @@ class AdamProgram:
         tape = wp.Tape()
         with tape:
             self.fk.forward(self.q)
-            batch = hand_batch(self.fk, self.grasp_object, self.grasp_finger, self.palm_grasp)
+            batch = hand_batch(self.fk, self.grasp_object, self.grasp_finger, self.patch)
             total = self.energy.evaluate(batch, check=check)
         tape.backward(grads={total: self.seed_grad})
         self.adam_update()
@@ -150,15 +151,7 @@ class AdamProgram:
     def final_batch(self) -> HandBatch:
         """FK at the current ``q`` and its :class:`HandBatch` (outside any tape)."""
         self.fk.forward(self.q)
-        return hand_batch(self.fk, self.grasp_object, self.grasp_finger, self.palm_grasp)
-
-
-def palm_grasp_mask(ctx: SynthContext, option: np.ndarray | None) -> wp.array | None:
-    """The :attr:`HandBatch.palm_grasp` marks of a batch: its power grasps (GF option on the palm, synthesis/palm.py)
-    when ``loss_options.palm_weight`` ≠ 0 and the GF options are known; else ``None`` (the term is off)."""
-    if option is None or ctx.loss.options.palm_weight == 0.0 or ctx.geometry.palm_index is None:
-        return None
-    return wp.array(power_grasps(ctx.hand, option).astype(np.int32), dtype=wp.int32, device=ctx.device)
+        return hand_batch(self.fk, self.grasp_object, self.grasp_finger, self.patch)
 
 
 def optimize(ctx: SynthContext, q0: np.ndarray, object_index: np.ndarray, finger: np.ndarray, *,
@@ -166,7 +159,7 @@ def optimize(ctx: SynthContext, q0: np.ndarray, object_index: np.ndarray, finger
     """Adam on the weighted energy for ``optimize.steps`` steps; joints projected to their limits every step.
 
     ``graph``: capture the step as a CUDA graph (default :func:`use_cuda_graph`; ignored on the CPU). ``option``:
-    the grasps' GF options, which mark the power grasps for the palm-contact term (without it the term is off).
+    the grasps' GF options, which choose each grasp's opposition patch (without them that term is off).
     """
     program = AdamProgram(ctx, q0, object_index, finger, option)
     if graph is None:
