@@ -44,8 +44,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from adfg_warp.config import load_stage_config
 from adfg_warp.errors import HandSpecError
-from adfg_warp.hands.auto_pads import pad, palm_patch
+from adfg_warp.hands.auto_pads import functional_weight, pad, palm_patch
 from adfg_warp.hands.auto_pads import unit as _unit
 from adfg_warp.hands.host_kinematics import Kinematics, cast_rays, flexed_angles, self_collision_pairs
 from adfg_warp.hands.sampling import primitive_area, sample_surface
@@ -389,7 +390,8 @@ class Derivation:
 
     def sets(self) -> dict:
         """The named sets as the hand-spec YAML keys (``anchors``, ``functional``, ``contacts``, ``flexion``,
-        ``collision_ignore``) plus ``synthesis: {init: {flex, axes_flex, fa_first}}``."""
+        ``collision_ignore``) plus ``synthesis: {init: {flex, axes_flex, fa_first}}`` and, for a pad far from its
+        joint, ``weights: {lambda_f}`` (:func:`adfg_warp.hands.auto_pads.functional_weight`)."""
         root = 0
         palm = [self._point(root, world=p) for p in self.palm_points]
         n_root = [_num(c) for c in self.normal]
@@ -418,9 +420,12 @@ class Derivation:
             functional[name] = {
                 "anchors": [self._point(f.distal, local=p) for p in pad["anchors"]], "gf": gf,
                 "fa": {**pad_point[name], "dir": [_num(c) for c in pad["normal"]]}}
+        synthesis = {"init": {"flex": self.flex, "axes_flex": self.axes_flex, "fa_first": list(FA_FIRST)}}
+        lambda_f = functional_weight(self, float(load_stage_config("synth")["weights"]["lambda_f"]))
+        if lambda_f is not None:
+            synthesis["weights"] = {"lambda_f": lambda_f}
         return {"collision_ignore": self.ignore, "anchors": {"grasp": grasp}, "functional": functional,
-                "contacts": contacts, "flexion": dict(self.flexion()),
-                "synthesis": {"init": {"flex": self.flex, "axes_flex": self.axes_flex, "fa_first": list(FA_FIRST)}}}
+                "contacts": contacts, "flexion": dict(self.flexion()), "synthesis": synthesis}
 
 
 def derive_sets(spec: HandSpec, *, file_excludes: tuple[tuple[str, str], ...] = (),

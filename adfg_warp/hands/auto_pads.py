@@ -10,7 +10,7 @@ from adfg_warp.errors import HandSpecError
 from adfg_warp.hands.host_kinematics import cast_rays
 from adfg_warp.hands.sampling import primitive_area
 
-__all__ = ["pad", "pad_direction", "palm_patch", "on_face", "unit"]
+__all__ = ["pad", "pad_direction", "pad_lever", "palm_patch", "on_face", "unit", "functional_weight"]
 
 PAD_COS = 0.8
 """Surface samples whose normal is within acos(0.8) ≈ 37° of the pad direction form the pad."""
@@ -29,6 +29,9 @@ PALM_SPACING = 0.02
 knuckle spacing: Shadow 11, Allegro 20 mm as hand-written)."""
 GRASP_CENTRE_DEPTH = 0.032
 """Distance of the grasp centre (GF start) in front of the palm face [m] (hand-written: Shadow 29, Allegro 34 mm)."""
+PAD_LEVER_REF = 0.0164
+"""Distance [m] of Shadow's index pad (derived) from its distal joint's axis, the hand the default energy weights
+were tuned on (Allegro 25.1 mm, LEAP 40.5 mm)."""
 GRASP_CENTRE_LIFT = 0.2
 """The grasp centre sits this fraction of the way from the palm patch centre towards the finger bases (hand-written:
 Shadow 0.21, Allegro 0.22)."""
@@ -121,3 +124,24 @@ def on_face(d, face: np.ndarray, g: np.ndarray) -> np.ndarray:
     near = face[np.argmin(np.linalg.norm(face - g, axis=1))]
     off = (near - g) @ d.normal
     return g + off * d.normal if np.linalg.norm(near - g - off * d.normal) < 0.003 else near
+
+
+def pad_lever(d, f) -> float:
+    """Distance [m] of finger ``f``'s pad centre from the axis of its last flexion joint (the distal joint)."""
+    flex = [li for li in f.joints if li in f.flex]
+    last = flex[-1] if flex else f.joints[-1]
+    centre = d.rot[f.distal] @ d.pads[f.name]["centre"] + d.pos[f.distal]
+    axis = d.rot[last] @ np.asarray(d.kin.joint[last].axis)
+    r = centre - d.pos[last]
+    return float(np.linalg.norm(r - axis * (r @ axis)))
+
+
+def functional_weight(d, default: float) -> float | None:
+    """``weights.lambda_f`` for the hand of derivation ``d``: the default scaled by the index pad's lever over
+    ``PAD_LEVER_REF`` where that exceeds 1.1 (rounded to 1000), else None (the default stands). A pad far from its
+    joint leaves the functional part at a small joint error and the synthesis trades it against the palm: LEAP
+    (40.5 mm, 74,000) accepts 57 / 35 of 150 with 90,000 against 41 / 26 with the default (seeds 5 / 11;
+    docs/hands.md, "Knobs that matter")."""
+    index = next(f for f in d.fingers if f.name == "index")
+    ratio = pad_lever(d, index) / PAD_LEVER_REF
+    return float(round(default * ratio, -3)) if ratio > 1.1 else None

@@ -691,7 +691,11 @@ contacts:
 flexion: {if_mcp: 1.0, if_pip: 1.0, if_dip: 1.0, mf_mcp: 1.0, mf_pip: 1.0, mf_dip: 1.0, rf_mcp: 1.0, rf_pip: 1.0, rf_dip: 1.0,
   th_axl: 1.0, th_mcp: 1.0, th_ipl: 1.0}
 synthesis:
-  init: {flex: 0.23, axes_flex: 0.5, fa_first: [index]}
+  init:
+    flex: 0.23
+    axes_flex: 0.5
+    fa_first: [index]
+  weights: {lambda_f: 74000.0}
 # Not produced by the importer (added by hand; keep it when regenerating this file): how DexGraspBench's LEAP model
 # (its assets/hand/leap, the same Menagerie MJCF this spec was imported from) relates to ours. Its palm body sits at
 # pos="0 0 0.1" quat="0 1 0 0" (w, x, y, z) in the model root, i.e. quat [1, 0, 0, 0] in our (x, y, z, w); names,

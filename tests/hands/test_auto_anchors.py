@@ -177,6 +177,26 @@ def test_leap_closed_posture_pinches_without_th_cmc():
     assert [a["link"] for a in d.sets()["anchors"]["grasp"]] == ["palm"] * 9  # phalanges sit behind the palm plates
 
 
+
+def test_functional_weight_follows_the_index_pad_lever():
+    """A derived hand whose index pad sits far from its distal joint gets a larger lambda_f, scaled by the lever over
+    Shadow's; Shadow keeps the default; the generated leap.yaml carries what the derivation gives."""
+    from adfg_warp.config import load_stage_config
+    from adfg_warp.hands.auto_pads import PAD_LEVER_REF, pad_lever
+
+    default = float(load_stage_config("synth")["weights"]["lambda_f"])
+    shadow = Derivation(load_hand_spec("shadow"))
+    index = next(f for f in shadow.fingers if f.name == "index")
+    assert abs(pad_lever(shadow, index) - PAD_LEVER_REF) < 5e-4
+    assert "weights" not in shadow.sets()["synthesis"]
+    spec = load_hand_spec("leap")
+    leap = Derivation(spec)
+    index = next(f for f in leap.fingers if f.name == "index")
+    lever = pad_lever(leap, index)
+    assert 0.035 < lever < 0.045  # the pad's distance from if_dip's axis (37.5 mm along the finger)
+    assert leap.sets()["synthesis"]["weights"]["lambda_f"] == round(default * lever / PAD_LEVER_REF, -3) > default
+    assert spec.synthesis == leap.sets()["synthesis"]  # configs/hands/leap.yaml is the importer's output
+
 def test_cast_rays_meet_the_primitive_surface():
     spec = spec_from_dict({"name": "ray", "root": "a", "links": {"a": {"collision": [
         {"type": "capsule", "size": [0.01, 0.02], "xyz": [0.0, 0.0, 0.03], "rpy": [0.0, 1.5707963267948966, 0.0]}]}},
