@@ -130,3 +130,20 @@ def test_pointnet_pools_before_its_last_relu_with_the_same_values_and_gradients(
     for g, h in zip(torch.autograd.grad(value.square().sum(), list(net.parameters())),
                     torch.autograd.grad(expected.square().sum(), list(reference.parameters()))):
         torch.testing.assert_close(g, h, rtol=1e-12, atol=1e-15)
+
+
+def test_bench_train_times_the_trainers_steps(tiny_data):
+    import sys
+    from pathlib import Path
+
+    from learning_cases import SMALL
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
+    from bench_train import bench, parser
+
+    args = parser().parse_args(["--data", str(tiny_data), "--device", "cpu", "--batch-size", "4", "--steps", "2",
+                                "--warmup", "1", "--breakdown", "1", *[a for s in SMALL for a in ("--set", s)]])
+    r = bench(args)
+    assert r["steps"] == 2 and r["steps_per_s"] > 0 and r["train_grasps"] == 8 and np.isfinite(r["last_chamfer"])
+    assert r["hand_points"] >= 128 and r["hand_cache_bytes"] == 8 * r["hand_points"] * 3 * 4  # every row's, once
+    assert all(v > 0 for v in r["breakdown_ms"].values()) and "whole training step" in r["breakdown_ms"]
