@@ -171,8 +171,3 @@ class ScaleADFGNet(nn.Module):
         q = self.decode(c, z)
         hand = self.hand_points(q)
         return {"chamfer": chamfer(hand, hand_true), "kld": kld(mu, logvar), "q": q, "hand": hand}
-
-    @torch.no_grad()
-    def sample(self, points: torch.Tensor, features: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
-        """Grasps ``q [B, 9 + dof]`` for objects ``[B, N, 3]`` and prior samples ``z [B, N_z]``."""
-        return self.decode(self.condition(points, features), z)

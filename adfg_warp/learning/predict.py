@@ -95,16 +95,19 @@ class Predictor:
     def sample_q(self, points: torch.Tensor, features: torch.Tensor, grasps: int, seed: int,
                  batch_size: int) -> tuple[np.ndarray, float]:
         """``grasps`` prior samples per target → ``q [E·K, 9+dof]`` (target-major) and the forward seconds
-        (decoder + FK of the hand points, device-synchronised)."""
+        (device-synchronised): the object encoder once per target (its condition does not depend on ``z``), then
+        the decoder and the FK of the hand points once per grasp, ``batch_size`` at a time."""
         E = points.shape[0]
         z = torch.randn(E * grasps, self.net.latent, generator=torch.Generator().manual_seed(int(seed)))
         owner = torch.arange(E).repeat_interleave(grasps)
         out = []
         t0 = time.perf_counter()
+        c = torch.cat([self.net.condition(points[s:s + batch_size].to(self.device),
+                                          features[s:s + batch_size].to(self.device))
+                       for s in range(0, E, batch_size)])
+        owner = owner.to(self.device)
         for s in range(0, E * grasps, batch_size):
-            sel = owner[s:s + batch_size]
-            p, f = points[sel].to(self.device), features[sel].to(self.device)
-            q = self.net.sample(p, f, z[s:s + batch_size].to(self.device))
+            q = self.net.decode(c[owner[s:s + batch_size]], z[s:s + batch_size].to(self.device))
             self.net.hand_points(q)  # the forward pass includes FK (what a consumer of hand points pays)
             out.append(q.cpu())
         if str(self.device).startswith("cuda"):

@@ -74,6 +74,12 @@ def test_checkpoint_round_trip_is_bit_exact(small_model, tiny_data, tmp_path):
     q1, _ = p1.sample_q(pts, feats, 3, seed=5, batch_size=4)
     q2, _ = p2.sample_q(*p2.clouds(targets), 3, seed=5, batch_size=4)
     assert np.array_equal(q1, q2)
+    # the object encoder once per target is the per-grasp forward pass (decode ∘ condition of each grasp's object)
+    z = torch.randn(len(targets) * 3, p1.net.latent, generator=torch.Generator().manual_seed(5))
+    owner = torch.arange(len(targets)).repeat_interleave(3)
+    with torch.no_grad():
+        per_grasp = p1.net.decode(p1.net.condition(pts[owner], feats[owner]), z)
+    np.testing.assert_allclose(q1, per_grasp.numpy(), rtol=1e-5, atol=1e-6)
 
 
 def test_step_batch_is_a_function_of_seed_and_step():
