@@ -21,7 +21,8 @@ from pathlib import Path
 
 
 def throughput(model: str, test: str, device: str, grasps: int, batch: int, include_seen: bool) -> dict:
-    """Forward grasps/s of the network (prior sample → decoder → FK hand points) on ``device``."""
+    """Forward grasps/s of the network on ``device``: the object encoder once per target, then prior sample →
+    decoder → FK hand points per grasp."""
     import numpy as np
 
     from adfg_warp.learning.checkpoint import load_checkpoint
@@ -35,7 +36,8 @@ def throughput(model: str, test: str, device: str, grasps: int, batch: int, incl
     per = max(1, grasps // len(targets))
     predictor.sample_q(points, features, per, seed=0, batch_size=batch)  # warm-up (allocations, kernels)
     q, seconds = predictor.sample_q(points, features, per, seed=1, batch_size=batch)
-    return {"grasps": int(len(q)), "batch": batch, "seconds": round(seconds, 4),
+    return {"grasps": int(len(q)), "batch": batch, "seconds": round(seconds, 4), "targets": len(targets),
+            "grasps_per_target": per,  # the object encoder runs once per target (Predictor.sample_q)
             "grasps_per_s": round(len(q) / seconds, 1), "finite": bool(np.isfinite(q).all())}
 
 
