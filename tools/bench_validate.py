@@ -171,10 +171,27 @@ def build_profile(spec, assets, q, obj, cfg, device: str, worlds: int, objects: 
     return {"worlds": worlds, "objects": objects, "build": build, "load": load}
 
 
+def solver_iterations(sim, steps: int, cap: int) -> dict:
+    """Newton solver iterations MuJoCo Warp ran per world over ``steps`` more steps of ``sim`` (read after each step):
+    mean, 99th percentile and largest per world-step, the share of world-steps that ended at the ``cap``
+    (``six_axis.solver_iterations``: not converged) and the share of steps in which at least one world did. The solver
+    loops until every world of the simulation has converged, so a step costs the iterations of its slowest world."""
+    niter = np.empty((steps, len(sim.padding)), np.int64)
+    for i in range(steps):
+        sim._step(False)
+        niter[i] = sim.solver.mjw_data.solver_niter.numpy()
+    niter = niter[:, ~sim.padding]  # padding worlds (no grasp) are not part of the test
+    return {"mean": round(float(niter.mean()), 2), "p99": int(np.percentile(niter, 99)), "max": int(niter.max()),
+            "at_cap_share": round(float((niter >= cap).mean()), 4),
+            "steps_with_a_world_at_cap": round(float((niter >= cap).any(axis=1).mean()), 4),
+            "slowest_world_mean": round(float(niter.max(axis=1).mean()), 2)}
+
+
 def kernel_profile(spec, asset, q, cfg, device: str, steps: int, after: int) -> dict:
     """Per-step time of one simulation of ``q`` (one world each) on ``asset``: ``after`` steps of settling, then
-    ``steps`` eager steps, ``steps`` collides of the last state (solve = step − collide), then (CUDA) ``steps``
-    more steps under Warp's kernel timing."""
+    ``steps`` eager steps, ``steps`` collides of the last state (solve = step − collide), ``steps`` more steps read
+    for the solver's iterations (:func:`solver_iterations`), then (CUDA) ``steps`` more steps under Warp's kernel
+    timing."""
     import warp as wp
 
     from adfg_warp.usd.convert import hand_arrays_from_spec
@@ -200,7 +217,8 @@ def kernel_profile(spec, asset, q, cfg, device: str, steps: int, after: int) -> 
     collide_ms = per_step(lambda: sim.collider.collide(sim.state_0))  # the same state again: same contacts
     out = {"worlds": len(q), "collider": sim.collider.name, "build_s": round(build, 3),
            "step_ms": round(step_ms, 3), "collide_ms_per_step": round(collide_ms, 3),
-           "solve_ms_per_step": round(step_ms - collide_ms, 3), **sim.collider.load(), "kernels": None}
+           "solve_ms_per_step": round(step_ms - collide_ms, 3), **sim.collider.load(),
+           "solver_iterations": solver_iterations(sim, steps, cfg.solver_iterations), "kernels": None}
     if wp.get_device(device).is_cuda:
         wp.timing_begin(cuda_filter=wp.TIMING_KERNEL | wp.TIMING_MEMCPY | wp.TIMING_MEMSET)
         for _ in range(steps):

@@ -13,9 +13,12 @@ failed phase, largest displacement [mm] and rotation [deg] over the phases, func
 per category and per range of 5 scale indices, so a collider A/B says where and in which phase the verdicts part.
 ``--contacts R1,R2,... --colliders mesh,sdf`` simulates those rows of A with each collider and prints, per grasp and
 collider, the contacts at the end of settling (live rows, rows carrying force, deepest penetration, summed contact
-force, functional force) and the displacement after each phase.
+force, functional force) and the displacement after each phase. ``--select ROWS`` (``adfg-warp validate --select``
+syntax, read from A) compares only those rows: two copies of a validated dataset that ran ``validate --select ROWS
+--redo`` still hold the old verdicts elsewhere.
 
     python tools/compare_validation.py MESH.h5 SDF.h5 --detail
+    python tools/compare_validation.py BASE.h5 FAST.h5 --detail --select 4,8,15,16
     python tools/compare_validation.py MESH.h5 SDF.h5 --contacts 12,57 --colliders mesh,sdf
 """
 
@@ -31,7 +34,21 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 
 
-def compare(path_a: str, path_b: str) -> dict:
+def _rows(path: str, select: str | None) -> np.ndarray | None:
+    """Rows [N] bool of ``path`` picked by ``select`` (``validate --select`` syntax), or None (every row)."""
+    if select is None:
+        return None
+    from adfg_warp.dataset.store import GraspStore
+    from adfg_warp.usd.grasp_stage import select_rows
+
+    g = GraspStore.open(path).read_grasps(["accepted", "validated", "valid_success"])
+    mask = np.zeros(len(g["accepted"]), bool)
+    mask[select_rows(select, g)] = True
+    return mask
+
+
+def compare(path_a: str, path_b: str, select: str | None = None) -> dict:
+    """Agreement of the two files' verdicts on the grasps validated in both (and among ``select``'s rows)."""
     from adfg_warp.dataset.store import GraspStore
     from adfg_warp.errors import DatasetError
 
@@ -43,6 +60,9 @@ def compare(path_a: str, path_b: str) -> dict:
         raise DatasetError(f"{path_a} and {path_b} do not hold the same grasps (field /grasps/q differs): compare two "
                            "validations of copies of one dataset")
     both = a["validated"] & b["validated"]
+    rows = _rows(path_a, select)
+    if rows is not None:
+        both &= rows
     n = int(both.sum())
     if n == 0:
         raise DatasetError(f"{path_a} and {path_b}: no grasp is validated in both (run `adfg-warp validate` on each)")
@@ -79,7 +99,8 @@ def _first_failed(disp: np.ndarray, rot: np.ndarray, max_disp: float, max_rot: f
     return "held" if held.all() else PHASES[int(np.argmin(held))]
 
 
-def disagreements(path_a: str, path_b: str, max_disp: float = 0.02, max_rot_deg: float = 15.0) -> list[dict]:
+def disagreements(path_a: str, path_b: str, max_disp: float = 0.02, max_rot_deg: float = 15.0,
+                  select: str | None = None) -> list[dict]:
     """One entry per grasp validated in both files whose success or functional-success verdicts differ, and one
     ``{"category": ..., "n": ..., "success_agree": ..., "func_success_agree": ...}`` entry per object category, then
     one ``{"scales": "0-4", ...}`` entry per range of :data:`SCALE_BIN` scale indices."""
@@ -92,6 +113,9 @@ def disagreements(path_a: str, path_b: str, max_disp: float = 0.02, max_rot_deg:
     b = GraspStore.open(path_b).read_grasps(fields)
     category = np.asarray(store.read_objects()["category"]).astype(str)[a["object_index"]]
     both = a["validated"].astype(bool) & b["validated"].astype(bool)
+    rows = _rows(path_a, select)
+    if rows is not None:
+        both &= rows
     sr = a["valid_success"] != b["valid_success"]
     srf = a["valid_func_success"] != b["valid_func_success"]
     rot = np.deg2rad(max_rot_deg)
@@ -203,6 +227,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("b", help="a copy of it validated another way")
     parser.add_argument("--detail", action="store_true",
                         help="also one line per disagreeing grasp and the agreement per category")
+    parser.add_argument("--select", default=None, metavar="ROWS",
+                        help="compare only these rows (as `adfg-warp validate --select`: 0:10,42 and/or accepted, "
+                             "validated, success, read from A), e.g. the rows two --select runs validated")
     parser.add_argument("--contacts", default="", metavar="ROWS",
                         help="also simulate these rows of A (comma-separated) and print their settle contacts")
     parser.add_argument("--colliders", default="mesh,sdf", help="colliders for --contacts")
@@ -212,9 +239,9 @@ def main(argv: list[str] | None = None) -> int:
     from adfg_warp.errors import AdfgError
 
     try:
-        print(json.dumps(compare(args.a, args.b)))
+        print(json.dumps(compare(args.a, args.b, args.select)))
         if args.detail:
-            for entry in disagreements(args.a, args.b):
+            for entry in disagreements(args.a, args.b, select=args.select):
                 print(json.dumps(entry))
         if args.contacts:
             rows = [int(r) for r in args.contacts.split(",") if r]
