@@ -42,11 +42,16 @@ def unit(v: np.ndarray) -> np.ndarray:
     return v / max(float(np.linalg.norm(v)), 1e-12)
 
 
+def _last_flexion(f) -> int:
+    """Link index of finger ``f``'s last flexion joint (its last movable joint where it has none)."""
+    flex = [li for li in f.joints if li in f.flex]
+    return flex[-1] if flex else f.joints[-1]
+
+
 def pad_direction(d, f) -> tuple[np.ndarray, np.ndarray]:
     """Pad normal and finger direction (joint → the link's largest primitive, normal to the joint axis) of
     ``f`` in its distal link frame."""
-    flex = [li for li in f.joints if li in f.flex]
-    last = flex[-1] if flex else f.joints[-1]
+    last = _last_flexion(f)
     sign = f.flex.get(last, 1.0)
     r_d = d.rot[f.distal]
     axis = r_d.T @ (d.rot[last] @ np.asarray(d.kin.joint[last].axis))
@@ -128,8 +133,7 @@ def on_face(d, face: np.ndarray, g: np.ndarray) -> np.ndarray:
 
 def pad_lever(d, f) -> float:
     """Distance [m] of finger ``f``'s pad centre from the axis of its last flexion joint (the distal joint)."""
-    flex = [li for li in f.joints if li in f.flex]
-    last = flex[-1] if flex else f.joints[-1]
+    last = _last_flexion(f)
     centre = d.rot[f.distal] @ d.pads[f.name]["centre"] + d.pos[f.distal]
     axis = d.rot[last] @ np.asarray(d.kin.joint[last].axis)
     r = centre - d.pos[last]
