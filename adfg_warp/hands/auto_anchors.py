@@ -34,6 +34,8 @@ The derivation, all on the host in float64 in the root (wrist) frame:
    pulled trigger); the pre-grasp (``flex``) the one at which it has turned ``PREGRASP_PAD_ANGLE``.
 7. **Self-collision ignore pairs**: non-adjacent links whose primitives interpenetrate at rest, plus the file's own
    contact exclusions between links at most two joints apart.
+8. **Functional weight** (``synthesis.weights.lambda_f``, only where it differs from the default): the default times
+   the index pad's lever over Shadow's (``auto_pads.functional_weight``).
 
 Warnings name suspicious inputs: primitives far from where the same primitive sits on the sibling fingers, and the
 importer adds zero-mass links and joints without limits. The pads and the palm patch (with their ``PAD_*``,
