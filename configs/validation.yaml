@@ -9,8 +9,8 @@ six_axis:
   max_rotation_deg: 15.0    # success: rotation from the settled pose below this at every phase end [deg]
   max_settle_displacement: 0.01 # success also needs the settle phase (closing, squeeze) to move the COM less [m]
   max_settle_rotation_deg: 10.0 # ... and to turn the object less than this from its grasp pose [deg]
-  squeeze: uniform          # settle targets: uniform = grasp + flex_extra; balanced = per-grasp, forces cancel;
-                            # contact = each finger closed until it reaches the object, + squeeze_press
+  squeeze: contact          # settle targets: contact = each finger closed until it reaches the object, + squeeze_press;
+                            # uniform = grasp + flex_extra (before session 9); balanced = per-grasp, forces cancel
   flex_extra: 0.5           # uniform: added to every inward-flexion joint target [rad] (ScaleADFG)
   squeeze_force: 160.0      # balanced: summed normal force of the driven contacts [N] (docs/validation.md)
   squeeze_force_min: 1.0    # balanced: smallest normal force of a driven contact [N]

@@ -126,7 +126,8 @@ def _export(args: argparse.Namespace) -> dict:
             raise DatasetError(f"--motion applies to --format usd, not {args.format}")
         if args.format == "dexgraspbench":
             summary = dexgraspbench.export(args.file, args.out, accepted_only=not args.include_rejected,
-                                           progress=not args.json, hand=args.hand)
+                                           progress=not args.json, hand=args.hand, config=args.config,
+                                           overrides=args.overrides)
         else:
             summary = dexgraspnet.export(args.file, args.out, accepted_only=not args.include_rejected, hand=args.hand)
     if not args.json:

@@ -41,7 +41,7 @@ from adfg_warp.interop.frames import (
 )
 from adfg_warp.rotations import matrix_to_quat
 from adfg_warp.synthesis.batch import all_joint_angles
-from adfg_warp.synthesis.poses import PREGRASP_TOLERANCE, grasp_poses
+from adfg_warp.synthesis.poses import PREGRASP_TOLERANCE, grasp_poses, six_axis_config
 from adfg_warp.validation.squeeze import squeeze_object
 
 FORMAT = "dexgraspbench"
@@ -97,9 +97,11 @@ def qpos(position: np.ndarray, rotation: np.ndarray, joints: np.ndarray) -> np.n
 
 
 def export(path: str | Path, out: str | Path, *, accepted_only: bool = True, progress: bool = True,
-           hand: str | Path | None = None) -> dict:
+           hand: str | Path | None = None, config: str | Path | None = None,
+           overrides: list[str] | None = None) -> dict:
     """Write the dataset's grasps (accepted ones unless ``accepted_only`` is False) for DexGraspBench; returns a
-    summary (files written, grasps, objects made / reused)."""
+    summary (files written, grasps, objects made / reused). ``squeeze_qpos`` is the six-axis test's closing target
+    under the validation config (defaults, then ``config``, then ``overrides``, e.g. ``six_axis.squeeze=uniform``)."""
     from tqdm import tqdm
 
     sel = Selection.read(path, accepted_only=accepted_only, hand=hand)
@@ -117,7 +119,8 @@ def export(path: str | Path, out: str | Path, *, accepted_only: bool = True, pro
         if key not in samples:
             samples[key] = squeeze_object(*meshes[key[0]], key[1])  # the points of object_samples, + normals
     per_grasp = [samples[(int(g["object_index"][r]), float(g["scale_factor"][r]))] for r in rows]
-    poses = grasp_poses(sel.spec, g["q"][rows], [s.points for s in per_grasp], objects=per_grasp)
+    poses = grasp_poses(sel.spec, g["q"][rows], [s.points for s in per_grasp], objects=per_grasp,
+                        cfg=six_axis_config(config, overrides))
     hand = HandModel.from_spec(sel.spec, "cpu", point_count=1)
     tool_qpos = {}
     for key, q in zip(POSE_KEYS, (poses.pregrasp, poses.grasp, poses.squeeze)):

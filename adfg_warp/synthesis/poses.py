@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -51,12 +52,13 @@ class GraspPoses(NamedTuple):
     """Deepest object sample inside the hand at the pregrasp [m], [B] (≤ PREGRASP_TOLERANCE unless none was free)."""
 
 
-def six_axis_config():
-    """The ``six_axis`` section of the validation config (:class:`~adfg_warp.validation.config.SixAxisConfig`)."""
+def six_axis_config(config: str | Path | None = None, overrides: list[str] | None = None):
+    """The ``six_axis`` section of the validation config (:class:`~adfg_warp.validation.config.SixAxisConfig`):
+    the defaults, then the user's ``config`` file, then ``overrides`` (``--set`` strings)."""
     from adfg_warp.config import load_stage_config
     from adfg_warp.validation.config import SixAxisConfig
 
-    return SixAxisConfig.from_dict(load_stage_config("validation").get("six_axis"))
+    return SixAxisConfig.from_dict(load_stage_config("validation", config, overrides).get("six_axis"))
 
 
 def six_axis_flex_extra() -> float:
@@ -95,15 +97,16 @@ def _penetration(fk: TorchHandFK, geometry: HandGeometry, q: np.ndarray, points:
 
 
 def grasp_poses(spec: HandSpec, q: np.ndarray, object_points: list[np.ndarray], *,
-                flex_extra: float | None = None, objects: list | None = None) -> GraspPoses:
+                flex_extra: float | None = None, objects: list | None = None, cfg=None) -> GraspPoses:
     """Pregrasp, grasp and squeeze of grasps ``q [B, 9 + dof]``; ``object_points[b]`` are grasp ``b``'s object
     surface samples [N, 3] in the frame of ``q`` (at its scale, see :func:`object_samples`).
     ``flex_extra``: a uniform squeeze of this many radians instead of the validation config's squeeze.
     ``objects[b]``: grasp ``b``'s :class:`~adfg_warp.validation.squeeze.SqueezeObject` (``squeeze_object`` of its
-    mesh at its scale), needed by the ``balanced`` and ``contact`` squeezes."""
+    mesh at its scale), needed by the ``balanced`` and ``contact`` squeezes. ``cfg``: the
+    :class:`~adfg_warp.validation.config.SixAxisConfig` whose squeeze is used (default: :func:`six_axis_config`)."""
     q = np.asarray(q, dtype=np.float64).reshape(-1, layout.q_width(spec.dof_count))
     hand = hand_arrays_from_spec(spec)
-    cfg = six_axis_config()
+    cfg = six_axis_config() if cfg is None else cfg
     if flex_extra is not None:
         cfg = replace(cfg, squeeze="uniform", flex_extra=float(flex_extra))
     squeeze = q.copy()

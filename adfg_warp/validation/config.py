@@ -46,7 +46,7 @@ class SixAxisConfig:
     than this from its grasp pose [m]: a grasp whose closing shoves the object is not the stored grasp (issue 15)."""
     max_settle_rotation_deg: float = 10.0
     """... and to turn the object less than this [deg]."""
-    squeeze: str = "uniform"
+    squeeze: str = "contact"
     """Finger targets of the settle phase (adfg_warp/validation/squeeze.py): ``uniform``, the grasp's angles +
     ``flex_extra`` on every inward-flexion joint; ``contact``, each finger closed until it reaches the object, then
     ``squeeze_press`` beyond; ``balanced``, a per-grasp target whose drive torques press the contacts with normal

@@ -27,10 +27,10 @@ def _wxyz_matrix(q):
     return quat_to_matrix(np.asarray(q, np.float64)[None, [1, 2, 3, 0]])[0]
 
 
-def _export(tmp_path, hand):
+def _export(tmp_path, hand, *extra):
     path, q, angles = make_dataset(tmp_path / f"{hand}.h5", hand)
     out = tmp_path / f"dgb_{hand}"
-    assert main(["dataset", "export", str(path), str(out), "--format", "dexgraspbench", "--json"]) == 0
+    assert main(["dataset", "export", str(path), str(out), "--format", "dexgraspbench", "--json", *extra]) == 0
     return out, q, angles
 
 
@@ -89,11 +89,12 @@ def test_layout_key_by_key(tmp_path, hand):
 
 
 def test_squeeze_and_pregrasp_joints_in_the_tools_signs(tmp_path):
-    """squeeze = grasp + flex_extra (0.5, configs/validation.yaml) on our flexion joints, pregrasp = grasp − 0.3,
-    both clamped to our limits, then written with DexGraspBench's signs."""
+    """With ``--set six_axis.squeeze=uniform`` (the default is the contact squeeze, which needs the object: its own
+    tests are in tests/validation/test_squeeze.py), squeeze = grasp + flex_extra (0.5, configs/validation.yaml) on our
+    flexion joints, pregrasp = grasp − 0.3, both clamped to our limits, then written with DexGraspBench's signs."""
     from adfg_warp.hands.spec import load_hand_spec
 
-    out, q, angles = _export(tmp_path, "shadow")
+    out, q, angles = _export(tmp_path, "shadow", "--set", "six_axis.squeeze=uniform")
     spec = load_hand_spec("shadow")
     flex = dict(spec.flexion)
     lower = np.array([j.lower for j in spec.joints if j.movable])

@@ -14,8 +14,9 @@ from adfg_warp.objects.asset import ObjectAsset, PartLabel
 from adfg_warp.validation.six_axis import SixAxisConfig, object_pose_in_wrist, validate_grasps
 
 # The hand-made ENCLOSE starts off the box: its closing moves the box 3.3 cm, over the default settle bound (1 cm);
-# these tests are about the six force phases, tests/validation/test_settle_bound.py about the bound.
-CFG = SixAxisConfig(settle_time=0.2, phase_time=0.2, dt=0.002, max_settle_displacement=0.05)
+# these tests are about the six force phases, tests/validation/test_settle_bound.py about the bound. Their grasps
+# are made for the uniform +0.5 rad closing (under the contact squeeze ENCLOSE's index presses 0 N), so they name it.
+CFG = SixAxisConfig(settle_time=0.2, phase_time=0.2, dt=0.002, max_settle_displacement=0.05, squeeze="uniform")
 
 
 @pytest.fixture(scope="module")

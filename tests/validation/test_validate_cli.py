@@ -35,7 +35,8 @@ def test_validate_command_writes_results_and_record(tmp_path, capsys):
     record = tmp_path / "run.usda"
     rc = main(["validate", str(data), "--device", "cpu", "--json", "--record", str(record),
                "--set", "six_axis.settle_time=0.2", "--set", "six_axis.phase_time=0.2",
-               "--set", "six_axis.max_settle_displacement=0.05"])  # ENCLOSE's closing moves the box 3.3 cm
+               "--set", "six_axis.max_settle_displacement=0.05",  # ENCLOSE's closing moves the box 3.3 cm
+               "--set", "six_axis.squeeze=uniform"])  # ENCLOSE is made for it (test_six_axis.py)
     assert rc == 0
     captured = capsys.readouterr()
     lines = captured.out.strip().splitlines()
