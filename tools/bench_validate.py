@@ -14,6 +14,8 @@ of the model build, the settle phase and the six push phases.
         --set six_axis.collider=sdf
     python tools/bench_validate.py --device cuda:0 --data grasps.h5 --grasps 32768 --worlds 4096 --end-to-end \
         --fresh --set six_axis.collider=sdf
+    python tools/bench_validate.py --device cuda:0 --data grasps.h5 --grasps 4096 --worlds 4096 \
+        --config configs/validation_fast.yaml --set six_axis.collider=sdf
 
 ``--build-profile OBJECTS`` profiles one simulation build at each ``--worlds`` over OBJECTS objects, then one
 ``Simulation.load`` of it with the next OBJECTS objects (the sdf collider's reuse), by part (solver set-up and its
@@ -257,6 +259,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="instead: cProfile of one simulation build of --worlds worlds over OBJECTS objects of "
                              "--data and of one Simulation.load with the next OBJECTS objects, by part")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--config", default=None, metavar="FILE.yaml",
+                        help="validation config layered over the defaults (before --set), e.g. "
+                             "configs/validation_fast.yaml")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--quiet", action="store_true",
                         help="hide Warp's module load/compile lines (shown by default: a run cut off by a time limit "
@@ -275,7 +280,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.quiet:
         wp.config.log_level = wp.LOG_WARNING
     device = resolve_device(args.device)
-    cfg = SixAxisConfig.from_dict(load_stage_config("validation", None, args.overrides)["six_axis"])
+    cfg = SixAxisConfig.from_dict(load_stage_config("validation", args.config, args.overrides)["six_axis"])
     name = wp.get_device(device).name if wp.get_device(device).is_cuda else "CPU"
     worlds = [int(w) for w in args.worlds.split(",") if w] or [cfg.batch_size(device)]
     if args.end_to_end or args.build_profile:
