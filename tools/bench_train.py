@@ -41,7 +41,6 @@ def bench(args: argparse.Namespace) -> dict:
         torch.set_num_threads(args.threads)
     config = load_stage_config("learning", overrides=list(args.set))
     config["train"]["batch_size"] = args.batch_size
-    config["train"]["steps"] = args.warmup + args.steps + args.profile
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         job = Trainer(TrainRequest(data=[args.data], out=Path(tmp) / "bench.pt", config=config, device=args.device,
@@ -103,7 +102,7 @@ def breakdown(job, repeats: int) -> dict[str, float]:
     hand = net.hand_points(net.decode(c, z)).detach().requires_grad_(True)
     items = GraspDataset(job.data, job.train_rows)
 
-    def full_matrix_chamfer():
+    def full_matrix_chamfer():  # the Chamfer of before (affordance.geometry.chamfer squares in place: no backward)
         d = torch.cdist(hand, b["hand"]).square()
         (d.amin(dim=2).mean(dim=1) + d.amin(dim=1).mean(dim=1)).sum().backward()
 

@@ -6,8 +6,10 @@ per-row cloud / scale / ``q`` and the ground-truth hand points, computed once), 
 only on log steps.
 
 Every step's global batch (rows and posterior noise) is a pure function of ``(seed, step)``, so a run resumed from
-its last checkpoint continues exactly where an uninterrupted one would be, and ``P`` DDP processes (each taking
-rows ``rank::P`` of the global batch) compute the loss and gradient of the same global batch as one process does.
+its last checkpoint continues where an uninterrupted one would be (bit for bit on the CPU; on CUDA the backward of
+the Chamfer's ``gather`` adds in an unspecified order, so a resumed GPU run agrees to rounding), and ``P`` DDP
+processes (each taking rows ``rank::P`` of the global batch) compute the loss and gradient of the same global batch
+as one process does.
 """
 
 from __future__ import annotations

@@ -32,7 +32,7 @@ def test_overfits_tiny_dataset(tiny_data, tmp_path):
     summary = train(TrainRequest(data=[str(tiny_data)], out=out, config=cfg, progress=False))
     after = _chamfer(out, tiny_data)
     assert summary["resumed"] and summary["steps"] == 300 and summary["steps_run"] == 300
-    assert after < before / 10, (before, after)  # measured: 9.4e-3 m² → 5.0e-4 m² (18.8×)
+    assert after < before / 10, (before, after)  # measured: 9.4e-3 m² → 4.6e-4 m² (20.5×)
 
 
 def test_resume_is_exact_and_logs(tiny_data, tmp_path):
