@@ -1,7 +1,7 @@
 # Defaults of the validation stage (six-axis force test in Newton). docs/validation.md explains every value.
 six_axis:
   dt: 0.002                 # physics step [s]
-  settle_time: 0.3          # fingers close by flex_extra and squeeze, no external force [s]
+  settle_time: 0.3          # fingers close and press (squeeze below), no external force [s]
   phase_time: 0.15          # each of the six 10 N phases (+x, -x, +y, -y, +z, -z) [s]
   force: 10.0               # push on the object's centre of mass [N]
   force_frame: object       # object: axes of the object's canonical frame at the settled pose; world: wrist frame

@@ -120,7 +120,7 @@ def export(path: str | Path, out: str | Path, *, accepted_only: bool = True, pro
             samples[key] = squeeze_object(*meshes[key[0]], key[1])  # the points of object_samples, + normals
     per_grasp = [samples[(int(g["object_index"][r]), float(g["scale_factor"][r]))] for r in rows]
     poses = grasp_poses(sel.spec, g["q"][rows], [s.points for s in per_grasp], objects=per_grasp,
-                        cfg=six_axis_config(config, overrides))
+                        cfg=(cfg := six_axis_config(config, overrides)))
     hand = HandModel.from_spec(sel.spec, "cpu", point_count=1)
     tool_qpos = {}
     for key, q in zip(POSE_KEYS, (poses.pregrasp, poses.grasp, poses.squeeze)):
@@ -152,7 +152,7 @@ def export(path: str | Path, out: str | Path, *, accepted_only: bool = True, pro
                  for o in meshes}
     (out / "objects.json").write_text(json.dumps(catalogue, indent=2))
     summary = {"format": FORMAT, "out": str(out), "files": len(written), "grasps": len(rows),
-               "grasp_dir": "graspdata", "tool_hand": conv.hand, "objects_made": int(made),
+               "grasp_dir": "graspdata", "tool_hand": conv.hand, "squeeze": cfg.squeeze, "objects_made": int(made),
                "objects_reused": len(meshes) - int(made),
                "pregrasp_not_free": int(np.count_nonzero(poses.penetration > PREGRASP_TOLERANCE))}
     (out / "export.json").write_text(json.dumps(summary, indent=2))

@@ -2,7 +2,8 @@
 
 * **squeeze**: the wrist of the grasp; the finger joints at the targets our own six-axis test squeezes towards
   (``six_axis.squeeze`` of ``configs/validation.yaml``, computed by the one function the test uses,
-  :func:`adfg_warp.validation.squeeze.squeeze_targets`: ``uniform``, every inward-flexion joint closed by
+  :func:`adfg_warp.validation.squeeze.squeeze_targets`: ``contact`` (the default), each finger closed until it
+  reaches the object, then ``squeeze_press`` beyond; ``uniform``, every inward-flexion joint closed by
   ``six_axis.flex_extra``; ``balanced``, the per-grasp target whose contact forces cancel on the object).
 * **pregrasp**: every inward-flexion joint opened by :data:`PREGRASP_OPEN` (clamped to the limits) and the wrist
   backed off along the hand's approach direction (palm → grasp centre, the direction the initialization approaches

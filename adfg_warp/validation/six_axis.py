@@ -3,9 +3,10 @@
 One Newton world per grasp (``ModelBuilder.replicate``), zero gravity. Every world holds the hand (from our USD
 articulation, wrist fixed at the world origin) and the grasp's object (from our object USD: one free 1 kg body whose
 collider is the triangle mesh, placed at the inverse of the grasp's wrist pose). Finger joints are PD-driven to the
-squeeze's targets (``squeeze``: ``uniform``, the grasp's angles plus ``flex_extra`` rad on every inward-flexion joint,
-signs from the hand spec, clamped to limits; ``balanced``, per-grasp targets whose contact forces cancel on the
-object, ``validation/squeeze.py``).
+squeeze's targets (``squeeze``, ``validation/squeeze.py``: ``contact``, the default, each finger closed until it
+reaches the object, then ``squeeze_press`` beyond; ``uniform``, the grasp's angles plus ``flex_extra`` rad on every
+inward-flexion joint; ``balanced``, per-grasp targets whose contact forces cancel on the object; signs from the hand
+spec, clamped to limits).
 After a settle phase the object receives ``force`` N along each of the six axes in turn (one phase each). A grasp
 succeeds when the settle phase moved the object less than ``max_settle_displacement`` / ``max_settle_rotation_deg``
 from its grasp pose and, at the end of every phase, the object's centre of mass is within ``max_displacement`` of its

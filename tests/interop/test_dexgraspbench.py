@@ -95,6 +95,7 @@ def test_squeeze_and_pregrasp_joints_in_the_tools_signs(tmp_path):
     from adfg_warp.hands.spec import load_hand_spec
 
     out, q, angles = _export(tmp_path, "shadow", "--set", "six_axis.squeeze=uniform")
+    assert json.loads((out / "export.json").read_text())["squeeze"] == "uniform"  # the --set reached the export
     spec = load_hand_spec("shadow")
     flex = dict(spec.flexion)
     lower = np.array([j.lower for j in spec.joints if j.movable])

@@ -18,8 +18,9 @@ from adfg_warp.validation.config import SixAxisConfig
 from adfg_warp.validation.six_axis import validate_grasps
 
 # max_settle_*: the hand-made ENCLOSE starts off the box; its closing moves and turns it (issue 15 bound: 1 cm, 10°)
+# squeeze: the uniform closing ENCLOSE is made for, as in test_six_axis.py (its twin for the mesh collider).
 CFG = SixAxisConfig(settle_time=0.2, phase_time=0.2, dt=0.002, collider="sdf", max_settle_displacement=0.05,
-                    max_settle_rotation_deg=30.0)
+                    max_settle_rotation_deg=30.0, squeeze="uniform")
 BOX_CENTER = np.array([0.045, 0.0, 0.04])  # palm frame, as test_six_axis.py
 
 
