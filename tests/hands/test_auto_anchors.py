@@ -194,8 +194,11 @@ def test_functional_weight_follows_the_index_pad_lever():
     index = next(f for f in leap.fingers if f.name == "index")
     lever = pad_lever(leap, index)
     assert 0.035 < lever < 0.045  # the pad's distance from if_dip's axis (37.5 mm along the finger)
-    assert leap.sets()["synthesis"]["weights"]["lambda_f"] == round(default * lever / PAD_LEVER_REF, -3) > default
+    assert leap.sets()["synthesis"]["weights"]["lambda_f"] == 74000.0 > default  # 30,000 x 40.5 / 16.4 mm, docs
     assert spec.synthesis == leap.sets()["synthesis"]  # configs/hands/leap.yaml is the importer's output
+    allegro = Derivation(load_hand_spec("allegro"))
+    assert allegro.sets()["synthesis"]["weights"]["lambda_f"] == 46000.0  # 25.1 mm lever (docs/hands.md)
+
 
 def test_cast_rays_meet_the_primitive_surface():
     spec = spec_from_dict({"name": "ray", "root": "a", "links": {"a": {"collision": [
