@@ -65,7 +65,8 @@ def patch_gap_energy_kernel(
     gap_out: wp.array(dtype=float),
     total_out: wp.array(dtype=float),
 ):
-    """Patch gap [m] into ``gap_out`` and ``weight · max(gap − target, 0)`` added to ``total_out``; dim ``[B]``."""
+    """Patch gap [m] into ``gap_out`` (0 where off) and ``weight · max(gap − target, 0)`` added to ``total_out``;
+    dim ``[B]``. ``gap_out`` is a diagnostic: the gradient flows through ``total_out``."""
     b = wp.tid()
     k = nearest_in[b]
     if k >= 0:
@@ -74,3 +75,5 @@ def patch_gap_energy_kernel(
         d = grid_sdf_sample(sdf_values, base, sdf_res, sdf_origin[o], sdf_cell[o], contact_points_in[b, k])
         gap_out[b] = d
         wp.atomic_add(total_out, b, weight_in[b] * wp.max(d - target, 0.0))
+    else:
+        gap_out[b] = 0.0

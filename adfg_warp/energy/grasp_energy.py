@@ -173,7 +173,8 @@ class GraspEnergy:
         self.sp_active = wp.zeros((B, S), dtype=wp.int32, device=d)
         self.ip_active = wp.zeros((B, hand.prim_count), dtype=wp.int32, device=d)
         self.pen_depth = buf(B, max(hand.surface_count, 1))
-        self.opposition = OppositionContact(objects, hand, B)
+        self.opposition: OppositionContact | None = None
+        """The opposition-contact term's buffers, made on the first batch that carries its weights (off by default)."""
         self._aliases: dict = {}
         self._internal = [self.energy, self.total, *self.values.values(), *self._func.float_buffers(),
                           *self._grasp.float_buffers(), self._normals, self._closest, self._torques, self._cdist,
@@ -257,6 +258,8 @@ class GraspEnergy:
         wp.launch(reduce_kernels.energy_total_kernel, dim=self.grasp_count, inputs=[self.energy],
                   outputs=[self.total], device=self.device)
         if batch.patch_weight is not None:
+            if self.opposition is None:  # the eager step before any graph capture allocates it
+                self.opposition = OppositionContact(self.objects, self.hand, self.grasp_count)
             self.opposition.add(batch, self.options.opposition_target, self.total)
         return self.total
 

@@ -17,7 +17,7 @@ class OppositionContact:
 
     def __init__(self, objects: ObjectModel, hand: HandGeometry, grasp_count: int):
         self.objects, self.hand, self.device = objects, hand, objects.device
-        self.gap = wp.zeros(grasp_count, dtype=float, device=self.device, requires_grad=True)
+        self.gap = wp.zeros(grasp_count, dtype=float, device=self.device)  # diagnostic only: no adjoint
         self.nearest = wp.zeros(grasp_count, dtype=wp.int32, device=self.device)
 
     def add(self, batch: HandBatch, target: float, total: wp.array) -> None:
@@ -25,8 +25,6 @@ class OppositionContact:
         if self.hand.contact_link is None or batch.patch_weight is None or batch.patch_link is None:
             return
         o, d, B = self.objects, self.device, batch.grasp_count
-        self.gap.zero_()
-        self.gap.grad.zero_()
         grid = [o.sdf_values, o.sdf_origin, o.sdf_cell, o.sdf_res]
         wp.launch(opposition_kernels.patch_nearest_kernel, dim=B,
                   inputs=[*grid, self.hand.contact_link, batch.grasp_object, batch.contact_points, batch.patch_link,

@@ -117,18 +117,31 @@ def test_gradient_matches_finite_differences(device):
 
 
 def test_deterministic(device):
+    """One term reused over runs (as the optimizer reuses it every step): the same batch gives bit-identical values
+    and gradients, and a grasp switched off in between keeps nothing of its earlier run (gap 0, no nearest)."""
     objects, _, batch = _case(device, seed=2)
-    hand = _hand(device)
+    term = OppositionContact(objects, _hand(device), batch.grasp_count)
+    weights = batch.patch_weight.numpy().copy()
+    assert weights[0] != 0.0
     outs = []
-    for _ in range(2):
+    for run in range(3):
+        if run == 2:
+            weights[0] = 0.0
+            batch.patch_weight = wp.array(weights, dtype=float, device=device)
         batch.contact_points.grad.zero_()
+        total = wp.zeros(batch.grasp_count, dtype=float, device=device, requires_grad=True)
         tape = wp.Tape()
         with tape:
-            term, total = _run(objects, hand, batch, 0.0)
+            term.add(batch, 0.0, total)
         tape.backward(grads={total: wp.ones(batch.grasp_count, dtype=float, device=device)})
-        outs.append((total.numpy().copy(), term.gap.numpy().copy(), batch.contact_points.grad.numpy().copy()))
-    for a, b in zip(*outs):
+        outs.append((total.numpy().copy(), term.gap.numpy().copy(), term.nearest.numpy().copy(),
+                     batch.contact_points.grad.numpy().copy()))
+    for a, b in zip(outs[0], outs[1]):
         np.testing.assert_array_equal(a, b)
+    total, gap, nearest, grad = outs[2]
+    assert gap[0] == 0.0 and nearest[0] == -1 and total[0] == 0.0 and (grad[0] == 0).all()
+    for a, b in zip(outs[0], outs[2]):
+        np.testing.assert_array_equal(a[1:], b[1:])
 
 
 def test_energy_adds_the_term_only_with_per_grasp_weights(device):
