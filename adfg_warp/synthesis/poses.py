@@ -14,7 +14,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -62,11 +61,6 @@ def six_axis_config(config: str | Path | None = None, overrides: list[str] | Non
     return SixAxisConfig.from_dict(load_stage_config("validation", config, overrides).get("six_axis"))
 
 
-def six_axis_flex_extra() -> float:
-    """``six_axis.flex_extra`` of the validation config (the uniform squeeze of the six-axis test) [rad]."""
-    return six_axis_config().flex_extra
-
-
 def approach_direction(spec: HandSpec) -> np.ndarray:
     """Unit approach direction in the root frame: from the grasp anchors on the root link to the start points of the
     GF axes on it (the palm normal of ``synthesis/init.py`` at any posture, since both sets ride on the root)."""
@@ -98,18 +92,15 @@ def _penetration(fk: TorchHandFK, geometry: HandGeometry, q: np.ndarray, points:
 
 
 def grasp_poses(spec: HandSpec, q: np.ndarray, object_points: list[np.ndarray], *,
-                flex_extra: float | None = None, objects: list | None = None, cfg=None) -> GraspPoses:
+                objects: list | None = None, cfg=None) -> GraspPoses:
     """Pregrasp, grasp and squeeze of grasps ``q [B, 9 + dof]``; ``object_points[b]`` are grasp ``b``'s object
     surface samples [N, 3] in the frame of ``q`` (at its scale, see :func:`object_samples`).
-    ``flex_extra``: a uniform squeeze of this many radians instead of the validation config's squeeze.
     ``objects[b]``: grasp ``b``'s :class:`~adfg_warp.validation.squeeze.SqueezeObject` (``squeeze_object`` of its
     mesh at its scale), needed by the ``balanced`` and ``contact`` squeezes. ``cfg``: the
     :class:`~adfg_warp.validation.config.SixAxisConfig` whose squeeze is used (default: :func:`six_axis_config`)."""
     q = np.asarray(q, dtype=np.float64).reshape(-1, layout.q_width(spec.dof_count))
     hand = hand_arrays_from_spec(spec)
     cfg = six_axis_config() if cfg is None else cfg
-    if flex_extra is not None:
-        cfg = replace(cfg, squeeze="uniform", flex_extra=float(flex_extra))
     squeeze = q.copy()
     layout.joints(squeeze)[:] = squeeze_targets(spec, q.astype(np.float32), objects,
                                                 None if objects is None else np.arange(len(q)), cfg)

@@ -3,6 +3,8 @@ approach direction until no object sample is inside the hand (the primitive-SDF 
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from adfg_warp.kernels.enums import PrimType
@@ -17,13 +19,17 @@ from adfg_warp.synthesis.poses import (
     approach_direction,
     grasp_poses,
     object_samples,
-    six_axis_flex_extra,
+    six_axis_config,
 )
 from adfg_warp.usd.hand_arrays import hand_arrays_from_spec, hand_link_poses
 
+UNIFORM = replace(six_axis_config(), squeeze="uniform", flex_extra=0.5)
+"""The uniform closing these tests check the poses against (the default squeeze, contact, needs the object)."""
 
-def test_squeeze_uses_the_validation_config_value():
-    assert six_axis_flex_extra() == load_stage_config("validation")["six_axis"]["flex_extra"]
+
+def test_squeeze_uses_the_validation_config():
+    assert six_axis_config().squeeze == load_stage_config("validation")["six_axis"]["squeeze"]
+    assert six_axis_config(overrides=["six_axis.squeeze=uniform"]).squeeze == "uniform"
 
 
 def test_approach_direction_points_out_of_the_palm():
@@ -50,7 +56,7 @@ def test_poses_of_a_palm_on_a_sphere():
     q = np.stack([layout.make_q((-(palm + n * (radius - 0.001)))[None], np.eye(3)[None], joints[None])[0],
                   layout.make_q((-(palm + n * (radius - 0.02)))[None], np.eye(3)[None], joints[None])[0]])
     points = [_sphere(radius)] * 2
-    poses = grasp_poses(spec, q, points, flex_extra=0.5)
+    poses = grasp_poses(spec, q, points, cfg=UNIFORM)
     sign = hand.flexion_dof
     np.testing.assert_allclose(layout.joints(poses.squeeze), np.clip(joints + 0.5 * sign, hand.joint_lower,
                                                                      hand.joint_upper)[None].repeat(2, 0), atol=1e-6)
@@ -70,7 +76,7 @@ def test_poses_of_a_palm_on_a_sphere():
         links = hand_link_poses(hand, layout.joints(poses.pregrasp[b]))
         origin = q[b, :3] - BACK_OFFS[k - 1] * n
         assert _depth(hand, links, points[b] - origin) > PREGRASP_TOLERANCE
-    again = grasp_poses(spec, q, points, flex_extra=0.5)
+    again = grasp_poses(spec, q, points, cfg=UNIFORM)
     for x, y in zip(poses, again):
         np.testing.assert_array_equal(x, y)
 
@@ -94,7 +100,7 @@ def test_no_free_retreat_takes_the_largest_and_reports_it():
     hand = hand_arrays_from_spec(spec)
     q = layout.make_q(np.zeros((1, 3)), np.eye(3)[None], np.clip(0.0, hand.joint_lower, hand.joint_upper)[None])
     cloud = np.random.default_rng(1).uniform(-0.15, 0.15, (4000, 3))  # object samples all around the hand
-    poses = grasp_poses(spec, q, [cloud], flex_extra=0.5)
+    poses = grasp_poses(spec, q, [cloud], cfg=UNIFORM)
     assert poses.back_off[0] == BACK_OFFS[-1] and poses.penetration[0] > 0.005
 
 
