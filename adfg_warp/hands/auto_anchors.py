@@ -262,10 +262,14 @@ class Derivation:
             li = self.kin.parent[li]
         return True
 
+    def finger(self, name: str) -> _Finger:
+        """The finger named ``name`` (``thumb``, ``index``, ...; named by ``_name_fingers``)."""
+        return next(f for f in self.fingers if f.name == name)
+
     def _pad_turn_fraction(self, angle: float) -> float:
         """The smallest flexion fraction (0.01 steps) at which the index pad normal has turned ``angle`` [rad]; the
         one at which it has turned the most where it never turns that far."""
-        index = next(f for f in self.fingers if f.name == "index")
+        index = self.finger("index")
         u = self.pads["index"]["normal"]
         start = self.rot[index.distal] @ u
         fracs = np.round(np.arange(0.05, 0.951, 0.01), 2)
@@ -282,7 +286,7 @@ class Derivation:
         kept, self.thumb.flex = self.thumb.flex, flex
         rot, pos = self.kin.poses(self.flexed(self.axes_flex))
         self.thumb.flex = kept
-        index = next(f for f in self.fingers if f.name == "index")
+        index = self.finger("index")
         ends = [rot[f.distal] @ self.pads[f.name]["centre"] + pos[f.distal] for f in (self.thumb, index)]
         return float(np.linalg.norm(ends[0] - ends[1]))
 

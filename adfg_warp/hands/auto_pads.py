@@ -146,6 +146,6 @@ def functional_weight(d, default: float) -> float | None:
     joint leaves the functional part at a small joint error and the synthesis trades it against the palm: LEAP
     (40.5 mm, 74,000) accepts 57 / 35 of 150 with 90,000 against 41 / 26 with the default (seeds 5 / 11;
     docs/hands.md, "Knobs that matter")."""
-    index = next(f for f in d.fingers if f.name == "index")
+    index = d.finger("index")
     ratio = pad_lever(d, index) / PAD_LEVER_REF
     return float(round(default * ratio, -3)) if ratio > 1.1 else None

@@ -26,9 +26,14 @@ TOUCH = 0.002
 """A gap at or below this [m] counts as touching (``six_axis.contact_gap``'s default, configs/validation.yaml)."""
 
 
+def start_links(hand: HandModel, option: np.ndarray) -> np.ndarray:
+    """Per grasp: the link its GF option starts on (the root link 0: a power grasp that closes onto the palm), [B]."""
+    return hand.gf_start_link.numpy()[np.asarray(option, np.int64)]
+
+
 def power_grasps(hand: HandModel, option: np.ndarray) -> np.ndarray:
-    """Per grasp: whether its GF option starts on the root link (a power grasp that closes onto the palm), [B] bool."""
-    return hand.gf_start_link.numpy()[np.asarray(option, np.int64)] == 0
+    """Per grasp: whether its GF option starts on the root link (a power grasp), [B] bool."""
+    return start_links(hand, option) == 0
 
 
 def opposition_patches(ctx, option: np.ndarray | None) -> tuple[wp.array, wp.array] | None:
@@ -38,7 +43,7 @@ def opposition_patches(ctx, option: np.ndarray | None) -> tuple[wp.array, wp.arr
     opt = ctx.loss.options
     if option is None or (opt.opposition_palm_weight == 0.0 and opt.opposition_pinch_weight == 0.0):
         return None
-    link = ctx.hand.gf_start_link.numpy()[np.asarray(option, np.int64)].astype(np.int32)
+    link = start_links(ctx.hand, option).astype(np.int32)
     weight = np.where(link == 0, opt.opposition_palm_weight, opt.opposition_pinch_weight).astype(np.float32)
     return (wp.array(link, dtype=wp.int32, device=ctx.device), wp.array(weight, dtype=float, device=ctx.device))
 
@@ -57,7 +62,7 @@ def patch_gaps(hand: HandModel, objects, grasp_object: np.ndarray, q: np.ndarray
     fk.forward(wp.array(np.asarray(q, np.float32), dtype=float, device=d))
     points = fk.points("contact")[0]
     sdf = exact_object_sdf(objects, wp.array(np.asarray(grasp_object, np.int32), dtype=wp.int32, device=d), points)
-    start = hand.gf_start_link.numpy()[np.asarray(option, np.int64)]
+    start = start_links(hand, option)
     on_patch = hand.contact_link.numpy()[None, :] == start[:, None]
     has = on_patch.any(axis=1)
     out[has] = np.where(on_patch, sdf, np.inf).min(axis=1)[has]

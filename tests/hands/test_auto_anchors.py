@@ -186,12 +186,12 @@ def test_functional_weight_follows_the_index_pad_lever():
 
     default = float(load_stage_config("synth")["weights"]["lambda_f"])
     shadow = Derivation(load_hand_spec("shadow"))
-    index = next(f for f in shadow.fingers if f.name == "index")
+    index = shadow.finger("index")
     assert abs(pad_lever(shadow, index) - PAD_LEVER_REF) < 5e-4
     assert "weights" not in shadow.sets()["synthesis"]
     spec = load_hand_spec("leap")
     leap = Derivation(spec)
-    index = next(f for f in leap.fingers if f.name == "index")
+    index = leap.finger("index")
     lever = pad_lever(leap, index)
     assert 0.035 < lever < 0.045  # the pad's distance from if_dip's axis (37.5 mm along the finger)
     assert leap.sets()["synthesis"]["weights"]["lambda_f"] == 74000.0 > default  # 30,000 x 40.5 / 16.4 mm, docs
