@@ -205,6 +205,8 @@ class GraspEnergy:
             "contact_points": (wp.vec3, (B, h.contact_count)),
             "grasp_finger": (wp.int32, (B,)),
         }
+        if batch.patch_weight is not None:  # the opposition term (off by default)
+            spec.update(patch_link=(wp.int32, (B,)), patch_weight=(wp.float32, (B,)))
         for name, (dtype, shape) in spec.items():
             check_array(f"HandBatch.{name}", getattr(batch, name), dtype, shape, self.device)
 

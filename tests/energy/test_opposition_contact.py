@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 import warp as wp
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "kernels"))
@@ -15,6 +16,7 @@ import kernel_cases as kc  # noqa: E402
 from adfg_warp.energy import GraspEnergy, grid_object_sdf  # noqa: E402
 from adfg_warp.energy.geometry import HandGeometry  # noqa: E402
 from adfg_warp.energy.opposition import OppositionContact  # noqa: E402
+from adfg_warp.errors import KernelInputError  # noqa: E402
 
 CONTACT_LINK = np.array([0, 0, 1, 0, 3])
 """Links of the toy hand's contacts: 0, 1, 3 on the root link (a palm patch), 2 on link 1, 4 on link 3."""
@@ -153,6 +155,10 @@ def test_energy_adds_the_term_only_with_per_grasp_weights(device):
     base = energy.evaluate(batch).numpy()
     np.testing.assert_allclose(with_term - base, expected, rtol=1e-4, atol=1e-6)
     assert (expected > 0).any()
+    _mark(batch, device, WEIGHT)
+    batch.patch_weight = wp.zeros(batch.grasp_count + 1, dtype=float, device=device)  # one weight too many
+    with pytest.raises(KernelInputError, match="patch_weight"):
+        energy.evaluate(batch)
 
 
 def test_weights_from_the_config_are_off_by_default():
