@@ -32,7 +32,8 @@ six_axis:
   cone: elliptic
   impratio: 10.0
   njmax: 1600               # constraint rows per world (elliptic cones: 3 per contact, + limits)
-  nconmax: 400              # contacts per world (a hand around a mesh object makes ~200)
+  nconmax: 400              # contacts per world, at least (a hand around a mesh object makes ~200; the sdf collider
+                            # raises it to 16 per hand shape where a hand has more, with njmax in the same ratio)
   func_force_threshold: 0.5 # SR_func: functional finger force on the functional part [N]
   func_contact_radius: 0.003 # a contact within this of a functional surface sample counts as functional [m]
   func_sample_every: 5      # contact-force samples every N steps in the second half of settling

@@ -13,6 +13,7 @@ per world), ``set_decided(mask)`` (worlds whose verdict is decided; a collider m
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import warp as wp
@@ -86,6 +87,21 @@ class MeshCollider:
                 "contact_candidates": int(reducer.contact_count.numpy()[0]) if reducer is not None else 0,
                 "dropped_candidates": int(reducer.buffer_overflows.numpy()[0]) if reducer is not None else 0,
                 "contacts": int(self.contacts.rigid_contact_count.numpy()[0])}
+
+
+def solver_capacity(cfg: SixAxisConfig, model, worlds: int) -> SixAxisConfig:
+    """``cfg`` with room in the solver for every contact row the collider gives ``model``: the sdf collider gives
+    each hand shape ``ROWS_PER_SHAPE`` rows, so a hand of many primitives (LEAP: 71, 1,136 rows) raises
+    ``nconmax`` to that, and ``njmax`` in the same ratio; ``cfg``'s own values are the floor (the built-in hands
+    fit them, so their results do not change)."""
+    if cfg.collider != "sdf":
+        return cfg
+    from adfg_warp.validation.sdf_collider import contact_rows
+
+    need = contact_rows(model, worlds)
+    if need <= cfg.nconmax:
+        return cfg
+    return replace(cfg, nconmax=need, njmax=max(cfg.njmax, -(-cfg.njmax * need // max(cfg.nconmax, 1))))
 
 
 def make_collider(cfg: SixAxisConfig, model, worlds: int, solver=None):

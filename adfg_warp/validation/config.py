@@ -94,7 +94,8 @@ class SixAxisConfig:
     njmax: int = 1600
     """Constraint rows per world (must not overflow: overflowing worlds would drop contacts)."""
     nconmax: int = 400
-    """Contacts per world."""
+    """Contacts per world, at least: the sdf collider raises it (and ``njmax`` in the same ratio) to its 16 rows per
+    hand shape where a hand has more shapes than this holds (``colliders.solver_capacity``; LEAP: 71 shapes, 1,136)."""
     func_force_threshold: float = 0.5
     """SR_func: functional finger force on the functional part must exceed this [N]."""
     func_contact_radius: float = 0.003

@@ -79,6 +79,41 @@ def primitive_samples(geo_type: int, scale, spacing: float | None = None,
                           "and box are); use six_axis.collider=mesh for this hand")
 
 
+def world_shapes(model, worlds: int) -> tuple[int, int, np.ndarray]:
+    """The layout the sdf collider needs of ``model`` (``worlds`` equal worlds, in order, one mesh shape each):
+    shapes per world, the object's mesh shape and the hand shapes paired with it (indices within a world)."""
+    import newton
+
+    W = int(worlds)
+    if W < 1 or model.shape_count % W:
+        raise SimulationError(f"sdf collider: {model.shape_count} shapes do not split into {W} equal worlds")
+    spw = model.shape_count // W
+    shape_type = model.shape_type.numpy()
+    shape_world = model.shape_world.numpy()
+    if np.any(shape_world != np.repeat(np.arange(W), spw)):
+        raise SimulationError("sdf collider: every shape must belong to one world, worlds in order")
+    mesh_local = np.flatnonzero(shape_type[:spw] == int(newton.GeoType.MESH))
+    if len(mesh_local) != 1:
+        raise SimulationError(f"sdf collider: a world needs exactly one mesh shape (the object), has "
+                              f"{len(mesh_local)}")
+    obj = int(mesh_local[0])
+    pairs = model.shape_contact_pairs.numpy() if model.shape_contact_pairs is not None else np.zeros((0, 2))
+    pairs = pairs[(pairs[:, 0] < spw) & (pairs[:, 1] < spw)]
+    with_obj = (pairs[:, 0] == obj) | (pairs[:, 1] == obj)
+    if np.any(~with_obj):
+        raise SimulationError(f"sdf collider: the model pairs hand shapes with each other "
+                              f"({int(np.sum(~with_obj))} pairs per world), which this collider does not "
+                              "collide; use six_axis.collider=mesh")
+    hand_shapes = np.unique(np.where(pairs[:, 0] == obj, pairs[:, 1], pairs[:, 0]))
+    return spw, obj, hand_shapes
+
+
+def contact_rows(model, worlds: int) -> int:
+    """Contact rows per world the sdf collider gives ``model``: ``ROWS_PER_SHAPE`` per hand shape paired with the
+    object (the solver's ``nconmax`` must hold them all: :func:`~adfg_warp.validation.colliders.solver_capacity`)."""
+    return len(world_shapes(model, worlds)[2]) * ROWS_PER_SHAPE
+
+
 class SdfCollider:
     """The ``sdf`` collider of one simulation (same surface as :class:`~adfg_warp.validation.colliders.MeshCollider`).
 
@@ -98,26 +133,8 @@ class SdfCollider:
         if rows_per_shape is not None and int(rows_per_shape) <= kern.PICKS:
             raise SimulationError(f"sdf collider: rows_per_shape = {rows_per_shape} must exceed {kern.PICKS}")
         W = int(worlds)
-        if W < 1 or model.shape_count % W:
-            raise SimulationError(f"sdf collider: {model.shape_count} shapes do not split into {W} equal worlds")
-        spw = model.shape_count // W
+        spw, obj, hand_shapes = world_shapes(model, W)
         shape_type = model.shape_type.numpy()
-        shape_world = model.shape_world.numpy()
-        if np.any(shape_world != np.repeat(np.arange(W), spw)):
-            raise SimulationError("sdf collider: every shape must belong to one world, worlds in order")
-        mesh_local = np.flatnonzero(shape_type[:spw] == int(newton.GeoType.MESH))
-        if len(mesh_local) != 1:
-            raise SimulationError(f"sdf collider: a world needs exactly one mesh shape (the object), has "
-                                  f"{len(mesh_local)}")
-        obj = int(mesh_local[0])
-        pairs = model.shape_contact_pairs.numpy() if model.shape_contact_pairs is not None else np.zeros((0, 2))
-        pairs = pairs[(pairs[:, 0] < spw) & (pairs[:, 1] < spw)]
-        with_obj = (pairs[:, 0] == obj) | (pairs[:, 1] == obj)
-        if np.any(~with_obj):
-            raise SimulationError(f"sdf collider: the model pairs hand shapes with each other "
-                                  f"({int(np.sum(~with_obj))} pairs per world), which this collider does not "
-                                  "collide; use six_axis.collider=mesh")
-        hand_shapes = np.unique(np.where(pairs[:, 0] == obj, pairs[:, 1], pairs[:, 0]))
         scale = model.shape_scale.numpy()
         if np.any(np.abs(scale[obj::spw] - 1.0) > 1e-6):
             raise SimulationError("sdf collider: object meshes must have unit shape scale (the object USD authors "

@@ -13,7 +13,7 @@ import warp as wp
 from adfg_warp.errors import SimulationError
 from adfg_warp.rotations import quat_to_matrix
 from adfg_warp.usd.convert import HandArrays
-from adfg_warp.validation.colliders import make_collider
+from adfg_warp.validation.colliders import make_collider, solver_capacity
 from adfg_warp.validation.config import AXES, AXIS_NAMES, SixAxisConfig
 from adfg_warp.validation.readout import (
     functional_force,
@@ -98,6 +98,7 @@ class Simulation:
         self.control = model.control()
         self.state_0, self.state_1 = model.state(), model.state()
         self._set_grasps(objects, world_object, q, closed)
+        self.cfg = cfg = solver_capacity(cfg, model, W)
         self.solver = solver = newton.solvers.SolverMuJoCo(
             model, use_mujoco_contacts=False, solver="newton", integrator="implicitfast", cone=cfg.cone,
             impratio=cfg.impratio, iterations=cfg.solver_iterations, ls_iterations=cfg.ls_iterations,

@@ -14,8 +14,13 @@ import trimesh
 from adfg_warp.errors import ConfigError
 from adfg_warp.hands.spec import load_hand_spec
 from adfg_warp.objects.asset import ObjectAsset, PartLabel
+from adfg_warp.usd.convert import hand_arrays_from_spec
+from adfg_warp.validation.colliders import solver_capacity
 from adfg_warp.validation.config import SixAxisConfig
+from adfg_warp.validation.sdf_collider import ROWS_PER_SHAPE, SdfCollider, contact_rows
+from adfg_warp.validation.simulation import Simulation
 from adfg_warp.validation.six_axis import validate_grasps
+from adfg_warp.validation.world import functional_links, hand_stage, object_inputs
 
 # max_settle_*: the hand-made ENCLOSE starts off the box; its closing moves and turns it (issue 15 bound: 1 cm, 10°)
 # squeeze: the uniform closing ENCLOSE is made for, as in test_six_axis.py (its twin for the mesh collider).
@@ -90,7 +95,30 @@ def test_batch_independence_is_bit_identical(spec, batch):
 def test_too_few_solver_contacts_is_a_config_error(spec):
     """The sdf collider cannot overflow: every hand shape has fixed rows, and the solver must have room for them."""
     with pytest.raises(ConfigError, match="nconmax >= 210"):  # 21 Allegro shapes x at least 10 rows
-        validate_grasps(spec, [_box("far")], np.stack([ENCLOSE]), np.zeros(1, int), replace(CFG, nconmax=64), "cpu")
+        SdfCollider(replace(CFG, nconmax=64), _simulation(spec, CFG).model, 1)
+
+
+def _simulation(spec, cfg: SixAxisConfig) -> Simulation:
+    """A one-world simulation of ENCLOSE on the box (its model: the layout the sdf collider sees)."""
+    hand = hand_arrays_from_spec(spec)
+    return Simulation(hand, hand_stage(hand, cfg), [object_inputs(_box("far"), cfg)], np.zeros(1, np.int64),
+                      functional_links(spec, hand), np.stack([ENCLOSE]), cfg, "cpu", None)
+
+
+def test_the_simulation_makes_room_for_every_hand_shape(spec):
+    """``six_axis.nconmax`` is a floor: a hand with more primitives than it holds (LEAP) gets ``ROWS_PER_SHAPE`` rows
+    per shape and ``njmax`` in the same ratio, and a hand that fits keeps the configured values (its results)."""
+    model = _simulation(spec, CFG).model
+    need = contact_rows(model, 1)
+    assert need == 21 * ROWS_PER_SHAPE  # Allegro: 21 shapes against the object
+    assert solver_capacity(CFG, model, 1) == CFG  # 336 <= 400
+    small = replace(CFG, nconmax=64, njmax=256)
+    room = solver_capacity(small, model, 1)
+    assert (room.nconmax, room.njmax) == (need, -(-256 * need // 64))
+    assert solver_capacity(replace(small, collider="mesh"), model, 1) == replace(small, collider="mesh")
+    sim = _simulation(spec, small)  # a validation at nconmax 64 runs (the collider alone refuses it, above)
+    assert (sim.cfg.nconmax, sim.cfg.njmax) == (need, room.njmax)
+    assert sim.collider.rows_per_world == need
 
 
 def test_concave_object_collides_with_its_triangles():
