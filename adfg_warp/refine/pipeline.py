@@ -1,0 +1,221 @@
+"""The ``refine`` job: a dataset's accepted grasps → their settled grasps, measured and filtered, as a new dataset.
+
+Per work unit (one simulation batch of the source's accepted grasps, in the six-axis test's batch order): run the
+test's settle phase (:mod:`~adfg_warp.refine.settle`), re-express the settled state as grasp parameters
+(:mod:`~adfg_warp.refine.regrasp`), ``rounds`` times; then measure and filter the result with the synthesis code
+(:mod:`~adfg_warp.refine.metrics`) and commit it through :class:`~adfg_warp.dataset.store.GraspStore` (journalled:
+a killed run leaves nothing half-written and the same command resumes it). Every source grasp gives one row,
+accepted or not; ``validate`` tests the accepted ones with the unchanged test. Provenance lives in the ``config``
+attribute (as ``adfg-warp predict`` does): the source file's sha256 and plan hash, the rounds, the joint choice, the
+six-axis settings of the settle, the synthesis config the filters used, and ``source_rows`` (the source row of every
+output row, in order) and ``origin_rows`` (the row in the first, synthesized file when the source was refined too).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from adfg_warp.errors import ConfigError, DatasetError
+from adfg_warp.refine.regrasp import JOINT_MODES, press_of, refined_q
+
+SOURCE = "adfg-warp refine"
+"""The ``config['source']`` of a refined dataset."""
+
+
+@dataclass
+class RefineRequest:
+    """Everything ``adfg-warp refine`` needs, after CLI parsing."""
+
+    source: Path
+    out: Path
+    six_axis: dict
+    """The validation config's ``six_axis`` section (the settle phase's settings)."""
+    device: str
+    rounds: int = 1
+    joints: str = "settled"
+    seed: int = 0
+    """The source's ``synth --seed`` (the hand model's surface samples: ``d_ip_surface``)."""
+    limit: int | None = None
+    all_grasps: bool = False
+    """Refine rejected grasps too (default: the accepted ones)."""
+    overwrite: bool = False
+    progress: bool = True
+
+
+def file_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def synth_config_of(config: dict) -> dict:
+    """The synthesis config a dataset's grasps were filtered with: its own, or a derived dataset's ``synth``."""
+    return config["synth"] if "source" in config and "synth" in config else config
+
+
+class _Source:
+    """The source dataset as the job reads it: attributes, grasp fields, objects, and what the test and the metrics
+    need of the chosen rows."""
+
+    def __init__(self, req: RefineRequest):
+        from adfg_warp.config import load_stage_config, merge
+        from adfg_warp.dataset.store import GraspStore
+        from adfg_warp.hands.spec import spec_from_attrs
+        from adfg_warp.synthesis.batch import LOSS_TERMS
+        from adfg_warp.validation.commands import load_validation_inputs, selected_rows
+
+        path = str(req.source)
+        store = GraspStore.open(path)
+        self.attrs = attrs = store.attrs()
+        if "hand_spec" not in attrs:
+            raise DatasetError(f"{path}: attribute hand_spec missing; the file was not written by `adfg-warp synth`")
+        if list(attrs["loss_terms"]) != list(LOSS_TERMS):
+            raise DatasetError(f"{path}: loss_terms {attrs['loss_terms']} are not this version's {list(LOSS_TERMS)}; "
+                               "synthesize it again with this adfg-warp")
+        self.spec = spec_from_attrs(attrs, path)
+        self.config = synth_config_of(attrs["config"])
+        self.merged = merge(load_stage_config("synth"), self.config, source=f"{path}: config")
+        self.g = store.read_grasps()
+        rows = selected_rows(self.g, limit=req.limit, all_grasps=req.all_grasps)
+        if not len(rows):
+            raise DatasetError(f"{path}: no {'' if req.all_grasps else 'accepted '}grasps to refine"
+                               + ("" if req.all_grasps else " (--all refines rejected ones too)"))
+        self.inputs = load_validation_inputs(path, rows=rows, write=False)
+        self.objects = store.read_objects()
+        self.store = store
+
+
+def _object_rows(src: _Source, object_index: np.ndarray) -> tuple[list[dict], dict[int, object]]:
+    """``/objects`` rows (``commit_unit``'s form) and the unscaled assets of the given stored objects."""
+    from adfg_warp.objects.asset import ObjectAsset
+
+    o_all = src.objects
+    rows, assets = [], {}
+    for o in sorted(set(int(i) for i in object_index)):
+        vertices, faces, labels = src.store.object_mesh(o)
+        rows.append({"name": o_all["name"][o], "category": o_all["category"][o], "source": o_all["source"][o],
+                     "seed": int(o_all["seed"][o]), "file_hash": o_all["file_hash"][o],
+                     "extent": float(o_all["extent"][o]), "scale_sizes": o_all["scale_sizes"][o],
+                     "vertices": vertices, "faces": faces, "face_labels": labels,
+                     "raw_to_canonical": o_all["raw_to_canonical"][o]})
+        assets[o] = ObjectAsset(name=str(o_all["name"][o]), category=str(o_all["category"][o]),
+                                vertices=np.asarray(vertices, np.float64), faces=np.asarray(faces, np.int64),
+                                face_labels=np.asarray(labels, np.int8))
+    return rows, assets
+
+
+def refine_unit(src: _Source, chunk: np.ndarray, unit_id: int, req: RefineRequest, cfg) -> tuple[dict, list, dict]:
+    """One unit: ``chunk`` (indices into the chosen rows) settled and re-expressed ``req.rounds`` times, measured and
+    filtered → ``(records, /objects rows, settle motion per round)``."""
+    from adfg_warp.refine.metrics import grasp_records
+    from adfg_warp.refine.settle import settle
+    from adfg_warp.usd.convert import hand_arrays_from_spec
+
+    inputs, g = src.inputs, src.g
+    rows = inputs.rows[chunk]
+    hand = hand_arrays_from_spec(src.spec)
+    flexion = hand.flexion_dof if req.joints == "unpressed" else None
+    press = press_of(cfg) if req.joints == "unpressed" else 0.0
+    q = inputs.q[chunk]
+    motion = {}
+    for r in range(req.rounds):
+        s = settle(src.spec, inputs.assets, q, inputs.grasp_object[chunk], cfg, req.device)
+        motion[r + 1] = (s.displacement, s.rotation)
+        q = refined_q(s.object_p, s.object_quat, s.joints, hand.joint_lower, hand.joint_upper, flexion=flexion,
+                      press=press)
+    object_rows, bases = _object_rows(src, g["object_index"][rows])
+    keys = sorted({(int(g["object_index"][r]), float(g["object_scale"][r])) for r in rows})
+    entry = np.array([keys.index((int(g["object_index"][r]), float(g["object_scale"][r]))) for r in rows], np.int32)
+    rec = grasp_records(src.spec, [bases[o] for o, _ in keys], [s for _, s in keys], q, entry,
+                        g["functional_finger"][rows], g["init_option"][rows], src.merged, req.device, seed=req.seed)
+    rec["steps"] = g["steps"][rows]  # the optimization the grasp had; refining takes no step
+    rec["object_name"] = [str(src.objects["name"][o]) for o in g["object_index"][rows]]
+    for key in ("scale_index", "object_scale", "scale_factor"):
+        rec[key] = g[key][rows]
+    rec["unit_id"] = np.full(len(rows), unit_id, np.int32)
+    return rec, object_rows, motion
+
+
+def _provenance(req: RefineRequest, src: _Source, order: np.ndarray, cfg) -> dict:
+    config = src.attrs["config"]
+    rows = src.inputs.rows[order]
+    earlier = config.get("origin_rows") if config.get("source") == SOURCE else None
+    return {"source": SOURCE, "source_file": str(req.source.resolve()), "source_sha256": file_sha256(req.source),
+            "source_plan_hash": str(src.attrs.get("plan_hash", "")),
+            "round": int(config.get("round", 0) if config.get("source") == SOURCE else 0) + req.rounds,
+            "rounds": req.rounds, "joints": req.joints, "hand_seed": req.seed, "six_axis": cfg.as_dict(),
+            "synth": src.config, "source_rows": [int(r) for r in rows],
+            "origin_rows": [int(earlier[r]) for r in rows] if earlier else [int(r) for r in rows]}
+
+
+def run_refine(req: RefineRequest) -> dict:
+    """Run (or resume) a refine job; returns the JSON summary."""
+    from adfg_warp.dataset.store import GraspStore
+    from adfg_warp.validation.config import SixAxisConfig
+    from adfg_warp.validation.six_axis import simulation_batches
+
+    t0 = time.perf_counter()
+    if req.rounds < 1:
+        raise ConfigError(f"--rounds {req.rounds}: need at least 1")
+    if req.joints not in JOINT_MODES:
+        raise ConfigError(f"--joints {req.joints!r}: choose from {', '.join(JOINT_MODES)}")
+    if req.out.resolve() == req.source.resolve():
+        raise ConfigError(f"--out {req.out}: is the source file; write the refined grasps to a new file")
+    cfg = SixAxisConfig.from_dict(req.six_axis)
+    cfg.check()
+    if req.joints == "unpressed":
+        press_of(cfg)  # refuses a squeeze without a press before any work
+    src = _Source(req)
+    batches = simulation_batches(src.inputs.grasp_object, cfg, req.device)
+    config = _provenance(req, src, np.concatenate(batches), cfg)
+    plan_hash = hashlib.sha256(json.dumps({k: v for k, v in config.items() if k != "source_file"}, sort_keys=True,
+                                          default=str).encode()).hexdigest()[:16]
+    attrs = src.attrs
+    if req.out.exists() and not req.overwrite:
+        store = GraspStore.open(req.out, write=True)
+        if store.attrs().get("plan_hash") != plan_hash:
+            raise ConfigError(f"{req.out}: was made by a different refine command, source or config; use another "
+                              "--out, or --overwrite to start over")
+    else:
+        store = GraspStore.create(req.out, hand=attrs["hand"], hand_spec=attrs["hand_spec"],
+                                  joint_names=attrs["joint_names"], dof_names=attrs["dof_names"],
+                                  functional_fingers=attrs["functional_fingers"], loss_terms=attrs["loss_terms"],
+                                  scale_count=int(attrs["scale_count"]), config=config, plan_hash=plan_hash,
+                                  overwrite=req.overwrite)
+    done = store.committed_units()
+    total = len(src.inputs.rows)
+    bar = tqdm(total=total, initial=sum(len(b) for u, b in enumerate(batches) if u in done), desc="refine",
+               unit="grasp", disable=not req.progress)
+    moved = {}
+    try:
+        for unit_id, chunk in enumerate(batches):
+            if unit_id in done:
+                continue
+            rec, objects, motion = refine_unit(src, chunk, unit_id, req, cfg)
+            store.commit_unit(unit_id, rec, objects, synthesized=np.asarray(rec["reject_mask"]))
+            for r, (disp, rot) in motion.items():
+                moved.setdefault(r, []).append(np.stack([disp, rot], axis=1))
+            bar.update(len(chunk))
+    finally:
+        bar.close()
+    store.mark_complete()
+    accepted = int(np.count_nonzero(store.read_grasps(["accepted"])["accepted"]))
+    store.close()
+    summary = {"out": str(req.out), "source": str(req.source), "grasps": total,
+               "units_run": len(batches) - len(done), "accepted": accepted, "rounds": req.rounds,
+               "joints": req.joints, "wall_s": round(time.perf_counter() - t0, 2)}
+    for r, parts in moved.items():
+        m = np.concatenate(parts)
+        summary[f"settle_round{r}_mm_p50_p90"] = [round(1e3 * float(np.percentile(m[:, 0], p)), 1) for p in (50, 90)]
+        summary[f"settle_round{r}_deg_p50_p90"] = [round(float(np.rad2deg(np.percentile(m[:, 1], p))), 1)
+                                                   for p in (50, 90)]
+    return summary
