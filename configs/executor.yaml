@@ -33,6 +33,8 @@ sim:
   camera_distance: 0.45     # horizontal distance of each camera from the post's axis [m]
   camera_height: 0.35       # camera height above the post top + 5 cm [m]
   camera_azimuth0: 0.3      # azimuth of the first camera [rad]
+  support: post             # what the object stands on: post (one, under its centre of mass), two_posts (under its
+                            # ends, fitted to it) or vblock (a V-block under each end); docs/executor.md
   pedestal: [0.5, 0.0, 0.12, 0.012]  # the post the object stands on: x, y, top height, largest half-width [m]
   pedestal_share: 0.5       # post half-width: this share of the object's narrowest underside half-width ...
   pedestal_band: 0.005      # ... its underside: the vertices this close to its lowest point [m] ...

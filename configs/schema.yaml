@@ -26,6 +26,11 @@ synth:
     roll_candidates: {min: 1}
     contact_margin: {min: 0}
     "jitter_*": {min: 0}
+  release:
+    target: {min: 0}
+    "*_max": {gt: 0}
+    back_step: {gt: 0}
+    points: {min: 64}
   filter:
     "*": {gt: 0}
   weights:
@@ -141,6 +146,7 @@ executor:
     camera_distance: {gt: 0}
     camera_height: {min: 0}
     object_offset: {min: 0}
+    support: {choices: [post, two_posts, vblock]}
     pedestal_share: {gt: 0, max: 1}
     pedestal_band: {gt: 0}
     pedestal_min: {gt: 0}

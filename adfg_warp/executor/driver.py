@@ -64,8 +64,12 @@ class RobotDriver(Protocol):
     hand_upper: np.ndarray
     table_height: float
     """Height of the table top [m]."""
-    pedestal: tuple[float, float, float, float] | None
-    """The post the object stands on, ``(x, y, top height, half-width)`` [m], or ``None`` (on the table)."""
+    supports: list[tuple[float, float, float, float, float, float]]
+    """What the object stands on in this trial (read after :meth:`begin_trial`): boxes standing on the table,
+    ``(x, y, top height, half-length, half-width, yaw)`` [m, rad] (:mod:`~adfg_warp.executor.supports`); empty: on
+    the table. Segmentation removes their points, the support check refuses hand points near them. A driver
+    written before this attribute gives ``pedestal`` instead, the one post ``(x, y, top height, half-width)``
+    [m] or ``None``, read as one square box (:func:`~adfg_warp.executor.supports.boxes_of`)."""
 
     def begin_trial(self, trial: int) -> None:
         """Get ready for trial ``trial`` (simulation: place the object at the random pose of this trial's own seed;

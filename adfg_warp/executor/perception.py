@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from adfg_warp.executor.supports import in_boxes, post_box
 from adfg_warp.kernels.icp import icp_rows_kernel
 from adfg_warp.rotations import matrix_from_axis_angle
 
@@ -35,19 +36,15 @@ class IcpResult:
     """Initial poses tried."""
 
 
-def in_post(points: np.ndarray, pedestal, margin: float) -> np.ndarray:
-    """Points inside the post ``(x, y, top, half_width)`` grown by ``margin`` [m] (below its top + margin)."""
-    x, y, top, r = pedestal
-    return ((np.abs(points[:, 0] - x) < r + margin) & (np.abs(points[:, 1] - y) < r + margin)
-            & (points[:, 2] < top + margin))
-
-
-def segment_object(points: np.ndarray, table_height: float, *, margin: float = 0.004, pedestal=None) -> np.ndarray:
-    """Points above the table top by more than ``margin`` [m] and, with a ``pedestal`` ``(x, y, top, half_width)``,
-    outside the post grown by ``margin``."""
+def segment_object(points: np.ndarray, table_height: float, *, margin: float = 0.004, pedestal=None,
+                   supports=None) -> np.ndarray:
+    """Points above the table top by more than ``margin`` [m] and outside every support box ``supports``
+    (:mod:`~adfg_warp.executor.supports`) and the post ``pedestal`` ``(x, y, top, half_width)``, each grown by
+    ``margin``."""
+    boxes = list(supports or []) + ([] if pedestal is None else [post_box(pedestal)])
     keep = points[:, 2] > table_height + margin
-    if pedestal is not None:
-        keep &= ~in_post(points, pedestal, margin)
+    if boxes:
+        keep &= ~in_boxes(points, boxes, margin)
     return points[keep]
 
 

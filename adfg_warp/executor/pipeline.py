@@ -12,6 +12,7 @@ import numpy as np
 import warp as wp
 
 from adfg_warp.executor import perception as pe
+from adfg_warp.executor import supports as sp
 from adfg_warp.executor import symmetry as sy
 from adfg_warp.executor.grasps import Candidates
 from adfg_warp.executor.mcap_log import RunLog, calibration_msg, frame_transform, point_cloud_msg, pose_msg, stamp
@@ -102,22 +103,29 @@ class Executor:
 
     def _segment(self, points: np.ndarray) -> np.ndarray:
         return pe.segment_object(np.asarray(points, np.float64), self.driver.table_height,
-                                 margin=float(self.pc["table_margin"]), pedestal=self.driver.pedestal)
+                                 margin=float(self.pc["table_margin"]), supports=sp.boxes_of(self.driver))
 
     def _scene(self, trial: int, T_obj: np.ndarray, wrists: list[np.ndarray]) -> None:
         t = self.driver.now()
         ext = self.cand.asset.vertices.max(axis=0) - self.cand.asset.vertices.min(axis=0)
+        h = self.driver.table_height
         table = np.eye(4)
-        table[2, 3] = self.driver.table_height - 0.01
-        cube = {"pose": pose_msg(table), "size": {"x": 1.5, "y": 1.5, "z": 0.02},
-                "color": {"r": 0.6, "g": 0.5, "b": 0.4, "a": 1.0}}
+        table[2, 3] = h - 0.01
+        solids = [{"pose": pose_msg(table), "size": {"x": 1.5, "y": 1.5, "z": 0.02},
+                   "color": {"r": 0.6, "g": 0.5, "b": 0.4, "a": 1.0}}]
+        for x, y, top, hu, hv, yaw in sp.boxes_of(self.driver):  # the supports
+            B = np.eye(4)
+            B[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
+            B[:3, 3] = [x, y, 0.5 * (top + h)]
+            solids.append({"pose": pose_msg(B), "size": {"x": 2 * hu, "y": 2 * hv, "z": top - h},
+                           "color": {"r": 0.45, "g": 0.4, "b": 0.35, "a": 1.0}})
         obj = {"pose": pose_msg(T_obj), "size": dict(zip("xyz", map(float, ext))),
                "color": {"r": 0.5, "g": 0.5, "b": 0.5, "a": 0.6}}
         spheres = [{"pose": pose_msg(W), "size": {"x": 0.02, "y": 0.02, "z": 0.02},
                     "color": {"r": 0.1, "g": 0.4, "b": 1.0, "a": 0.8}} for W in wrists]
         ents = [{"timestamp": stamp(t), "frame_id": "world", "id": f"trial{trial}/{name}", "lifetime": stamp(0),
                  "frame_locked": False, "metadata": [], "cubes": cubes, "spheres": sph, "triangles": []}
-                for name, cubes, sph in (("table", [cube], []), ("object_icp", [obj], []),
+                for name, cubes, sph in (("table", solids, []), ("object_icp", [obj], []),
                                          ("grasp_candidates", [], spheres))]
         self.log.write("/scene", "foxglove.SceneUpdate", t, {"deletions": [], "entities": ents})
 
@@ -156,7 +164,7 @@ class Executor:
 
     # --- selection ----------------------------------------------------------------------------------------------
     def _clear_of_support(self, q_rows: np.ndarray, T_obj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Per grasp row: (every hand surface point ``table_clearance`` above the table, none inside the post
+        """Per grasp row: (every hand surface point ``table_clearance`` above the table, none inside a support box
         grown by it)."""
         from adfg_warp.executor.grasps import hand_points
 
@@ -164,13 +172,10 @@ class Executor:
         world = np.einsum("ij,bpj->bpi", T_obj[:3, :3], pts) + T_obj[:3, 3]
         clear = float(self.p["table_clearance"])
         table = world[:, :, 2].min(axis=1) > self.driver.table_height + clear
-        post = np.ones(len(q_rows), bool)
-        if self.driver.pedestal is not None:
-            post = ~pe.in_post(world.reshape(-1, 3), self.driver.pedestal, clear).reshape(world.shape[:2]).any(axis=1)
-        return table, post
+        return table, ~sp.in_boxes(world, sp.boxes_of(self.driver), clear).any(axis=1)
 
     def select(self, T_obj: np.ndarray, trial: int = 0):
-        """The first candidate (best first) whose grasp and pregrasp hand clear the table and the post, whose
+        """The first candidate (best first) whose grasp and pregrasp hand clear the table and the support, whose
         pregrasp, grasp and lift wrist poses lie in the workspace and which the arm reaches; at most
         ``max_candidates`` are tried for reachability (IK), and every refused one is logged with why. Returns
         ``(index, [pregrasp, grasp, lift] wrist poses, [their arm joints])`` or ``None``."""
@@ -195,7 +200,7 @@ class Executor:
                 continue
             if not (post_g[k] and post_p[k]):
                 why["post"] += 1
-                refused.append(f"{k}: {'grasp' if not post_g[k] else 'pregrasp'} hand in the post")
+                refused.append(f"{k}: {'grasp' if not post_g[k] else 'pregrasp'} hand in the support")
                 continue
             if tried >= int(self.p["max_candidates"]):
                 break
@@ -226,8 +231,8 @@ class Executor:
         if refused:
             self.log.log(self.driver.now(), "info", f"trial {trial}: refused candidates: " + "; ".join(refused))
         self.log.log(self.driver.now(), "warning", f"no reachable candidate of {len(q)}: {why['table']} hit the "
-                     f"table, {why['post']} the post, {why['workspace']} leave the workspace, {why['ik']} out of the "
-                     f"arm's reach ({tried} tried)")
+                     f"table, {why['post']} the support, {why['workspace']} leave the workspace, {why['ik']} out of "
+                     f"the arm's reach ({tried} tried)")
         return None
 
     # --- motions ------------------------------------------------------------------------------------------------
@@ -255,6 +260,8 @@ class Executor:
         d = self.driver
         d.begin_trial(k)
         self._phase(k, "perceive")
+        self.log.write("/supports", "adfg_warp.Supports", d.now(), {"timestamp": stamp(d.now()), "trial": k,
+                                                                   "boxes": sp.boxes_of(d)})
         self._tf()
         res = self.perceive(k)
         if res is None or res.fitness < float(self.pc["min_fitness"]):
@@ -284,7 +291,7 @@ class Executor:
         self.log.write("/forces", "adfg_warp.ForceReading", t, {"timestamp": stamp(t), "name": list(force),
                                                                "force": [float(v) for v in force.values()]})
         obj = self._segment(self._captures()[0])
-        support = d.table_height if d.pedestal is None else d.pedestal[2]
+        support = max([d.table_height] + [b[2] for b in sp.boxes_of(d)])
         held = len(obj) >= 20 and float(np.percentile(obj[:, 2], 2)) > support + float(self.p["held_min_rise"])
         func = held and force.get("functional", 0.0) > float(self.p["func_force_threshold"])
         reason = "held" if held else "dropped"

@@ -12,6 +12,7 @@ import numpy as np
 
 from adfg_warp.executor.driver import ArmLimits, CameraFrame, JointState
 from adfg_warp.executor.mcap_log import LogError, points_from_msg, pose_from_msg, read_log
+from adfg_warp.executor.supports import post_box
 
 
 class ReplayDriver:
@@ -25,8 +26,12 @@ class ReplayDriver:
             raise LogError(f"{path}: no 'run' metadata; not a log written by adfg-warp execute")
         self.run = run
         self.table_height = float(json.loads(run["table_height"]))
-        ped = json.loads(run["pedestal"])
+        ped = json.loads(run.get("pedestal", "null"))
         self.pedestal = None if ped is None else tuple(ped)
+        # each trial's support boxes as logged (/supports); a log written before them: its one post in every trial
+        self.logged = {int(m["trial"]): [tuple(b) for b in m["boxes"]] for m in self.log.topic("/supports")}
+        self.post = [] if self.pedestal is None else [post_box(self.pedestal)]
+        self.supports = self.post
         lim = json.loads(run["arm_limits"])
         self.arm_limits = ArmLimits(np.array(lim["lower"]), np.array(lim["upper"]), np.array(lim["velocity"]),
                                     tuple(lim["names"]))
@@ -57,6 +62,7 @@ class ReplayDriver:
         if trial >= len(self.trials):
             raise LogError(f"{self.path}: the log holds {len(self.trials)} trial(s); trial {trial} asked for")
         self.cursor = list(self.trials[trial])
+        self.supports = self.logged.get(trial, self.post)
 
     def now(self) -> float:
         return self.time

@@ -1,7 +1,8 @@
 """The simulated robot (the default driver): a UR5e-like arm (:mod:`~adfg_warp.executor.arm`, Newton IK) carrying
-the hand, a table with a post on it narrower than the object's underside (:func:`post_half_width`), the object
-standing on the post at a random resting pose with its centre of mass over the post's top (a post rather than the
-table top, so that grasps wrapping the object's lower part stay clear of the support), depth cameras ray-casting
+the hand, a table with the object's support on it (``sim.support``, :mod:`~adfg_warp.executor.supports`: a post
+narrower than the object's underside, :func:`post_half_width`, under its centre of mass; or two posts or V-blocks
+under its ends, fitted to it), the object on it at a random resting pose (a support rather than the table top, so
+that grasps wrapping the object's lower part stay clear of it), depth cameras ray-casting
 the scene (:mod:`~adfg_warp.executor.camera`), and Newton contact physics for the hand and the object once the
 fingers close. Trial ``k`` draws its pose and its camera noise from its own generator, seeded by ``(seed, k)``.
 
@@ -12,7 +13,7 @@ are commanded to close, the object enters it at its true pose relative to the wr
 linearly from where they are to the commanded ones over the motion's duration (a hand controller's interpolation).
 While the arm carries the object, its weight acts on it as a force along the world's −z seen from the wrist, plus
 the inertial force of the wrist's acceleration along a minimum-jerk profile of each arm motion (the wrist frame
-accelerates; its rotation during the lift is none), and the post no longer supports it. The force sensor reads the
+accelerates; its rotation during the lift is none), and the support no longer holds it. The force sensor reads the
 functional finger's contact force on the object's functional part (the validation readout): the largest sample of
 the last stepped chunk (10 steps).
 """
@@ -24,6 +25,7 @@ from dataclasses import replace
 import numpy as np
 import warp as wp
 
+from adfg_warp.executor import supports as sp
 from adfg_warp.executor.arm import JOINT_LIMIT, JOINT_NAMES, VELOCITY_LIMIT, Arm
 from adfg_warp.executor.camera import CameraModel, capture_view, look_at
 from adfg_warp.executor.driver import ArmLimits, CameraFrame, JointState
@@ -96,9 +98,18 @@ class SimDriver:
         if not 0.0 < lower <= widest:
             raise ConfigError(f"executor config sim.pedestal_min = {lower!r}: must be in (0, the pedestal's "
                               f"half-width {widest!r}]")
-        self.pedestal = (x, y, top, post_half_width(asset.vertices, self.rest, band=float(cfg["pedestal_band"]),
-                                                    share=float(cfg["pedestal_share"]), lower=lower, upper=widest))
+        half = post_half_width(asset.vertices, self.rest, band=float(cfg["pedestal_band"]),
+                               share=float(cfg["pedestal_share"]), lower=lower, upper=widest)
+        self.stand, self.half = (x, y, top), half
+        self.support = str(cfg["support"])
+        if self.support not in sp.KINDS:
+            raise ConfigError(f"executor config sim.support = {self.support!r}: expected one of {', '.join(sp.KINDS)}")
+        self.pedestal = (x, y, top, half) if self.support == "post" else None
+        self.supports = [] if self.pedestal is None else [sp.post_box(self.pedestal)]
         self.com = np.asarray(self.inputs.com_local, np.float64)  # the physics' own (usd.mass), in the model frame
+        self.fitted = [] if self.support == "post" else sp.stands(
+            self.support, asset.vertices, asset.faces, self.com, self.rest, half, band=float(cfg["pedestal_band"]),
+            share=float(cfg["pedestal_share"]), lower=lower)
         self.time = 0.0
         self.hand_q = np.clip(np.zeros(self.hand.dof_count), self.hand_lower, self.hand_upper)
         self.sim = None
@@ -108,23 +119,28 @@ class SimDriver:
 
     # --- trial set-up -------------------------------------------------------------------------------------------
     def begin_trial(self, trial: int) -> None:
-        """The object standing on the post at a random resting pose (one of its three most probable, random yaw),
-        its centre of mass over the post's top within ``object_offset`` of its axis; the arm at home; the hand
-        open. The pose and this trial's camera noise come from a generator seeded by ``(seed, trial)``."""
+        """The object on its support at a random resting pose (one of its three most probable, random yaw), its
+        centre of mass within ``object_offset`` (and the post's half-width) of the stand's axis: over the post, or
+        with the fitted supports of that resting pose turned and moved with it (``supports``); the arm at home; the
+        hand open. The pose and this trial's camera noise come from a generator seeded by ``(seed, trial)``, the
+        same pose whatever the support."""
         from adfg_warp.executor.arm import HOME
 
         self.rng = np.random.default_rng([self.seed, int(trial)])
-        R = matrix_from_axis_angle(np.array([0.0, 0.0, 1.0]), self.rng.uniform(0, 2 * np.pi)) @ \
-            self.rest[int(self.rng.integers(len(self.rest)))]
+        yaw = self.rng.uniform(0, 2 * np.pi)
+        rest = int(self.rng.integers(len(self.rest)))
+        R = matrix_from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw) @ self.rest[rest]
         V = self.asset.vertices @ R.T
         com = R @ self.com
-        x, y, top, half = self.pedestal
-        r = min(float(self.cfg["object_offset"]), half) * np.sqrt(self.rng.random())
+        x, y, top = self.stand
+        r = min(float(self.cfg["object_offset"]), self.half) * np.sqrt(self.rng.random())
         a = self.rng.uniform(0, 2 * np.pi)
         T = np.eye(4)
         T[:3, :3] = R
         T[:3, 3] = [x + r * np.cos(a) - com[0], y + r * np.sin(a) - com[1], top - V[:, 2].min()]
         self.object_T = T
+        if self.fitted:  # the object's own stand for this resting pose, turned and moved with it
+            self.supports = sp.place(self.fitted[rest], yaw, (T[0, 3], T[1, 3], top))
         self.arm.q = HOME.copy()
         self.hand_q = np.clip(np.zeros(self.hand.dof_count), self.hand_lower, self.hand_upper)
         self.sim, self.lifted, self.func_force = None, False, 0.0
@@ -157,24 +173,19 @@ class SimDriver:
         return self.wrist_pose() @ T
 
     def scene_mesh(self) -> wp.Mesh:
-        """Table top (a 3 × 3 m square), the post (a square prism of half-width ``radius``) and the object at its
-        true pose, one Warp mesh (world frame)."""
-        import trimesh
-
+        """Table top (a 3 × 3 m square), the support boxes and the object at its true pose, one Warp mesh (world
+        frame)."""
         T = self.object_pose()
         V = self.asset.vertices @ T[:3, :3].T + T[:3, 3]
         h = self.table_height
         table = np.array([[-1.5, -1.5, h], [1.5, -1.5, h], [1.5, 1.5, h], [-1.5, 1.5, h]])
-        x, y, top, r = self.pedestal
-        post = trimesh.creation.box(extents=(2 * r, 2 * r, top - h))
-        pv = np.asarray(post.vertices) + [x, y, 0.5 * (top + h)]
-        faces = np.concatenate([self.asset.faces, len(V) + np.array([[0, 1, 2], [0, 2, 3]]),
-                                len(V) + 4 + np.asarray(post.faces)])
-        return _mesh(np.concatenate([V, table, pv]), faces, self.device)
+        bv, bf = sp.box_mesh(self.supports, h)
+        faces = np.concatenate([self.asset.faces, len(V) + np.array([[0, 1, 2], [0, 2, 3]]), len(V) + 4 + bf])
+        return _mesh(np.concatenate([V, table, bv]), faces, self.device)
 
     def capture(self) -> list[CameraFrame]:
         mesh = self.scene_mesh()
-        centre = np.array([self.pedestal[0], self.pedestal[1], self.pedestal[2] + 0.05])
+        centre = np.array([self.stand[0], self.stand[1], self.stand[2] + 0.05])
         views = int(self.cfg["views"])
         out = []
         for k in range(views):
@@ -200,7 +211,7 @@ class SimDriver:
         if self.sim is None:
             self._advance(duration)
             return
-        self.lifted = True  # the arm carries the object: the post no longer holds it
+        self.lifted = True  # the arm carries the object: the support no longer holds it
         travel = self.wrist_pose()[:3, 3] - start
         steps = max(1, int(round(duration / self.dt)))
         for lo in range(0, steps, CHUNK_STEPS):  # the wrist's acceleration along a minimum-jerk profile

@@ -134,3 +134,29 @@ def test_hand_targets_interpolate_and_the_lift_adds_the_wrists_inertial_force(dr
     # the wrist starts and ends at rest: the inertial impulses cancel over the motion
     impulse = sum(n * driver.dt * (R @ f - m * np.array([0.0, 0.0, -GRAVITY])) for n, f in driver.sim.calls)
     assert np.linalg.norm(impulse) < 1e-3 * m * np.linalg.norm(travel) / duration
+
+
+def test_two_posts_turn_and_move_with_the_object(driver):
+    """``sim.support=two_posts``: the same trial poses as on the post; each trial's posts touch the object's surface
+    (their tops where it is lowest over them) and hold it (its centre of mass over their contacts)."""
+    from adfg_warp.executor import supports as sp
+    from adfg_warp.executor.sim_driver import SimDriver
+
+    two = SimDriver(driver.spec, driver.asset, {**driver.cfg, "support": "two_posts"}, seed=5)
+    assert two.pedestal is None and sorted(len(b) for b in two.fitted) == [1, 1, 2]  # one resting pose on two
+    P = sp.surface_points(driver.asset.vertices, driver.asset.faces)
+    sizes = []
+    for k in range(6):
+        driver.begin_trial(k)
+        two.begin_trial(k)
+        T = two.object_pose()
+        np.testing.assert_array_equal(T, driver.object_pose())
+        W = P @ T[:3, :3].T + T[:3, 3]
+        for box in two.supports:
+            u, v = sp._local(W, box)
+            over = (np.abs(u) <= box[3]) & (np.abs(v) <= box[4])
+            assert W[over, 2].min() == pytest.approx(box[2], abs=1e-9)
+        if len(two.supports) == 2:  # (the single post under the centre of mass where two would not hold it)
+            assert sp.stable(W, two.supports, T[:3, :3] @ two.com + T[:3, 3])
+        sizes.append(len(two.supports))
+    assert 1 in sizes and 2 in sizes

@@ -43,7 +43,7 @@ def test_sim_run_channels_schemas_and_counts(run):
     expected = {"/tf": "foxglove.FrameTransforms", "/joint_states": "adfg_warp.JointState",
                 "/joint_commands": "adfg_warp.JointState", "/perception/icp": "adfg_warp.IcpResult",
                 "/scene": "foxglove.SceneUpdate", "/forces": "adfg_warp.ForceReading", "/log": "foxglove.Log",
-                "/outcome": "adfg_warp.TrialOutcome",
+                "/outcome": "adfg_warp.TrialOutcome", "/supports": "adfg_warp.Supports",
                 **{f"/camera/view{k}/points": "foxglove.PointCloud" for k in range(4)},
                 **{f"/camera/view{k}/calib": "foxglove.CameraCalibration" for k in range(4)}}
     assert {t: v[0] for t, v in topics.items()} == expected
@@ -55,6 +55,8 @@ def test_sim_run_channels_schemas_and_counts(run):
     assert counts["/joint_commands"] == 5
     assert counts["/joint_states"] == 7 and counts["/tf"] == 7 + 2  # + the cameras' frames at each capture
     assert counts["/perception/icp"] == counts["/scene"] == counts["/forces"] == counts["/outcome"] == 1
+    x, y, top, half = json.loads(run_meta["pedestal"])  # the default support: the one post, logged per trial
+    assert log.topic("/supports")[0]["boxes"] == [[x, y, top, half, half, 0.0]]
     assert all(counts[f"/camera/view{k}/{c}"] == 2 for k in range(4) for c in ("points", "calib"))
     calib = log.topic("/camera/view0/calib")[0]
     assert calib["frame_id"] == "camera/view0" and len(calib["K"]) == 9 and len(calib["P"]) == 12
