@@ -31,6 +31,11 @@ synth:
     "*_max": {gt: 0}
     back_step: {gt: 0}
     points: {min: 64}
+  release:
+    target: {min: 0}
+    "*_max": {gt: 0}
+    back_step: {gt: 0}
+    points: {min: 64}
   filter:
     "*": {gt: 0}
   weights:

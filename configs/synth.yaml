@@ -22,6 +22,13 @@ init:
   jitter_rotation: 0.25   # uniform jitter of the rotation about the GF axis [rad] (± this)
   jitter_tilt: 0.08       # jitter of the GF axis itself [rad]
   jitter_translation: 0.005  # uniform jitter of the wrist position [m] (± this, each axis)
+release:                  # after Adam: take the hand out of the object (issue 15; off by default; synthesis/release.py)
+  enabled: false
+  target: 0.0005          # deepest collision-primitive penetration allowed after the release [m]
+  open_max: 0.3           # a finger opens its inward-flexion joints by at most this [rad] (steps of 0.02)
+  back_max: 0.01          # a penetrating palm backs the wrist off by at most this [m]
+  back_step: 0.0005       # in steps of this [m]
+  points: 8192            # object surface samples the penetration is measured at
 filter:                   # keep grasps with every metric at or below its threshold [m]
   d_g: 0.02
   d_f: 0.002

@@ -4,6 +4,7 @@ Data flow of one batch (all grasps at once, every grasp with its own object entr
 
     q0 = initialize(...)                     axis alignment + approach search (grid SDF) + jitter     (init.py)
     for step in range(steps):                FK → HandBatch → GraspEnergy (tape) → grads → Adam   (optimize.py)
+    q = release(q)                           option release.enabled (off): hand out of the object  (release.py)
     metrics = GraspEnergy.metrics(batch)     d_F, d_G, d_IP (collision primitives, exact SDF), d_SP
     filter → records                         dict of per-grasp arrays (the dataset's /grasps fields)
 """
@@ -14,12 +15,14 @@ import numpy as np
 
 from adfg_warp.dataset.store import REJECT_REASONS
 from adfg_warp.energy import TERM_NAMES
+from adfg_warp.hands.fk import HandFK
 from adfg_warp.hands.layout import joints, rot6d_to_matrix, rotation6d, translation
 from adfg_warp.hands.model import HandModel
 from adfg_warp.rotations import matrix_to_quat
 from adfg_warp.synthesis.context import SynthContext
 from adfg_warp.synthesis.init import InitialGrasps, initialize
-from adfg_warp.synthesis.optimize import OptimizeResult, optimize
+from adfg_warp.synthesis.optimize import OptimizeResult, hand_batch, optimize
+from adfg_warp.synthesis.release import release_batch, release_enabled
 from adfg_warp.timing import StageTimes, stage_of
 
 LOSS_TERMS = TERM_NAMES
@@ -30,15 +33,29 @@ def synthesize_batch(ctx: SynthContext, object_index: np.ndarray, grasp_index: n
                      times: StageTimes | None = None) -> dict:
     """Initialize, optimize, measure and filter one batch; returns per-grasp records (``/grasps`` fields).
 
-    ``times`` (optional) accumulates the seconds of the ``init``, ``optimize`` and ``metrics`` stages."""
+    ``times`` (optional) accumulates the seconds of the ``init``, ``optimize``, ``release`` (when on) and
+    ``metrics`` stages."""
     stage = stage_of(times)
     object_index = np.asarray(object_index, np.int32)
     with stage("init"):
         init = initialize(ctx, object_index, np.asarray(grasp_index), seed)
     with stage("optimize"):
         result = optimize(ctx, init.q0, object_index, init.finger, option=init.option)
+    if release_enabled(ctx.config):
+        with stage("release"):
+            result = released(ctx, result, object_index)
     with stage("metrics"):
         return _records(ctx, init, result)
+
+
+def released(ctx: SynthContext, result: OptimizeResult, object_index: np.ndarray) -> OptimizeResult:
+    """``result`` with its ``q`` released (``synthesis/release.py``) and its batch (FK) at the released ``q``."""
+    q = release_batch(ctx, result.q, object_index)
+    fk = HandFK(ctx.hand, q.shape[0], requires_grad=False)
+    fk.forward(q)
+    b = result.batch
+    patch = (b.patch_link, b.patch_weight) if b.patch_weight is not None else None
+    return result._replace(q=q, batch=hand_batch(fk, b.grasp_object, b.grasp_finger, patch))
 
 
 def _records(ctx: SynthContext, init: InitialGrasps, result: OptimizeResult) -> dict:

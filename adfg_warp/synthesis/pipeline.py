@@ -29,6 +29,7 @@ from adfg_warp.objects.scales import scale_sizes
 from adfg_warp.synthesis.batch import LOSS_TERMS, synthesize_batch
 from adfg_warp.synthesis.context import SynthContext
 from adfg_warp.synthesis.plan import ObjectSource, SynthPlan, WorkUnit, file_objects, procedural_objects
+from adfg_warp.synthesis.release import SECTION as RELEASE_SECTION
 from adfg_warp.timing import StageTimes, stage_of
 
 
@@ -321,12 +322,11 @@ def local_results(job: _SynthJob, todo: list[WorkUnit]) -> Iterator[tuple[WorkUn
 
 
 def dataset_config(config: dict) -> dict:
-    """The config as a dataset records it (its ``config`` attribute and plan hash): ``loss_options`` is left out
-    while it equals the packaged defaults, so that a dataset written before the loss options were part of the
-    synthesis config keeps its plan hash (and resumes); any changed option is recorded in full."""
-    if config.get(OPTIONS_SECTION) == load_stage_config("synth").get(OPTIONS_SECTION):
-        return {k: v for k, v in config.items() if k != OPTIONS_SECTION}
-    return config
+    """The config as a dataset records it (its ``config`` attribute and plan hash): ``loss_options`` and ``release``
+    are each left out while they equal the packaged defaults, so that a dataset written before they were part of the
+    synthesis config keeps its plan hash (and resumes); a section with any changed key is recorded in full."""
+    defaults = load_stage_config("synth")
+    return {k: v for k, v in config.items() if not (k in (OPTIONS_SECTION, RELEASE_SECTION) and v == defaults.get(k))}
 
 
 def run_synth(req: SynthRequest, *, results: UnitResults | None = None) -> dict:

@@ -66,4 +66,4 @@ def test_dataset_config_drops_only_default_options():
     cfg = load_stage_config("synth")
     assert "loss_options" not in dataset_config(cfg) and dataset_config(cfg)["weights"] == cfg["weights"]
     changed = load_stage_config("synth", None, ["loss_options.fc_eps=1.0e-5"])
-    assert dataset_config(changed) == changed
+    assert dataset_config(changed) == {k: v for k, v in changed.items() if k != "release"}  # release: at defaults
