@@ -13,6 +13,7 @@ output row, in order) and ``origin_rows`` (the row in the first, synthesized fil
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import time
@@ -23,7 +24,7 @@ import numpy as np
 from tqdm import tqdm
 
 from adfg_warp.errors import ConfigError, DatasetError
-from adfg_warp.refine.regrasp import JOINT_MODES, press_of, refined_q
+from adfg_warp.refine.regrasp import JOINT_MODES, press_of, refined_q, surface_q
 
 SOURCE = "adfg-warp refine"
 """The ``config['source']`` of a refined dataset."""
@@ -119,19 +120,25 @@ def refine_unit(src: _Source, chunk: np.ndarray, unit_id: int, req: RefineReques
     from adfg_warp.refine.metrics import grasp_records
     from adfg_warp.refine.settle import settle
     from adfg_warp.usd.convert import hand_arrays_from_spec
+    from adfg_warp.validation.six_axis import _squeeze_objects
 
     inputs, g = src.inputs, src.g
     rows = inputs.rows[chunk]
     hand = hand_arrays_from_spec(src.spec)
-    flexion = hand.flexion_dof if req.joints == "unpressed" else None
-    press = press_of(cfg) if req.joints == "unpressed" else 0.0
-    q = inputs.q[chunk]
+    opened = req.joints != "settled"
+    flexion = hand.flexion_dof if opened else None
+    press = press_of(cfg) if opened else 0.0
+    q, obj = inputs.q[chunk], inputs.grasp_object[chunk]
+    surface = _squeeze_objects(inputs.assets, obj, dataclasses.replace(cfg, squeeze="contact")) \
+        if req.joints == "surface" else None
     motion = {}
     for r in range(req.rounds):
-        s = settle(src.spec, inputs.assets, q, inputs.grasp_object[chunk], cfg, req.device)
+        s = settle(src.spec, inputs.assets, q, obj, cfg, req.device)
         motion[r + 1] = (s.displacement, s.rotation)
         q = refined_q(s.object_p, s.object_quat, s.joints, hand.joint_lower, hand.joint_upper, flexion=flexion,
                       press=press)
+        if surface is not None:
+            q = surface_q(src.spec, q, surface, obj, cfg, press, req.device)
     object_rows, bases = _object_rows(src, g["object_index"][rows])
     keys = sorted({(int(g["object_index"][r]), float(g["object_scale"][r])) for r in rows})
     entry = np.array([keys.index((int(g["object_index"][r]), float(g["object_scale"][r]))) for r in rows], np.int32)
@@ -172,7 +179,7 @@ def run_refine(req: RefineRequest) -> dict:
         raise ConfigError(f"--out {req.out}: is the source file; write the refined grasps to a new file")
     cfg = SixAxisConfig.from_dict(req.six_axis)
     cfg.check()
-    if req.joints == "unpressed":
+    if req.joints != "settled":
         press_of(cfg)  # refuses a squeeze without a press before any work
     src = _Source(req)
     batches = simulation_batches(src.inputs.grasp_object, cfg, req.device)

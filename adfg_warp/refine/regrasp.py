@@ -8,15 +8,19 @@ the object stays where the dataset has it and the hand moves by the inverse of t
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from adfg_warp.errors import ConfigError
 from adfg_warp.hands.layout import make_q
 from adfg_warp.rotations import quat_to_matrix
 
-JOINT_MODES = ("settled", "unpressed")
+JOINT_MODES = ("settled", "unpressed", "surface")
 """Joint angles of a refined grasp: ``settled``, where the fingers came to rest; ``unpressed``, those angles opened
-by the squeeze's press on every inward-flexion joint (so that the test's own press lands where the object rested)."""
+by the squeeze's press on every inward-flexion joint (so that the test's own press lands where the object rested);
+``surface``, each finger closed again from the unpressed angles until it reaches the object (the contact squeeze's
+own closing, without its press): the settled contact without the simulator's contact penetration."""
 
 
 def wrist_in_object(object_p: np.ndarray, object_quat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -50,3 +54,18 @@ def refined_q(object_p: np.ndarray, object_quat: np.ndarray, joints: np.ndarray,
     if flexion is not None:
         j = j - float(press) * np.asarray(flexion, np.float64)[None, :]
     return make_q(t, R, np.clip(j, lower, upper))
+
+
+def surface_q(spec, q_open: np.ndarray, objects, grasp_object: np.ndarray, cfg, press: float,
+              device: str) -> np.ndarray:
+    """``q_open`` (unpressed refined grasps, [B, 9 + dof]) with every finger closed from there until it reaches the
+    object: :func:`~adfg_warp.validation.squeeze.squeeze_targets` of the ``contact`` squeeze with no press and at
+    most ``press`` of closing (a finger still inside at ``q_open`` stays there; one that reaches nothing returns to
+    its settled angles). ``objects``: the grasps' :class:`~adfg_warp.validation.squeeze.SqueezeObject` list."""
+    from adfg_warp.hands import layout
+    from adfg_warp.validation.squeeze import squeeze_targets
+
+    closing = dataclasses.replace(cfg, squeeze="contact", squeeze_press=0.0, squeeze_close_max=float(press))
+    out = np.array(q_open, np.float32, copy=True)
+    layout.joints(out)[:] = squeeze_targets(spec, q_open, objects, grasp_object, closing, device)
+    return out

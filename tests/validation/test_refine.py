@@ -138,3 +138,32 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, case):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("adfg-warp refine: error:"), err
     assert not out.exists() and src.read_bytes() == before
+
+
+def test_surface_joints_close_each_finger_back_to_the_object():
+    """``--joints surface``: from the opened angles (here OPEN, no finger on the box) every finger closes by at most
+    the press (0.6 rad here), only along its inward-flexion joints, and the fingers that reach the box stop at its
+    surface: the deepest primitive is within 0.1 mm of it (8 mm inside when closed by the full 0.6 rad)."""
+    from adfg_warp.hands.model import HandModel
+    from adfg_warp.refine.regrasp import surface_q
+    from adfg_warp.usd.convert import hand_arrays_from_spec
+    from adfg_warp.validation.config import SixAxisConfig
+    from adfg_warp.validation.squeeze import find_contacts, squeeze_object
+
+    spec = load_hand_spec("allegro")
+    hand = hand_arrays_from_spec(spec)
+    far = box("far")
+    cfg = SixAxisConfig.from_dict({"squeeze": "contact"})
+    q_open = OPEN[None].astype(np.float32)
+    objects = [squeeze_object(far.vertices, far.faces)]
+    out = surface_q(spec, q_open, objects, np.zeros(1, np.int64), cfg, 0.6, "cpu")
+    moved = (layout.joints(out) - layout.joints(q_open))[0] * hand.flexion_dof
+    np.testing.assert_array_equal(out[:, :9], q_open[:, :9])
+    assert np.all(moved >= -1e-6) and np.all(moved <= 0.6 + 1e-6) and np.all(moved[hand.flexion_dof == 0] == 0)
+    assert np.any((moved > 0.1) & (moved < 0.55))  # fingers that reached the box before the full closing
+    full = q_open.copy()
+    layout.joints(full)[:] = np.clip(layout.joints(q_open) + 0.6 * hand.flexion_dof, hand.joint_lower,
+                                     hand.joint_upper)
+    model = HandModel.from_spec(spec, "cpu", point_count=1)
+    deepest = [float(find_contacts(model, x, objects[0].points[None])[1].min()) for x in (q_open, out, full)]
+    assert deepest[0] > 5e-3 and abs(deepest[1]) < 1e-4 and deepest[2] < -5e-3, deepest
