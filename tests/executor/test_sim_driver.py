@@ -160,3 +160,11 @@ def test_two_posts_turn_and_move_with_the_object(driver):
             assert sp.stable(W, two.supports, T[:3, :3] @ two.com + T[:3, 3])
         sizes.append(len(two.supports))
     assert 1 in sizes and 2 in sizes
+
+
+def test_an_unknown_support_is_one_clear_error(driver):
+    from adfg_warp.errors import ConfigError
+    from adfg_warp.executor.sim_driver import SimDriver
+
+    with pytest.raises(ConfigError, match="sim.support = 'table'.*post, two_posts, vblock"):
+        SimDriver(driver.spec, driver.asset, {**driver.cfg, "support": "table"})
