@@ -36,6 +36,7 @@ synth:
     "*_max": {gt: 0}
     back_step: {gt: 0}
     points: {min: 64}
+    near: {gt: 0}
   filter:
     "*": {gt: 0}
   weights:

@@ -28,7 +28,8 @@ release:                  # after Adam: take the hand out of the object (issue 1
   open_max: 0.3           # a finger opens its inward-flexion joints by at most this [rad] (steps of 0.02)
   back_max: 0.01          # a penetrating palm backs the wrist off by at most this [m]
   back_step: 0.0005       # in steps of this [m]
-  points: 8192            # object surface samples the penetration is measured at
+  points: 65536           # object surface samples the penetration is measured at
+  near: 0.01              # of which each grasp keeps those this close to a collision primitive [m]
 filter:                   # keep grasps with every metric at or below its threshold [m]
   d_g: 0.02
   d_f: 0.002

@@ -2,19 +2,23 @@
 taken out of the object until no collision primitive is deeper than ``release.target``.
 
 Penetration is measured as the contact squeeze measures contact (``validation/squeeze.py: find_contacts``): per
-hand collision primitive, the smallest primitive SDF over ``release.points`` area-weighted object surface samples
-(``kernels/primitives.py: prim_sdf_points_kernel``); its depth is ``max(−sdf, 0)``. Two moves, both searched over
-a fixed grid of trial poses (batched: one SDF launch per chunk of trial poses) and interpolated linearly between the
-last trial deeper than the target and the first one within it (the hand stops where it just touches):
+hand collision primitive, the smallest primitive SDF over the object's surface samples (``release.points``
+area-weighted samples, of which each grasp keeps those within ``release.near`` of a primitive at its optimized
+pose; ``kernels/primitives.py: prim_sdf_points_kernel``); its depth is ``max(−sdf, 0)``. Three moves,
+each searched over a fixed grid of trial poses (batched: one SDF launch per chunk of trial poses) and interpolated
+linearly between the last trial deeper than the target and the first one within it (the hand stops where it just
+touches):
 
-1. **Wrist**, where a primitive of a link no joint moves (the palm) is deeper than the target: the whole hand
-   backs off along the outward object normal at the deepest palm contact (the sample deepest inside the deepest
-   palm primitive), in steps of ``release.back_step`` up to ``release.back_max``, until the palm is within the
-   target.
+1. **Wrist**, where a primitive that no inward-flexion joint moves (the palm; the Shadow's little-finger
+   metacarpal) is deeper than the target: the whole hand backs off along the outward object normal at the deepest
+   such contact (the sample deepest inside the deepest of those primitives), in steps of ``release.back_step`` up
+   to ``release.back_max``, until those primitives are within the target.
 2. **Fingers**, from the pose after 1: per finger (the links below one moved link whose parent no joint moves,
-   ``squeeze.finger_of_link``) deeper than the target, its inward-flexion joints open together (flexion angle
-   minus the opening, clamped to the joint limits) in steps of ``squeeze.CLOSE_STEP`` up to ``release.open_max``
-   until its deepest primitive is within the target.
+   ``squeeze.finger_of_link``) whose flexion-moved primitives are deeper than the target, its inward-flexion
+   joints open together (flexion angle minus the opening, clamped to the joint limits) in steps of
+   ``squeeze.CLOSE_STEP`` up to ``release.open_max`` until those primitives are within the target.
+3. **Wrist again**, where any primitive is still deeper than the target by more than :data:`SLACK` (opening does
+   not clear a finger's side or back): as 1, over every primitive.
 
 A move that never reaches the target takes the trial of least depth (the first of equals; no move when the pose
 itself is the least deep). A grasp (a finger) already within the target is not touched: its ``q`` (its joints)
@@ -37,6 +41,9 @@ from adfg_warp.validation import squeeze
 
 SECTION = "release"
 """The synthesis config section of the release step."""
+SLACK = 1.0e-4
+"""Depth above the target [m] that move 3 leaves alone: what the interpolation of moves 1 and 2 between trials may
+leave (a finger opened to "just within" the target can sit a few µm over it)."""
 
 
 def release_enabled(config: dict) -> bool:
@@ -92,51 +99,73 @@ def _grid(limit: float, step: float) -> np.ndarray:
     return np.linspace(0.0, float(limit), count + 1)
 
 
-def release(model, spec, q: np.ndarray, grasp_object: np.ndarray, points: np.ndarray, normals: np.ndarray,
-            cfg: dict) -> np.ndarray:
+def near_samples(model, q: np.ndarray, points: np.ndarray, normals: np.ndarray, margin: float):
+    """Per grasp, the object samples within ``margin`` [m] of a collision primitive at ``q [B, 9 + dof]``
+    (``points`` / ``normals [B, N, 3]``: each grasp's object samples), padded to one count by repeating the first
+    kept sample (a grasp with none gets one sample 1 km away): ``([B, M, 3], [B, M, 3])``."""
+    rows = max(1, squeeze.CHUNK * squeeze.SURFACE_SAMPLES // max(points.shape[1], 1))
+    near = np.concatenate([squeeze.find_contacts(model, q[s:s + rows], points[s:s + rows], per_point=True)[1]
+                           .cpu().numpy() < margin for s in range(0, len(q), rows)])
+    keep = [np.flatnonzero(n) for n in near]
+    count = max(1, max(len(k) for k in keep))
+    out_p = np.full((len(q), count, 3), 1.0e3, np.float32)
+    out_n = np.zeros((len(q), count, 3), np.float32)
+    for b, k in enumerate(keep):
+        if len(k):
+            k = np.concatenate([k, np.full(count - len(k), k[0])])
+            out_p[b], out_n[b] = points[b][k], normals[b][k]
+    return out_p, out_n
+
+
+def release(model, spec, q: np.ndarray, points: np.ndarray, normals: np.ndarray, cfg: dict) -> np.ndarray:
     """The released grasps (module docstring), ``[B, 9 + dof]`` float32, from ``q [B, 9 + dof]``; ``model``: the
-    :class:`~adfg_warp.hands.model.HandModel`, ``spec`` its spec; ``points`` / ``normals [O, N, 3]``:
-    :func:`object_samples`, ``grasp_object [B]`` each grasp's row of them; ``cfg``: the ``release`` section."""
+    :class:`~adfg_warp.hands.model.HandModel`, ``spec`` its spec; ``points`` / ``normals [B, N, 3]``: each grasp's
+    object samples (:func:`object_samples`, :func:`near_samples`); ``cfg``: the ``release`` section."""
     target = float(cfg["target"])
     q = np.array(q, dtype=np.float32, copy=True)
-    grasp_object = np.asarray(grasp_object, np.int64)
+    hand = hand_arrays_from_spec(spec)
+    flex = np.asarray(hand.flexion_dof, np.float64)
     tfk = TorchHandFK(model, dtype=torch.float64)
     finger = squeeze.finger_of_link(tfk.link_parent, squeeze.driven_links(tfk))
-    prim_finger = finger[model.prim_link.numpy()]
-    depth, index = primitive_depths(model, q, points[grasp_object])
-    palm = prim_finger < 0
-    if palm.any():
-        _back_off(model, q, grasp_object, points, normals, depth, index, palm, target, cfg)
-    _open_fingers(model, spec, q, grasp_object, points, finger, target, cfg)
+    flexed = np.zeros(tfk.link_count, dtype=bool)  # an inward-flexion joint on the link's chain from the root
+    for link in range(1, tfk.link_count):
+        dof = tfk.link_dof[link]
+        flexed[link] = flexed[tfk.link_parent[link]] or (dof >= 0 and flex[dof] != 0)
+    prim = model.prim_link.numpy()
+    _back_off(model, q, points, normals, ~flexed[prim], target, cfg)
+    _open_fingers(model, hand, q, points, np.where(flexed[prim], finger[prim], -1), finger, target, cfg)
+    _back_off(model, q, points, normals, np.ones(len(prim), dtype=bool), target, cfg, slack=SLACK)
     return q
 
 
-def _back_off(model, q, grasp_object, points, normals, depth, index, palm, target, cfg) -> None:
-    """Move 1 (module docstring), in place on ``q``."""
-    palm_depth = np.where(palm[None, :], depth, 0.0)
-    rows = np.flatnonzero(palm_depth.max(axis=1) > target)
+def _back_off(model, q, points, normals, group, target, cfg, *, slack: float = 0.0) -> None:
+    """Moves 1 and 3 (module docstring) of the primitives in ``group [C]`` of the grasps deeper than ``target +
+    slack``, in place on ``q``."""
+    depth, index = primitive_depths(model, q, points)
+    depth = np.where(group[None, :], depth, 0.0)
+    rows = np.flatnonzero(depth.max(axis=1) > target + slack)
     if len(rows) == 0:
         return
-    deepest = palm_depth[rows].argmax(axis=1)
-    direction = normals[grasp_object[rows], index[rows, deepest]].astype(np.float64)  # outward, [R, 3]
+    deepest = depth[rows].argmax(axis=1)
+    direction = normals[rows, index[rows, deepest]].astype(np.float64)  # outward, [R, 3]
     grid = _grid(cfg["back_max"], cfg["back_step"])
     trial = np.repeat(q[rows][:, None], len(grid), axis=1)  # [R, K, 9 + dof]
     base = layout.translation(q[rows]).astype(np.float64)
     layout.translation(trial)[:] = base[:, None] + grid[None, :, None] * direction[:, None]
-    per_pose = np.repeat(grasp_object[rows], len(grid))
-    d, _ = primitive_depths(model, trial.reshape(-1, q.shape[1]), points[per_pose])
-    move = first_within(d[:, palm].max(axis=1).reshape(len(rows), len(grid)), grid, target)
+    d, _ = primitive_depths(model, trial.reshape(-1, q.shape[1]), np.repeat(points[rows], len(grid), axis=0))
+    move = first_within(d[:, group].max(axis=1).reshape(len(rows), len(grid)), grid, target)
     moved = move > 0
     layout.translation(q)[rows[moved]] = (base + move[:, None] * direction)[moved]
 
 
-def _open_fingers(model, spec, q, grasp_object, points, finger, target, cfg) -> None:
-    """Move 2 (module docstring), in place on ``q``; ``finger``: ``squeeze.finger_of_link``."""
-    hand = hand_arrays_from_spec(spec)
-    prim_finger = finger[model.prim_link.numpy()]
+def _open_fingers(model, hand, q, points, prim_finger, finger, target, cfg) -> None:
+    """Move 2 (module docstring), in place on ``q``; ``prim_finger [C]``: each primitive's finger, −1 for those no
+    inward-flexion joint moves; ``finger``: ``squeeze.finger_of_link``."""
     flex = np.asarray(hand.flexion_dof, np.float64)
     fingers = np.unique(prim_finger[prim_finger >= 0])
-    depth, _ = primitive_depths(model, q, points[grasp_object])
+    if len(fingers) == 0:
+        return
+    depth, _ = primitive_depths(model, q, points)
     finger_depth = np.stack([depth[:, prim_finger == f].max(axis=1) for f in fingers], axis=1)  # [B, F]
     rows = np.flatnonzero((finger_depth > target).any(axis=1))
     if len(rows) == 0:
@@ -145,8 +174,7 @@ def _open_fingers(model, spec, q, grasp_object, points, finger, target, cfg) -> 
     base = layout.joints(q[rows]).astype(np.float64)
     trial = np.repeat(q[rows][:, None], len(grid), axis=1)
     layout.joints(trial)[:] = np.clip(base[:, None] - grid[None, :, None] * flex, hand.joint_lower, hand.joint_upper)
-    per_pose = np.repeat(grasp_object[rows], len(grid))
-    d, _ = primitive_depths(model, trial.reshape(-1, q.shape[1]), points[per_pose])
+    d, _ = primitive_depths(model, trial.reshape(-1, q.shape[1]), np.repeat(points[rows], len(grid), axis=0))
     d = d.reshape(len(rows), len(grid), -1)
     dof_finger = squeeze.finger_of_dof(hand, finger)
     joints = layout.joints(q)
@@ -165,6 +193,9 @@ def release_batch(ctx, q: wp.array, object_index: np.ndarray) -> wp.array:
     """:func:`release` of a synthesis batch's optimized ``q`` (a device array) with the context's hand and objects
     and its config's ``release`` section; a new device array."""
     cfg = ctx.config[SECTION]
+    q_np = q.numpy()
     points, normals = object_samples(ctx.assets, int(cfg["points"]))
-    out = release(ctx.hand, ctx.spec, q.numpy(), object_index, points, normals, cfg)
+    obj = np.asarray(object_index, np.int64)
+    points, normals = near_samples(ctx.hand, q_np, points[obj], normals[obj], float(cfg["near"]))
+    out = release(ctx.hand, ctx.spec, q_np, points, normals, cfg)
     return wp.array(out, dtype=float, device=ctx.device)

@@ -174,9 +174,10 @@ def contact_targets(model: HandModel, hand, finger: np.ndarray, q: np.ndarray, o
     return np.clip(base + offset * flex, hand.joint_lower, hand.joint_upper)
 
 
-def find_contacts(model: HandModel, q: np.ndarray, points: np.ndarray):
+def find_contacts(model: HandModel, q: np.ndarray, points: np.ndarray, *, per_point: bool = False):
     """Per grasp and primitive, the object sample closest to (or deepest inside) the primitive: ``(index [B, C],
-    sdf [B, C])`` torch tensors on the model's device (the caller keeps those with ``sdf`` below its gap)."""
+    sdf [B, C])`` torch tensors on the model's device (the caller keeps those with ``sdf`` below its gap); with
+    ``per_point``, per grasp and sample the primitive closest to it instead (``[B, N]``)."""
     device = model.device
     qw = wp.array(np.asarray(q, np.float32), dtype=float, device=device)
     X = link_transforms(model, qw)
@@ -187,7 +188,7 @@ def find_contacts(model: HandModel, q: np.ndarray, points: np.ndarray):
     wp.launch(prim_kernels.prim_sdf_points_kernel, dim=(B, N, C),
               inputs=[model.prim_link, model.prim_type, model.prim_X_link, model.prim_size, X, pts],
               outputs=[sdf], device=device)
-    value, index = wp.to_torch(sdf).min(dim=1)
+    value, index = wp.to_torch(sdf).min(dim=2 if per_point else 1)
     return index, value
 
 

@@ -18,7 +18,7 @@ from adfg_warp.hands.spec import load_hand_spec
 from adfg_warp.rotations import quat_to_matrix
 from adfg_warp.synthesis.init import pregrasp_joints
 from adfg_warp.synthesis.pipeline import dataset_config
-from adfg_warp.synthesis.release import first_within, primitive_depths, release
+from adfg_warp.synthesis.release import first_within, near_samples, primitive_depths, release
 
 DEPTH = 0.002
 """How far the patch cuts into the primitive [m]."""
@@ -71,7 +71,7 @@ def test_release_opens_a_penetrating_finger_to_the_target(shadow, device):
     before, _ = primitive_depths(model, q, points)
     assert abs(before[0, prim] - DEPTH) < 2e-4 and before.max() == before[0, prim]
     cfg = _cfg(target=0.0005)
-    out = release(model, shadow, q, np.zeros(1, np.int64), points, normals, cfg)
+    out = release(model, shadow, q, points, normals, cfg)
     after, _ = primitive_depths(model, out, points)
     assert after.max() <= cfg["target"] + 5e-5  # linear interpolation between 0.02 rad trials
     assert after.max() > cfg["target"] - 3e-4  # stops near the target: still in contact
@@ -79,7 +79,7 @@ def test_release_opens_a_penetrating_finger_to_the_target(shadow, device):
     ff = [layout.JOINT_START + model.dof_names.index(n) for n in ("FFJ1", "FFJ2", "FFJ3")]
     assert len(changed) > 0 and set(changed) <= set(ff)  # only the index finger's flexion joints moved
     assert np.all(layout.joints(out)[0] <= layout.joints(q)[0] + 1e-7)  # they opened (Shadow flexes positive)
-    again = release(model, shadow, q, np.zeros(1, np.int64), points, normals, cfg)
+    again = release(model, shadow, q, points, normals, cfg)
     assert again.tobytes() == out.tobytes()
 
 
@@ -89,7 +89,7 @@ def test_release_backs_a_penetrating_palm_off(shadow, device):
     before, _ = primitive_depths(model, q, points)
     assert before[0, prim] > DEPTH - 2e-4
     cfg = _cfg(target=0.0005)
-    out = release(model, shadow, q, np.zeros(1, np.int64), points, normals, cfg)
+    out = release(model, shadow, q, points, normals, cfg)
     after, _ = primitive_depths(model, out, points)
     assert after.max() <= cfg["target"] + 5e-5
     assert np.array_equal(layout.joints(out), layout.joints(q)) and np.array_equal(layout.rotation6d(out),
@@ -104,7 +104,7 @@ def test_release_leaves_a_clear_grasp_bit_identical(shadow, device):
     model, q, X, prim = _setup(shadow, device, "ffdistal")
     points, normals = _patch(X, model, prim, -0.003)  # 3 mm short of the pad
     q2 = np.concatenate([q, q])
-    out = release(model, shadow, q2, np.zeros(2, np.int64), points, normals, _cfg())
+    out = release(model, shadow, q2, np.repeat(points, 2, axis=0), np.repeat(normals, 2, axis=0), _cfg())
     assert out.dtype == np.float32 and out.tobytes() == q2.astype(np.float32).tobytes()
 
 
@@ -113,3 +113,17 @@ def test_release_off_is_not_recorded():
     assert "release" not in dataset_config(cfg)
     on = {**cfg, "release": {**cfg["release"], "enabled": True}}
     assert dataset_config(on)["release"]["enabled"] is True
+
+
+def test_near_samples_keep_the_samples_by_the_hand(shadow, device):
+    model, q, X, prim = _setup(shadow, device, "ffdistal")
+    points, normals = _patch(X, model, prim, DEPTH)
+    N = points.shape[1]
+    grasp_points = np.full((2, N + 1, 3), 0.5, np.float32)  # grasp 1: every sample 0.5 m off
+    grasp_points[0, :N] = points[0]
+    grasp_normals = np.zeros_like(grasp_points)
+    grasp_normals[0, :N] = normals[0]
+    p, n = near_samples(model, np.concatenate([q, q]), grasp_points, grasp_normals, 0.01)
+    assert p.shape == (2, N, 3)  # the patch is all within 1 cm of the fingertip; the far samples are not
+    assert np.array_equal(p[0], points[0]) and np.array_equal(n[0], normals[0])
+    assert np.all(p[1] == 1.0e3)  # nothing near: one sample 1 km away (padded)
