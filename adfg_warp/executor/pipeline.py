@@ -191,7 +191,7 @@ class Executor:
             walls.append((W, back))
         table_g, post_g = self._clear_of_support(q, T_obj)
         table_p, post_p = self._clear_of_support(pre_q, T_obj)
-        why = {"table": 0, "post": 0, "workspace": 0, "ik": 0}
+        why = {"table": 0, "support": 0, "workspace": 0, "ik": 0}
         tried, refused = 0, []
         for k in range(len(q)):
             if not (table_g[k] and table_p[k]):
@@ -199,7 +199,7 @@ class Executor:
                 refused.append(f"{k}: {'grasp' if not table_g[k] else 'pregrasp'} hand below the table")
                 continue
             if not (post_g[k] and post_p[k]):
-                why["post"] += 1
+                why["support"] += 1
                 refused.append(f"{k}: {'grasp' if not post_g[k] else 'pregrasp'} hand in the support")
                 continue
             if tried >= int(self.p["max_candidates"]):
@@ -231,7 +231,7 @@ class Executor:
         if refused:
             self.log.log(self.driver.now(), "info", f"trial {trial}: refused candidates: " + "; ".join(refused))
         self.log.log(self.driver.now(), "warning", f"no reachable candidate of {len(q)}: {why['table']} hit the "
-                     f"table, {why['post']} the support, {why['workspace']} leave the workspace, {why['ik']} out of "
+                     f"table, {why['support']} the support, {why['workspace']} leave the workspace, {why['ik']} out of "
                      f"the arm's reach ({tried} tried)")
         return None
 
