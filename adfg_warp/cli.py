@@ -22,7 +22,7 @@ _COMMAND_MODULES = (
     "adfg_warp.affordance.commands",
     "adfg_warp.synthesis.commands",
     "adfg_warp.validation.commands",
-    "adfg_warp.refine.commands",
+    "adfg_warp.validation.refine_job",
     "adfg_warp.dataset.commands",
     "adfg_warp.learning.commands",
     "adfg_warp.executor.commands",

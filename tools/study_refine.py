@@ -1,6 +1,6 @@
 """Does settled-grasp refinement pay (issue 15)? The six-axis test before and after ``adfg-warp refine``, per category.
 
-    python tools/study_refine.py FILE.h5 --out REFINED.h5 [--rounds N] [--joints settled|unpressed] [--seed S]
+    python tools/study_refine.py FILE.h5 --out REFINED.h5 [--rounds N] [--joints settled|unpressed|surface] [--seed S]
                                  [--collider sdf|mesh] [--set six_axis.KEY=VALUE ...] [--device cpu] [--json]
 
 Runs ``adfg-warp validate FILE.h5`` (resumes: a validated file is not simulated again), ``adfg-warp refine FILE.h5

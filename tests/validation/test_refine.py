@@ -1,6 +1,6 @@
-"""Settled-grasp refinement (``adfg_warp/refine``, ``adfg-warp refine``): the wrist re-expression is the exact inverse
-of the object's motion, an unmoved object gives the grasp back, refined rows carry their source rows and validate,
-and bad input is one line and exit 2 with nothing written."""
+"""Settled-grasp refinement (``validation/refine.py``, ``validation/refine_job.py``, ``adfg-warp refine``): the wrist
+re-expression is the exact inverse of the object's motion, an unmoved object gives the grasp back, refined rows
+carry their source rows and validate, and bad input is one line and exit 2 with nothing written."""
 
 from __future__ import annotations
 
@@ -14,8 +14,8 @@ from adfg_warp.cli import main
 from adfg_warp.dataset.store import GraspStore
 from adfg_warp.hands import layout
 from adfg_warp.hands.spec import load_hand_spec, resolve_hand_path
-from adfg_warp.refine.regrasp import refined_q, wrist_in_object
 from adfg_warp.rotations import matrix_to_quat, quat_to_matrix, rot6d_to_matrix
+from adfg_warp.validation.refine import refined_q, wrist_in_object
 from adfg_warp.validation.world import object_pose_in_wrist
 
 SHORT = ["--set", "six_axis.settle_time=0.02", "--set", "six_axis.phase_time=0.02", "--set",
@@ -145,9 +145,9 @@ def test_surface_joints_close_each_finger_back_to_the_object():
     the press (0.6 rad here), only along its inward-flexion joints, and the fingers that reach the box stop at its
     surface: the deepest primitive is within 0.1 mm of it (8 mm inside when closed by the full 0.6 rad)."""
     from adfg_warp.hands.model import HandModel
-    from adfg_warp.refine.regrasp import surface_q
     from adfg_warp.usd.convert import hand_arrays_from_spec
     from adfg_warp.validation.config import SixAxisConfig
+    from adfg_warp.validation.refine import surface_q
     from adfg_warp.validation.squeeze import find_contacts, squeeze_object
 
     spec = load_hand_spec("allegro")

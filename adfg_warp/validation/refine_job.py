@@ -1,9 +1,9 @@
 """The ``refine`` job: a dataset's accepted grasps → their settled grasps, measured and filtered, as a new dataset.
 
 Per work unit (one simulation batch of the source's accepted grasps, in the six-axis test's batch order): run the
-test's settle phase (:mod:`~adfg_warp.refine.settle`), re-express the settled state as grasp parameters
-(:mod:`~adfg_warp.refine.regrasp`), ``rounds`` times; then measure and filter the result with the synthesis code
-(:mod:`~adfg_warp.refine.metrics`) and commit it through :class:`~adfg_warp.dataset.store.GraspStore` (journalled:
+test's settle phase (``validation/refine.py``: :func:`settle`), re-express the settled state as grasp
+parameters (:func:`refined_q`), ``rounds`` times; then measure and filter the result with the synthesis code
+(:func:`grasp_records`) and commit it through :class:`~adfg_warp.dataset.store.GraspStore` (journalled:
 a killed run leaves nothing half-written and the same command resumes it). Every source grasp gives one row,
 accepted or not; ``validate`` tests the accepted ones with the unchanged test. Provenance lives in the ``config``
 attribute (as ``adfg-warp predict`` does): the source file's sha256 and plan hash, the rounds, the joint choice, the
@@ -13,10 +13,12 @@ output row, in order) and ``origin_rows`` (the row in the first, synthesized fil
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import hashlib
 import json
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,7 +26,8 @@ import numpy as np
 from tqdm import tqdm
 
 from adfg_warp.errors import ConfigError, DatasetError
-from adfg_warp.refine.regrasp import JOINT_MODES, press_of, refined_q, surface_q
+from adfg_warp.objects.asset import ObjectAsset
+from adfg_warp.validation.refine import JOINT_MODES, press_of, refined_q, settle, surface_q
 
 SOURCE = "adfg-warp refine"
 """The ``config['source']`` of a refined dataset."""
@@ -97,8 +100,6 @@ class _Source:
 
 def _object_rows(src: _Source, object_index: np.ndarray) -> tuple[list[dict], dict[int, object]]:
     """``/objects`` rows (``commit_unit``'s form) and the unscaled assets of the given stored objects."""
-    from adfg_warp.objects.asset import ObjectAsset
-
     o_all = src.objects
     rows, assets = [], {}
     for o in sorted(set(int(i) for i in object_index)):
@@ -117,8 +118,6 @@ def _object_rows(src: _Source, object_index: np.ndarray) -> tuple[list[dict], di
 def refine_unit(src: _Source, chunk: np.ndarray, unit_id: int, req: RefineRequest, cfg) -> tuple[dict, list, dict]:
     """One unit: ``chunk`` (indices into the chosen rows) settled and re-expressed ``req.rounds`` times, measured and
     filtered → ``(records, /objects rows, settle motion per round)``."""
-    from adfg_warp.refine.metrics import grasp_records
-    from adfg_warp.refine.settle import settle
     from adfg_warp.usd.convert import hand_arrays_from_spec
     from adfg_warp.validation.six_axis import _squeeze_objects
 
@@ -226,3 +225,76 @@ def run_refine(req: RefineRequest) -> dict:
         summary[f"settle_round{r}_deg_p50_p90"] = [round(float(np.rad2deg(np.percentile(m[:, 1], p))), 1)
                                                    for p in (50, 90)]
     return summary
+
+
+def grasp_records(spec, objects: Sequence[ObjectAsset], sizes: Sequence[float], q: np.ndarray,
+                  grasp_entry: np.ndarray, finger: np.ndarray, option: np.ndarray, config: dict, device: str, *,
+                  seed: int = 0) -> dict[str, np.ndarray]:
+    """The ``/grasps`` record arrays of grasps ``q [B, 9 + dof]``: grasp ``b`` holds entry ``grasp_entry[b]``, the
+    stored (unscaled) object ``objects[e]`` at OBB extent ``sizes[e]`` [m], as synthesis scales it
+    (``ObjectAsset.scaled``, samples and SDF derived from the unscaled base); functional finger ``finger [B]`` and
+    GF option ``option [B]`` (it picks the opposition patch); ``config``: the dataset's synthesis config, merged.
+    ``seed``: the hand model's surface-sample seed (``synth --seed``; ``d_ip_surface`` depends on it)."""
+    from adfg_warp.hands.model import HandModel
+    from adfg_warp.synthesis.batch import _records
+    from adfg_warp.synthesis.context import SynthContext
+    from adfg_warp.synthesis.init import InitialGrasps
+    from adfg_warp.synthesis.optimize import AdamProgram, OptimizeResult
+    from adfg_warp.synthesis.pipeline import BaseCache
+
+    q = np.asarray(q, np.float32)
+    entry = np.asarray(grasp_entry, np.int32)
+    finger, option = np.asarray(finger, np.int32), np.asarray(option, np.int32)
+    hand = HandModel.from_spec(spec, device, seed=seed)
+    bases = BaseCache(config, device)  # the samples and SDF grids synthesis derives every scale from
+    for base in objects:
+        bases.add(base)
+    assets = [base.scaled(float(size)) for base, size in zip(objects, sizes, strict=True)]
+    ctx = SynthContext.build(hand, spec, assets, config, device, bases=bases.lookup(assets))
+    program = AdamProgram(ctx, q, entry, finger, option)
+    batch = program.final_batch()
+    result = OptimizeResult(program.q, program.energy, batch, np.ones(len(q), bool))
+    return _records(ctx, InitialGrasps(q, finger, option), result)
+
+
+def _refine(args: argparse.Namespace) -> dict:
+    from adfg_warp.config import load_stage_config
+    from adfg_warp.device import resolve_device
+
+    overrides = list(args.overrides)
+    if args.collider is not None:  # as validate's flag: six_axis.collider, applied after --set
+        overrides.append(f"six_axis.collider={args.collider}")
+    six_axis = load_stage_config("validation", args.config, overrides)["six_axis"]
+    req = RefineRequest(source=Path(args.file), out=Path(args.out), six_axis=six_axis,
+                        device=resolve_device(args.device), rounds=args.rounds, joints=args.joints, seed=args.seed,
+                        limit=args.limit, all_grasps=args.all, overwrite=args.overwrite,
+                        progress=not (args.no_progress or args.json))
+    summary = run_refine(req)
+    if not args.json:
+        print(f"{summary['out']}: {summary['grasps']} grasps refined ({summary['rounds']} round(s), joints "
+              f"{summary['joints']}), {summary['accepted']} accepted; validate them with `adfg-warp validate "
+              f"{summary['out']}`")
+    return summary
+
+
+def register(subparsers, common: argparse.ArgumentParser) -> None:
+    p = subparsers.add_parser(
+        "refine", parents=[common], help="re-express a dataset's grasps where the test's closing leaves the object",
+        description="Run the six-axis test's settle phase on a dataset's accepted grasps, re-express each settled "
+                    "hand-object pose as a grasp (wrist in the object frame, settled joints), measure and filter it "
+                    "with the synthesis code and write a new dataset (same schema; validate it as any other). "
+                    "--config/--set change the validation config of the settle (six_axis.*); the filters are the "
+                    "source dataset's.")
+    p.add_argument("file", help="HDF5 dataset written by `adfg-warp synth` (or an earlier refine)")
+    p.add_argument("--out", required=True, help="refined HDF5 dataset to write or resume")
+    p.add_argument("--rounds", type=int, default=1, help="settle and re-express this many times (default: 1)")
+    p.add_argument("--joints", default="settled", choices=("settled", "unpressed", "surface"),
+                   help="joint angles of a refined grasp: where the fingers rested (default), those opened by the "
+                        "squeeze's press, or opened and closed again to the object's surface")
+    p.add_argument("--limit", type=int, default=None, help="refine only the first N accepted grasps")
+    p.add_argument("--all", action="store_true", help="refine rejected grasps too (default: accepted only)")
+    p.add_argument("--collider", default=None, metavar="mesh|sdf", help="contact model of the settle "
+                   "(six_axis.collider); use the one the refined grasps will be validated with")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out instead of resuming")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (--json turns it off too)")
+    p.set_defaults(handler=_refine)
