@@ -20,7 +20,9 @@ touches):
 3. **Wrist again**, where any primitive is still deeper than the target by more than :data:`SLACK` (opening does
    not clear a finger's side or back): as 1, over every primitive.
 
-A move that never reaches the target takes the trial of least depth (the first of equals; no move when the pose
+No trial moves a primitive farther than ``release.near`` from where it started (:func:`reach`; a search stops at
+the first trial that would), so no sample the culling dropped can be reached. A move that never reaches the target
+takes the trial of least depth (the first of equals; no move when the pose
 itself is the least deep). A grasp (a finger) already within the target is not touched: its ``q`` (its joints)
 stay bit-identical. Deterministic (no atomics; fixed samples per object: seed 0, independent of the batch).
 Everything is in the object's canonical frame at its scale (the frame of ``q``).
@@ -33,9 +35,12 @@ import torch
 import warp as wp
 
 from adfg_warp.hands import layout
+from adfg_warp.hands.fk import link_transforms
 from adfg_warp.hands.torch_fk import TorchHandFK
+from adfg_warp.kernels.enums import PrimType
 from adfg_warp.objects.asset import ObjectAsset
 from adfg_warp.objects.model import sample_surface
+from adfg_warp.rotations import quat_to_matrix
 from adfg_warp.usd.hand_arrays import hand_arrays_from_spec
 from adfg_warp.validation import squeeze
 
@@ -91,6 +96,37 @@ def first_within(depth: np.ndarray, grid: np.ndarray, target: float) -> np.ndarr
     fraction = np.clip((d0 - target) / np.maximum(d0 - d1, 1e-12), 0.0, 1.0)
     crossing = grid[prev] + fraction * (grid[np.clip(k, 0, None)] - grid[prev])
     return np.where(k == 0, 0.0, np.where(k > 0, crossing, grid[depth.argmin(axis=1)]))
+
+
+def reach(model, q: np.ndarray, trial: np.ndarray) -> np.ndarray:
+    """Per row and trial, a bound [m] on how far any point of any collision primitive moves from pose ``q [R, 9 +
+    dof]`` to ``trial [R, K, 9 + dof]``: ``|Δ centre| + 2 |Δ quaternion| · r`` (r its bounding radius; ``2 |Δ
+    quaternion| = 4 sin(θ / 4)`` bounds ``2 sin(θ / 2)``, the most a unit arm moves when turned by θ), ``[R, K]``."""
+    R, K, W = trial.shape
+    link, Xp, size = model.prim_link.numpy(), model.prim_X_link.numpy(), model.prim_size.numpy()
+    kind = model.prim_type.numpy()
+    radius = np.where(kind == PrimType.BOX, np.linalg.norm(size, axis=1),
+                      size[:, 0] + np.where(kind == PrimType.CAPSULE, size[:, 1], 0.0))
+
+    def frames(qq):
+        X = link_transforms(model, wp.array(np.asarray(qq, np.float32), dtype=float, device=model.device))
+        X = X.numpy()[:, link].astype(np.float64)  # [P, C, 7]: position, quaternion (x, y, z, w)
+        rot = quat_to_matrix(X[..., 3:].reshape(-1, 4)).reshape(*X.shape[:2], 3, 3)
+        return X[..., :3] + np.einsum("pcij,cj->pci", rot, Xp[:, :3]), X[..., 3:]
+
+    c0, r0 = frames(q)
+    ct, rt = frames(trial.reshape(-1, W))
+    ct, rt = ct.reshape(R, K, -1, 3), rt.reshape(R, K, -1, 4)
+    sign = np.where((rt * r0[:, None]).sum(-1, keepdims=True) < 0.0, -1.0, 1.0)
+    chord = 2.0 * np.linalg.norm(rt - sign * r0[:, None], axis=-1)  # 4 sin(θ / 4) ≥ 2 sin(θ / 2); 0 if unrotated
+    move = np.linalg.norm(ct - c0[:, None], axis=-1) + chord * radius
+    return move.max(axis=2)
+
+
+def _valid(model, q, trial, near: float) -> np.ndarray:
+    """Trials [R, K] whose primitives all stay within ``near`` of where they started, up to the first that does
+    not: where no sample further than ``near`` from the hand (culled by :func:`near_samples`) can be reached."""
+    return np.logical_and.accumulate(reach(model, q, trial) <= near, axis=1)
 
 
 def _grid(limit: float, step: float) -> np.ndarray:
@@ -153,7 +189,9 @@ def _back_off(model, q, points, normals, group, target, cfg, *, slack: float = 0
     base = layout.translation(q[rows]).astype(np.float64)
     layout.translation(trial)[:] = base[:, None] + grid[None, :, None] * direction[:, None]
     d, _ = primitive_depths(model, trial.reshape(-1, q.shape[1]), np.repeat(points[rows], len(grid), axis=0))
-    move = first_within(d[:, group].max(axis=1).reshape(len(rows), len(grid)), grid, target)
+    d = np.where(_valid(model, q[rows], trial, float(cfg["near"])),
+                 d[:, group].max(axis=1).reshape(len(rows), len(grid)), np.inf)
+    move = first_within(d, grid, target)
     moved = move > 0
     layout.translation(q)[rows[moved]] = (base + move[:, None] * direction)[moved]
 
@@ -175,7 +213,8 @@ def _open_fingers(model, hand, q, points, prim_finger, finger, target, cfg) -> N
     trial = np.repeat(q[rows][:, None], len(grid), axis=1)
     layout.joints(trial)[:] = np.clip(base[:, None] - grid[None, :, None] * flex, hand.joint_lower, hand.joint_upper)
     d, _ = primitive_depths(model, trial.reshape(-1, q.shape[1]), np.repeat(points[rows], len(grid), axis=0))
-    d = d.reshape(len(rows), len(grid), -1)
+    d = np.where(_valid(model, q[rows], trial, float(cfg["near"]))[..., None], d.reshape(len(rows), len(grid), -1),
+                 np.inf)
     dof_finger = squeeze.finger_of_dof(hand, finger)
     joints = layout.joints(q)
     for j, f in enumerate(fingers):

@@ -18,7 +18,7 @@ from adfg_warp.hands.spec import load_hand_spec
 from adfg_warp.rotations import quat_to_matrix
 from adfg_warp.synthesis.init import pregrasp_joints
 from adfg_warp.synthesis.pipeline import dataset_config
-from adfg_warp.synthesis.release import first_within, near_samples, primitive_depths, release
+from adfg_warp.synthesis.release import first_within, near_samples, primitive_depths, reach, release
 
 DEPTH = 0.002
 """How far the patch cuts into the primitive [m]."""
@@ -127,3 +127,13 @@ def test_near_samples_keep_the_samples_by_the_hand(shadow, device):
     assert p.shape == (2, N, 3)  # the patch is all within 1 cm of the fingertip; the far samples are not
     assert np.array_equal(p[0], points[0]) and np.array_equal(n[0], normals[0])
     assert np.all(p[1] == 1.0e3)  # nothing near: one sample 1 km away (padded)
+
+
+def test_reach_bounds_the_motion_of_the_primitives(shadow, device):
+    model, q, X, prim = _setup(shadow, device, "ffdistal")
+    trial = np.repeat(q[:, None], 3, axis=1)
+    layout.translation(trial)[0] += np.array([[0.0, 0.0, 0.0], [0.003, 0.0, 0.0], [0.0, 0.004, 0.0]])
+    np.testing.assert_allclose(reach(model, q, trial)[0], [0.0, 0.003, 0.004], atol=1e-6)  # a translation: exact
+    layout.joints(trial)[0, 2, model.dof_names.index("FFJ3")] -= 0.1  # the index finger opens by 0.1 rad
+    tip = reach(model, q, trial)[0, 2]
+    assert 0.004 + 0.1 * 0.045 < tip < 0.004 + 0.1 * 0.1  # the distal capsule is 45–100 mm from FFJ3
