@@ -211,11 +211,11 @@ def run_refine(req: RefineRequest) -> dict:
             for r, (disp, rot) in motion.items():
                 moved.setdefault(r, []).append(np.stack([disp, rot], axis=1))
             bar.update(len(chunk))
+        store.mark_complete()
+        accepted = int(np.count_nonzero(store.read_grasps(["accepted"])["accepted"]))
     finally:
         bar.close()
-    store.mark_complete()
-    accepted = int(np.count_nonzero(store.read_grasps(["accepted"])["accepted"]))
-    store.close()
+        store.close()  # the writer lock goes now, also when the run stops (the journal keeps what it committed)
     summary = {"out": str(req.out), "source": str(req.source), "grasps": total,
                "units_run": len(batches) - len(done), "accepted": accepted, "rounds": req.rounds,
                "joints": req.joints, "wall_s": round(time.perf_counter() - t0, 2)}

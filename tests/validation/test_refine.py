@@ -167,3 +167,31 @@ def test_surface_joints_close_each_finger_back_to_the_object():
     model = HandModel.from_spec(spec, "cpu", point_count=1)
     deepest = [float(find_contacts(model, x, objects[0].points[None])[1].min()) for x in (q_open, out, full)]
     assert deepest[0] > 5e-3 and abs(deepest[1]) < 1e-4 and deepest[2] < -5e-3, deepest
+
+
+def test_interrupted_refine_resumes_to_the_uninterrupted_result(tmp_path, capsys, monkeypatch):
+    """Two units (one grasp per simulation batch); a run stopped inside the second unit leaves the first committed
+    and nothing of the second; the same command then finishes it, bit-identical to a run that was not stopped."""
+    import adfg_warp.validation.refine_job as job
+
+    src, whole, cut = tmp_path / "src.h5", tmp_path / "whole.h5", tmp_path / "cut.h5"
+    _source(src)
+    args = ["--device", "cpu", "--json", *SHORT, "--set", "six_axis.worlds_per_batch=1"]
+    assert main(["refine", str(src), "--out", str(whole), *args]) == 0
+    real = job.refine_unit
+
+    def stop_at_second(src_, chunk, unit_id, req, cfg):
+        if unit_id == 1:
+            raise KeyboardInterrupt
+        return real(src_, chunk, unit_id, req, cfg)
+
+    monkeypatch.setattr(job, "refine_unit", stop_at_second)
+    assert main(["refine", str(src), "--out", str(cut), *args]) == 130
+    assert GraspStore.open(cut).committed_units() == {0}
+    monkeypatch.setattr(job, "refine_unit", real)
+    capsys.readouterr()
+    assert main(["refine", str(src), "--out", str(cut), *args]) == 0
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["units_run"] == 1
+    a, b = GraspStore.open(whole).read_grasps(), GraspStore.open(cut).read_grasps()
+    for name in a:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
