@@ -279,8 +279,9 @@ def _refine(args: argparse.Namespace) -> dict:
 
 def register(subparsers, common: argparse.ArgumentParser) -> None:
     p = subparsers.add_parser(
-        "refine", parents=[common], help="experimental: re-express a dataset's grasps where the test's closing leaves the object "
-                                   "(measured: no more usable grasps, docs/validation.md)",
+        "refine", parents=[common],
+        help="experimental: re-express a dataset's grasps where the test's closing leaves the object (measured: no "
+             "more usable grasps, docs/validation.md)",
         description="Run the six-axis test's settle phase on a dataset's accepted grasps, re-express each settled "
                     "hand-object pose as a grasp (wrist in the object frame, settled joints), measure and filter it "
                     "with the synthesis code and write a new dataset (same schema; validate it as any other). "
