@@ -31,11 +31,6 @@ synth:
     "*_max": {gt: 0}
     back_step: {gt: 0}
     points: {min: 64}
-  release:
-    target: {min: 0}
-    "*_max": {gt: 0}
-    back_step: {gt: 0}
-    points: {min: 64}
     near: {gt: 0}
   filter:
     "*": {gt: 0}
