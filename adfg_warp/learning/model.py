@@ -96,7 +96,7 @@ class ScaleADFGNet(nn.Module):
     def __init__(self, spec: HandSpec, model_cfg: dict, *, feature_dim: int, hand_points: int, seed: int = 0):
         super().__init__()
         host = build_host_arrays(spec, point_count=int(hand_points), seed=seed)
-        self.fk = TorchHandFK(host)
+        self.fk = TorchHandFK(host, batched=True)  # level-by-level arithmetic: fewer operators (GPU launches)
         self.dof_count = self.fk.dof_count
         self.latent = int(model_cfg["latent"])
         self.translation_scale = float(model_cfg["translation_scale"])
