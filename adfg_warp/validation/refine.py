@@ -13,7 +13,7 @@ filters and stores the result (``adfg-warp refine``).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -95,10 +95,9 @@ class Settled(NamedTuple):
 
 
 def settle(spec, assets: Sequence[ObjectAsset], q: np.ndarray, grasp_object: np.ndarray, cfg: SixAxisConfig,
-           device: str, *, progress: Callable[[int], None] | None = None) -> Settled:
+           device: str) -> Settled:
     """Run the settle phase of grasps ``q [B, 9 + dof]`` on ``assets[grasp_object]`` (at their scale) as the six-axis
-    test does and return the :class:`Settled` state. ``progress(n)``: called after each simulation batch of ``n``
-    grasps."""
+    test does and return the :class:`Settled` state."""
     from adfg_warp.usd.convert import hand_arrays_from_spec
     from adfg_warp.validation.readout import quat_angle
     from adfg_warp.validation.simulation import Simulation
@@ -128,6 +127,4 @@ def settle(spec, assets: Sequence[ObjectAsset], q: np.ndarray, grasp_object: np.
         out.joints[chunk] = coords[:, sim.world.hand.dof_coord]
         out.displacement[chunk] = np.linalg.norm(com - com_start, axis=1)[: sim.grasps]
         out.rotation[chunk] = quat_angle(quat_start, quat)[: sim.grasps]
-        if progress is not None:
-            progress(len(chunk))
     return out

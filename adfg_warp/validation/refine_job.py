@@ -290,7 +290,7 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     p.add_argument("file", help="HDF5 dataset written by `adfg-warp synth` (or an earlier refine)")
     p.add_argument("--out", required=True, help="refined HDF5 dataset to write or resume")
     p.add_argument("--rounds", type=int, default=1, help="settle and re-express this many times (default: 1)")
-    p.add_argument("--joints", default="settled", choices=("settled", "unpressed", "surface"),
+    p.add_argument("--joints", default="settled", choices=JOINT_MODES,
                    help="joint angles of a refined grasp: where the fingers rested (default), those opened by the "
                         "squeeze's press, or opened and closed again to the object's surface")
     p.add_argument("--limit", type=int, default=None, help="refine only the first N accepted grasps")

@@ -118,11 +118,14 @@ def test_refine_writes_a_dataset_that_validates_and_reports(tmp_path, capsys):
     assert GraspStore.open(out).read_grasps(["validated"])["validated"].all()
     assert main(["dataset", "report", str(out), "--json"]) == 0
     capsys.readouterr()
-    # A second round on the refined file chains the provenance back to the first file's rows.
-    again = tmp_path / "again.h5"
-    assert main(["refine", str(out), "--out", str(again), "--all", "--device", "cpu", "--json", *SHORT]) == 0
+    # A second round on a refined file chains the provenance back to the first file's rows: refining only source
+    # row 1 gives a file whose row 0 came from it, so the chained origin is [1] (unchained it would read [0]).
+    one, first, again = tmp_path / "one.h5", tmp_path / "first.h5", tmp_path / "again.h5"
+    _source(one, accepted=(False, True))
+    assert main(["refine", str(one), "--out", str(first), "--device", "cpu", "--json", *SHORT]) == 0
+    assert main(["refine", str(first), "--out", str(again), "--all", "--device", "cpu", "--json", *SHORT]) == 0
     chained = GraspStore.open(again).attrs()["config"]
-    assert chained["round"] == 2 and sorted(chained["origin_rows"]) == sorted(config["origin_rows"])
+    assert chained["round"] == 2 and chained["source_rows"] == [0] and chained["origin_rows"] == [1]
 
 
 @pytest.mark.parametrize("case", ["missing", "same_file", "no_accepted", "unpressed_balanced"])
