@@ -9,7 +9,8 @@ topic                      schema                      what
 ``/camera/<view>/points``  ``foxglove.PointCloud``     one depth view, world frame (x, y, z float32)
 ``/camera/<view>/calib``   ``foxglove.CameraCalibration`` its intrinsics (frame ``camera/<view>`` on ``/tf``)
 ``/tf``                    ``foxglove.FrameTransforms`` every arm link, the wrist, the true object pose, cameras
-``/scene``                 ``foxglove.SceneUpdate``    table, object model at the ICP pose, grasp candidates
+``/scene``                 ``foxglove.SceneUpdate``    table, supports, object model at the ICP pose, grasp candidates
+``/supports``              ``adfg_warp.Supports``      support boxes of a trial (x, y, top, half sizes, yaw)
 ``/joint_states``          ``adfg_warp.JointState``    measured arm + hand joint positions [rad]
 ``/joint_commands``        ``adfg_warp.JointState``    commanded arm + hand joint positions [rad]
 ``/perception/icp``        ``adfg_warp.IcpResult``     estimated pose, fitness, residual, per-trial

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from adfg_warp.executor.supports import in_boxes, post_box
+from adfg_warp.executor.supports import in_boxes
 from adfg_warp.kernels.icp import icp_rows_kernel
 from adfg_warp.rotations import matrix_from_axis_angle
 
@@ -36,12 +36,10 @@ class IcpResult:
     """Initial poses tried."""
 
 
-def segment_object(points: np.ndarray, table_height: float, *, margin: float = 0.004, pedestal=None,
-                   supports=None) -> np.ndarray:
+def segment_object(points: np.ndarray, table_height: float, *, margin: float = 0.004, supports=None) -> np.ndarray:
     """Points above the table top by more than ``margin`` [m] and outside every support box ``supports``
-    (:mod:`~adfg_warp.executor.supports`) and the post ``pedestal`` ``(x, y, top, half_width)``, each grown by
-    ``margin``."""
-    boxes = list(supports or []) + ([] if pedestal is None else [post_box(pedestal)])
+    (:mod:`~adfg_warp.executor.supports`), each grown by ``margin``."""
+    boxes = list(supports or [])
     keep = points[:, 2] > table_height + margin
     if boxes:
         keep &= ~in_boxes(points, boxes, margin)

@@ -101,7 +101,7 @@ def solver_capacity(cfg: SixAxisConfig, model, worlds: int) -> SixAxisConfig:
     need = contact_rows(model, worlds)
     if need <= cfg.nconmax:
         return cfg
-    return replace(cfg, nconmax=need, njmax=max(cfg.njmax, -(-cfg.njmax * need // max(cfg.nconmax, 1))))
+    return replace(cfg, nconmax=need, njmax=-(-cfg.njmax * need // max(cfg.nconmax, 1)))
 
 
 def make_collider(cfg: SixAxisConfig, model, worlds: int, solver=None):

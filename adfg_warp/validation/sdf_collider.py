@@ -31,8 +31,10 @@ SEGMENT_SPACING = 0.005
 """Largest distance between neighbouring sample points along a capsule's segment [m] (2 mm with up to 24 rows was
 measured in session 6: no better agreement with the mesh test on 400 tuning grasps, docs/validation.md)."""
 ROWS_PER_SHAPE = 16
-"""Most contact rows of one hand primitive (more active samples are reduced: ``kernels/sdf_contacts.py``); fewer when
-``nconmax`` // hand shapes is smaller, because the solver must take every row."""
+"""Most contact rows of one hand primitive (more active samples are reduced: ``kernels/sdf_contacts.py``). A
+:class:`~adfg_warp.validation.simulation.Simulation` first raises ``nconmax`` to this many per hand shape
+(``colliders.solver_capacity``); only a collider built directly with a smaller ``nconmax`` gets
+``nconmax`` // hand shapes rows each, because the solver must take every row."""
 GRID_RES = 32
 """Samples per axis of the coarse culling grid of each object (only culls: distances come from exact queries)."""
 STIFFNESS = 1.0
