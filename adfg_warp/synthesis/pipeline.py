@@ -168,7 +168,7 @@ def synthesize(hand: HandModel, spec: HandSpec, assets: list[ObjectAsset], objec
     (object, scale) entry (it picks the initialization variant). Same inputs and seed, same records: bit for bit on
     the CPU; on a GPU, atomic gradient sums can flip borderline grasps (docs/kernels.md). ``bases`` optionally reuses
     the samples and SDF grids of the same meshes at other scales (a speed-up only); ``times`` (optional) accumulates
-    the seconds of each stage (``context``, ``init``, ``optimize``, ``metrics``).
+    the seconds of each stage (``context``, ``init``, ``optimize``, ``release`` when on, ``metrics``).
     """
     with stage_of(times)("context"):
         ctx = SynthContext.build(hand, spec, assets, config, device,
