@@ -9,9 +9,12 @@ ground-truth hand points cached, the packaged learning config plus ``--set``), r
 loop). With ``--profile K``, K more steps run under ``torch.profiler`` and the top operators (by self device time on
 CUDA, self CPU time on the CPU) go to stderr. With ``--breakdown R``, the parts of a step are timed one by one (R
 repeats each, device-synchronised; :func:`breakdown`), beside the parts of the previous data path for comparison.
-``--compile fk|model`` is an experiment ``adfg-warp train`` does not do: ``torch.compile`` of the hand FK
-(``ScaleADFGNet.hand_points``: ~20 small operators per link, launch-bound on a GPU) or of the whole network, before
-the warm-up (which then includes the compile time). Nothing is written next to ``--data``.
+``--fk links`` swaps the network's hand FK (``TorchHandFK(batched=True)``, a few operators per level of the kinematic
+tree) for the link-by-link arithmetic of before (~20 small operators per link) and recomputes the cached
+ground-truth hand points with it, before the warm-up: the previous step, bit for bit (the same losses on the CPU),
+on the same machine. ``--compile fk|model`` is an experiment ``adfg-warp train`` does not do: ``torch.compile`` of
+the hand FK (``ScaleADFGNet.hand_points``) or of the whole network, before the warm-up (which then includes the
+compile time). Nothing is written next to ``--data``.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ def bench(args: argparse.Namespace) -> dict:
     import torch
 
     from adfg_warp.config import load_stage_config
+    from adfg_warp.learning.data import GraspRows
     from adfg_warp.learning.train import Trainer, TrainRequest
 
     if args.threads:
@@ -47,6 +51,10 @@ def bench(args: argparse.Namespace) -> dict:
                                    seed=args.seed, overwrite=True, progress=False))
         sync(job.device)
         setup_s = time.perf_counter() - t0
+        if args.fk == "links":  # and the ground-truth hand points cached with it, as the set-up of before did
+            job.net.fk = link_by_link_fk(job)
+            job.trainset = GraspRows(job.data, job.train_rows, job.device, hand_points=job.net.hand_points)
+            job.valset = GraspRows(job.data, job.val_rows, job.device, hand_points=job.net.hand_points)
         if args.compile == "fk":
             job.net.hand_points = torch.compile(job.net.hand_points)
         elif args.compile == "model":
@@ -70,7 +78,7 @@ def bench(args: argparse.Namespace) -> dict:
     return {"data": args.data, "device": job.device, "batch_size": args.batch_size, "steps": args.steps,
             "warmup": args.warmup, "seconds": round(seconds, 4), "steps_per_s": round(args.steps / seconds, 2),
             "grasps_per_s": round(args.steps * args.batch_size / seconds, 1), "setup_s": round(setup_s, 3),
-            "warmup_s": round(warmup_s, 3), "compile": args.compile,
+            "warmup_s": round(warmup_s, 3), "compile": args.compile, "fk": args.fk,
             "train_grasps": int(len(job.train_rows)), "last_chamfer": totals[1], "last_kld": totals[2],
             "hand_cache_bytes": hand_cache.numel() * hand_cache.element_size() if hand_cache is not None else 0,
             "hand_points": int(hand_cache.shape[1]) if hand_cache is not None else None,
@@ -78,6 +86,25 @@ def bench(args: argparse.Namespace) -> dict:
             "torch": torch.__version__, "threads": torch.get_num_threads(),
             "gpu": torch.cuda.get_device_name(job.device) if str(job.device).startswith("cuda") else None,
             "breakdown_ms": parts}
+
+
+def link_by_link_fk(job):
+    """The network's hand FK (same spec, point sample and dtype) with the link-by-link arithmetic, on its device."""
+    import json
+
+    import torch
+
+    from adfg_warp.hands.model import build_host_arrays
+    from adfg_warp.hands.spec import spec_from_dict
+    from adfg_warp.hands.torch_fk import TorchHandFK
+
+    spec = spec_from_dict(json.loads(job.data.hand_spec), source="bench_train")
+    points = int(job.net.fk.surface_local.shape[0])
+    host = build_host_arrays(spec, point_count=points, seed=job.req.seed)
+    fk = TorchHandFK(host, dtype=job.net.fk.joint_pos.dtype, device=str(job.device))
+    if not torch.equal(fk.surface_local, job.net.fk.surface_local):
+        raise RuntimeError("link_by_link_fk: the rebuilt point sample differs from the network's")
+    return fk
 
 
 def breakdown(job, repeats: int) -> dict[str, float]:
@@ -101,6 +128,11 @@ def breakdown(job, repeats: int) -> dict[str, float]:
     c = net.condition(b["points"], b["features"]).detach()
     hand = net.hand_points(net.decode(c, z)).detach().requires_grad_(True)
     items = GraspDataset(job.data, job.train_rows)
+    links = job.net.fk if not job.net.fk.batched else link_by_link_fk(job)
+
+    def links_fk():  # the decoder and the previous FK arithmetic
+        pos, rot = links(net.decode(c, z))
+        links.points("surface", pos, rot)[0].sum().backward()
 
     def full_matrix_chamfer():  # the Chamfer of before (affordance.geometry.chamfer squares in place: no backward)
         d = torch.cdist(hand, b["hand"]).square()
@@ -119,6 +151,7 @@ def breakdown(job, repeats: int) -> dict[str, float]:
             lambda: {k: v.to(device) for k, v in items.batch(np.asarray(rows[job.local])).items()},
         "previous: FK of ground-truth hand per step": lambda: torch.no_grad()(net.hand_points)(b["q"]),
         "previous: Chamfer via full distance matrix fwd+bwd": full_matrix_chamfer,
+        "previous: decoder + link-by-link FK fwd+bwd": links_fk,
     }
     out = {}
     for name, fn in parts.items():
@@ -158,6 +191,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--warmup", type=int, default=20, help="untimed steps first (allocator, kernels)")
     p.add_argument("--profile", type=int, default=0, metavar="K", help="K more steps under torch.profiler")
     p.add_argument("--breakdown", type=int, default=0, metavar="R", help="time each part of a step, R repeats")
+    p.add_argument("--fk", choices=("batched", "links"), default="batched",
+                   help="the network's FK arithmetic: batched (what train uses) or links (the previous one)")
     p.add_argument("--compile", choices=("none", "fk", "model"), default="none",
                    help="experiment: torch.compile the hand FK or the whole network first")
     p.add_argument("--seed", type=int, default=0)
