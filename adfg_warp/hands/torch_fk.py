@@ -152,10 +152,11 @@ class TorchHandFK(torch.nn.Module):
 
     @classmethod
     def from_spec(cls, spec: HandSpec, *, point_density: float | None = None, point_count: int | None = None,
-                  seed: int = 0, dtype: torch.dtype = torch.float32, device: str = "cpu") -> TorchHandFK:
+                  seed: int = 0, dtype: torch.dtype = torch.float32, device: str = "cpu",
+                  batched: bool = False) -> TorchHandFK:
         """Build from a spec; surface sampling identical to ``HandModel.from_spec`` with the same arguments."""
         return cls(build_host_arrays(spec, point_density=point_density, point_count=point_count, seed=seed),
-                   dtype=dtype, device=device)
+                   dtype=dtype, device=device, batched=batched)
 
     def forward(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """``q [B, 9 + dof]`` → link positions ``[B, L, 3]`` [m] and rotations ``[B, L, 3, 3]`` in the q frame."""
@@ -187,7 +188,8 @@ class TorchHandFK(torch.nn.Module):
         B = q.shape[0]
         theta = torch.addcmul(self.level_offset, F.pad(layout.joints(q), (0, 1))[:, self.level_dof], self.level_scale)
         coef = torch.stack([torch.sin(theta), 1.0 - torch.cos(theta), theta], dim=0)  # [3, B, M]
-        local = (self.level_x[:, None] + torch.einsum("kbm,mkn->mbn", coef, self.level_basis)).view(-1, B, 4, 4)
+        local = self.level_x[:, None] + torch.einsum("kbm,mkn->mbn", coef, self.level_basis)
+        local = local.view(self.level_x.shape[0], B, 4, 4)  # [M, B, 4, 4], non-root links in level order
         root = torch.cat([layout.rot6d_to_matrix(layout.rotation6d(q)), layout.translation(q)[:, :, None]], dim=2)
         level = torch.cat([root, self.level_bottom.expand(B, 1, 4)], dim=1)[None]  # [1, B, 4, 4]
         levels = [level]

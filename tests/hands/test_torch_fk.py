@@ -12,16 +12,21 @@ from test_fk import _toy_spec
 
 from adfg_warp.hands.fk import HandFK, link_q_to_numpy
 from adfg_warp.hands.model import HandModel, build_host_arrays
-from adfg_warp.hands.spec import load_hand_spec
+from adfg_warp.hands.spec import load_hand_spec, spec_from_dict
 from adfg_warp.hands.torch_fk import TorchHandFK
 
-HANDS = ("shadow", "allegro", "leap", "toy")
-"""The three built-in hands and the toy chain of test_fk.py (prismatic joint, mimic coupling, fixed tip)."""
+HANDS = ("shadow", "allegro", "leap", "toy", "root")
+"""The three built-in hands, the toy chain of test_fk.py (prismatic joint, mimic coupling, fixed tip) and a lone
+root link (no tree levels)."""
 
 
 @pytest.fixture(scope="module")
 def specs():
-    return {name: _toy_spec() if name == "toy" else load_hand_spec(name) for name in HANDS}
+    root = spec_from_dict({"name": "root", "root": "base", "joints": [],
+                           "links": {"base": {"collision": [{"type": "box", "size": [0.02, 0.01, 0.01]}]}}},
+                          source="root.yaml")
+    return {"shadow": load_hand_spec("shadow"), "allegro": load_hand_spec("allegro"), "leap": load_hand_spec("leap"),
+            "toy": _toy_spec(), "root": root}
 
 
 @pytest.mark.parametrize("batched", [False, True])
