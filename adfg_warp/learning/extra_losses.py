@@ -77,7 +77,7 @@ class PartChamfer:
                               lambda_pen=0.0, lambda_sp=0.0)
         self.energy = TorchGraspEnergy(GraspEnergy(self.entries.objects, HandGeometry.from_hand_model(hand, device),
                                                    batch, weights=weights), check=False)
-        self.fk = TorchHandFK(build_host_arrays(spec, point_count=hand_points, seed=seed)).to(device)
+        self.fk = TorchHandFK(build_host_arrays(spec, point_count=hand_points, seed=seed), batched=True).to(device)
         fingers = list(hand.functional_fingers)
         self.finger = np.array([fingers.index(load_category(a.category).functional_finger)
                                 for a in self.entries.assets], np.int32)
