@@ -1,6 +1,7 @@
 # Defaults of the executor stage (adfg-warp execute). docs/executor.md explains every value.
 pipeline:
   flex_extra: 0.2           # added to every inward-flexion joint when grasping [rad] (ScaleADFG real robot)
+  closing: flex_extra       # flex_extra: the above (the paper's robot); test: close as the six-axis test does (its squeeze)
   pregrasp_retreat: 0.08    # pregrasp: the wrist backed off from the grasp along the approach axis [m]
   lift_height: 0.10         # lift after grasping [m]
   hold_time: 10.0           # hold after lifting; success = object still held at the end [s]

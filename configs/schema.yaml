@@ -122,6 +122,7 @@ learning:
 executor:
   pipeline:
     flex_extra: {min: 0, max: 1}
+    closing: {choices: [flex_extra, test]}
     "*_time": {gt: 0}
     pregrasp_retreat: {min: 0}
     lift_height: {min: 0}

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import warp as wp
 
+from adfg_warp.errors import ConfigError
 from adfg_warp.executor import perception as pe
 from adfg_warp.executor import supports as sp
 from adfg_warp.executor import symmetry as sy
@@ -40,6 +41,35 @@ def grasp_wrist(q_row: np.ndarray) -> np.ndarray:
     return T
 
 
+class Closing:
+    """The hand's closing onto the object (``pipeline.closing``): ``flex_extra`` adds ``pipeline.flex_extra`` to every
+    inward-flexion joint (the paper's robot); ``test`` closes as the six-axis test does (``six_axis.squeeze`` of the
+    validation config, ``contact`` by default: each finger to the object's surface, then its press), so the executed
+    closing is the one the grasp was validated with."""
+
+    MODES = ("flex_extra", "test")
+
+    def __init__(self, mode: str, spec, flex: np.ndarray, flex_extra: float, asset, device: str):
+        if mode not in self.MODES:
+            raise ConfigError(f"executor config pipeline.closing = {mode!r}: use one of {', '.join(self.MODES)}")
+        self.mode, self.spec, self.flex, self.flex_extra, self.device = mode, spec, flex, flex_extra, device
+        if mode == "test":
+            from adfg_warp.synthesis.poses import six_axis_config
+            from adfg_warp.validation.squeeze import squeeze_object
+
+            self.six_axis = six_axis_config()
+            self.object = squeeze_object(asset.vertices, asset.faces)  # the candidates' asset is at its scale
+
+    def targets(self, q: np.ndarray) -> np.ndarray:
+        """Closed finger targets [dof] of grasp ``q [9 + dof]`` (object frame), before the driver's limits."""
+        if self.mode == "flex_extra":
+            return np.asarray(layout.joints(q), np.float64) + self.flex_extra * self.flex
+        from adfg_warp.validation.squeeze import squeeze_targets
+
+        return squeeze_targets(self.spec, np.asarray(q, np.float32)[None], [self.object], np.zeros(1, np.int64),
+                               self.six_axis, self.device)[0]
+
+
 class Executor:
     """Runs trials on a driver with candidates from a grasp source; writes to ``log`` (a :class:`RunLog`)."""
 
@@ -59,6 +89,8 @@ class Executor:
         self.rest = pe.resting_rotations(V, F, int(self.pc["rest_starts"]))
         self.hand_model = HandModel.from_spec(spec, device)
         self.flex = np.asarray(hand_arrays_from_spec(spec).flexion_dof, np.float64)
+        self.closing = Closing(str(self.p.get("closing", "flex_extra")), spec, self.flex, float(self.p["flex_extra"]),
+                               candidates.asset, device)
         self.sym = sy.find_symmetry(V, F, self.model_mesh, device=device)
         if self.sym is not None and int(self.p["symmetry_turns"]) > 0:
             self.cand = sy.turned_candidates(candidates, self.hand_model, self.sym, self.model_mesh,
@@ -276,7 +308,7 @@ class Executor:
             return TrialResult(k, False, False, "perception only", res, timings=timings)
         idx, (pre, grasp, lift), (q_pre, q_grasp, q_lift) = pick
         joints = np.asarray(layout.joints(self.cand.q[idx]), np.float64)
-        closed = np.clip(joints + float(self.p["flex_extra"]) * self.flex, d.hand_lower, d.hand_upper)
+        closed = np.clip(self.closing.targets(self.cand.q[idx]), d.hand_lower, d.hand_upper)
         self.log.log(d.now(), "info", f"trial {k}: {self.cand.describe(idx)} of {self.cand.source}")
         self._hand(k, "preshape", np.clip(joints, d.hand_lower, d.hand_upper), float(self.p["close_time"]))
         self._arm(k, "pregrasp", pre, q_pre)

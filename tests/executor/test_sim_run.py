@@ -218,3 +218,37 @@ def test_sweep_aggregates_and_resumes_from_its_logs(dataset, tmp_path, monkeypat
     again = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert again["runs"][0]["outcomes"] == first["runs"][0]["outcomes"]
     assert main([*args[:-len(SHORT)], "--object", "x"]) == 2  # --sweep takes categories, not one object
+
+
+def test_closing_as_the_test_closes(dataset):
+    """``pipeline.closing: test`` closes a dataset grasp with the six-axis test's squeeze (contact by default) on the
+    candidates' object at its scale; ``flex_extra`` adds 0.2 rad on every inward-flexion joint."""
+    from adfg_warp.dataset.store import GraspStore
+    from adfg_warp.executor.pipeline import Closing
+    from adfg_warp.hands import layout
+    from adfg_warp.hands.spec import load_hand_spec
+    from adfg_warp.objects.asset import ObjectAsset
+    from adfg_warp.synthesis.poses import six_axis_config
+    from adfg_warp.usd.convert import hand_arrays_from_spec
+    from adfg_warp.validation.squeeze import squeeze_object, squeeze_targets
+
+    store = GraspStore.open(dataset)
+    g = store.read_grasps()
+    row = int(np.flatnonzero(g["accepted"])[0])
+    vertices, faces, labels = store.object_mesh(int(g["object_index"][row]))
+    store.close()
+    factor = float(g["scale_factor"][row])
+    asset = ObjectAsset("o", "lotion_bottle", np.asarray(vertices) * factor, np.asarray(faces), np.asarray(labels))
+    spec = load_hand_spec("shadow")
+    flex = np.asarray(hand_arrays_from_spec(spec).flexion_dof, np.float64)
+    q = np.asarray(g["q"][row], np.float64)
+    paper = Closing("flex_extra", spec, flex, 0.2, asset, "cpu").targets(q)
+    np.testing.assert_array_equal(paper, np.asarray(layout.joints(q)) + 0.2 * flex)
+    test = Closing("test", spec, flex, 0.2, asset, "cpu").targets(q)
+    ref = squeeze_targets(spec, q.astype(np.float32)[None], [squeeze_object(vertices, faces, factor)],
+                          np.zeros(1, np.int64), six_axis_config())[0]
+    np.testing.assert_allclose(test, ref, atol=1e-6)  # the test's targets (samples scaled before or after: rounding)
+    assert not np.allclose(test, paper, atol=1e-3)  # the contact squeeze is not a uniform +0.2 rad
+    np.testing.assert_array_equal(test[flex == 0], np.asarray(layout.joints(q))[flex == 0])  # only flexion moves
+    with pytest.raises(Exception, match="pipeline.closing"):
+        Closing("bogus", spec, flex, 0.2, asset, "cpu")
