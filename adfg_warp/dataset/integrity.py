@@ -30,6 +30,15 @@ SYNTH_COUNTS = ("synthesized", "accepted", *(f"failed_{r}" for r in REJECT_REASO
 _STOP_OF = {"grasps": 1, "objects": 3, "vertices": 5, "faces": 7, "face_labels": 7}
 
 
+def file_sha256(path) -> str:
+    """sha256 of a file's bytes (hex), read in 1 MiB blocks (provenance of derived datasets and run logs)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
 def digest(values: np.ndarray) -> np.uint64:
     """64-bit BLAKE2b of an array's dtype, shape and bytes."""
     a = np.ascontiguousarray(values)

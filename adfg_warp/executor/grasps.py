@@ -6,13 +6,13 @@ dataset's grasps of the closest (object, scale); :class:`ModelGrasps` samples a 
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
 import numpy as np
 
+from adfg_warp.dataset.integrity import file_sha256
 from adfg_warp.errors import DatasetError
 from adfg_warp.objects.asset import ObjectAsset
 
@@ -67,11 +67,7 @@ class GraspSource(Protocol):
 
 
 def _sha(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()[:16]
+    return file_sha256(path)[:16]
 
 
 class DatasetGrasps:

@@ -49,10 +49,13 @@ class Closing:
 
     MODES = ("flex_extra", "test")
 
-    def __init__(self, mode: str, spec, flex: np.ndarray, flex_extra: float, asset, device: str):
+    def __init__(self, mode: str, spec, flex_extra: float, asset, device: str):
+        from adfg_warp.usd.convert import hand_arrays_from_spec
+
         if mode not in self.MODES:
             raise ConfigError(f"executor config pipeline.closing = {mode!r}: use one of {', '.join(self.MODES)}")
-        self.mode, self.spec, self.flex, self.flex_extra, self.device = mode, spec, flex, flex_extra, device
+        self.mode, self.spec, self.flex_extra, self.device = mode, spec, flex_extra, device
+        self.flex = np.asarray(hand_arrays_from_spec(spec).flexion_dof, np.float64)
         if mode == "test":
             from adfg_warp.synthesis.poses import six_axis_config
             from adfg_warp.validation.squeeze import squeeze_object
@@ -62,9 +65,10 @@ class Closing:
 
     def targets(self, q: np.ndarray) -> np.ndarray:
         """Closed finger targets [dof] of grasp ``q [9 + dof]`` (object frame), before the driver's limits."""
-        if self.mode == "flex_extra":
-            return np.asarray(layout.joints(q), np.float64) + self.flex_extra * self.flex
-        from adfg_warp.validation.squeeze import squeeze_targets
+        from adfg_warp.validation.squeeze import squeeze_targets, uniform_targets
+
+        if self.mode == "flex_extra":  # the test's uniform squeeze at flex_extra (unclipped: the driver clips)
+            return uniform_targets(np.asarray(q, np.float64)[None], self.flex, -np.inf, np.inf, self.flex_extra)[0]
 
         return squeeze_targets(self.spec, np.asarray(q, np.float32)[None], [self.object], np.zeros(1, np.int64),
                                self.six_axis, self.device)[0]
@@ -76,7 +80,6 @@ class Executor:
     def __init__(self, driver, candidates: Candidates, spec, cfg: dict, log: RunLog, *, device: str = "cpu",
                  perceive_only: bool = False):
         from adfg_warp.hands.model import HandModel
-        from adfg_warp.usd.convert import hand_arrays_from_spec
 
         self.driver, self.cand, self.spec, self.cfg, self.log = driver, candidates, spec, cfg, log
         self.device, self.perceive_only = device, perceive_only
@@ -88,9 +91,7 @@ class Executor:
                                   wp.array(F.astype(np.int32).reshape(-1), dtype=int, device=device))
         self.rest = pe.resting_rotations(V, F, int(self.pc["rest_starts"]))
         self.hand_model = HandModel.from_spec(spec, device)
-        self.flex = np.asarray(hand_arrays_from_spec(spec).flexion_dof, np.float64)
-        self.closing = Closing(str(self.p.get("closing", "flex_extra")), spec, self.flex, float(self.p["flex_extra"]),
-                               candidates.asset, device)
+        self.closing = Closing(str(self.p["closing"]), spec, float(self.p["flex_extra"]), candidates.asset, device)
         self.sym = sy.find_symmetry(V, F, self.model_mesh, device=device)
         if self.sym is not None and int(self.p["symmetry_turns"]) > 0:
             self.cand = sy.turned_candidates(candidates, self.hand_model, self.sym, self.model_mesh,

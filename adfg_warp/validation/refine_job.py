@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from adfg_warp.dataset.integrity import file_sha256
 from adfg_warp.errors import ConfigError, DatasetError
 from adfg_warp.objects.asset import ObjectAsset
 from adfg_warp.validation.refine import JOINT_MODES, press_of, refined_q, settle, surface_q
@@ -51,14 +52,6 @@ class RefineRequest:
     """Refine rejected grasps too (default: the accepted ones)."""
     overwrite: bool = False
     progress: bool = True
-
-
-def file_sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def synth_config_of(config: dict) -> dict:
@@ -96,6 +89,9 @@ class _Source:
         self.inputs = load_validation_inputs(path, rows=rows, write=False)
         self.objects = store.read_objects()
         self.store = store
+        self.hand_model = None
+        """The job's ``HandModel`` and ``BaseCache`` for the metrics, made by the first unit (:func:`refine_unit`)."""
+        self.bases = None
 
 
 def _object_rows(src: _Source, object_index: np.ndarray) -> tuple[list[dict], dict[int, object]]:
@@ -139,10 +135,19 @@ def refine_unit(src: _Source, chunk: np.ndarray, unit_id: int, req: RefineReques
         if surface is not None:
             q = surface_q(src.spec, q, surface, obj, cfg, press, req.device)
     object_rows, bases = _object_rows(src, g["object_index"][rows])
-    keys = sorted({(int(g["object_index"][r]), float(g["object_scale"][r])) for r in rows})
-    entry = np.array([keys.index((int(g["object_index"][r]), float(g["object_scale"][r]))) for r in rows], np.int32)
+    pairs = [(int(g["object_index"][r]), float(g["object_scale"][r])) for r in rows]
+    keys = sorted(set(pairs))
+    where = {k: e for e, k in enumerate(keys)}
+    entry = np.array([where[k] for k in pairs], np.int32)
+    if src.hand_model is None:  # once per job: the hand's samples and each object's base (SDF grid) are reused
+        from adfg_warp.hands.model import HandModel
+        from adfg_warp.synthesis.pipeline import BaseCache
+
+        src.hand_model = HandModel.from_spec(src.spec, req.device, seed=req.seed)
+        src.bases = BaseCache(src.merged, req.device)
     rec = grasp_records(src.spec, [bases[o] for o, _ in keys], [s for _, s in keys], q, entry,
-                        g["functional_finger"][rows], g["init_option"][rows], src.merged, req.device, seed=req.seed)
+                        g["functional_finger"][rows], g["init_option"][rows], src.merged, req.device, seed=req.seed,
+                        hand=src.hand_model, bases=src.bases)
     rec["steps"] = g["steps"][rows]  # the optimization the grasp had; refining takes no step
     rec["object_name"] = [str(src.objects["name"][o]) for o in g["object_index"][rows]]
     for key in ("scale_index", "object_scale", "scale_factor"):
@@ -229,12 +234,14 @@ def run_refine(req: RefineRequest) -> dict:
 
 def grasp_records(spec, objects: Sequence[ObjectAsset], sizes: Sequence[float], q: np.ndarray,
                   grasp_entry: np.ndarray, finger: np.ndarray, option: np.ndarray, config: dict, device: str, *,
-                  seed: int = 0) -> dict[str, np.ndarray]:
+                  seed: int = 0, hand=None, bases=None) -> dict[str, np.ndarray]:
     """The ``/grasps`` record arrays of grasps ``q [B, 9 + dof]``: grasp ``b`` holds entry ``grasp_entry[b]``, the
     stored (unscaled) object ``objects[e]`` at OBB extent ``sizes[e]`` [m], as synthesis scales it
     (``ObjectAsset.scaled``, samples and SDF derived from the unscaled base); functional finger ``finger [B]`` and
     GF option ``option [B]`` (it picks the opposition patch); ``config``: the dataset's synthesis config, merged.
-    ``seed``: the hand model's surface-sample seed (``synth --seed``; ``d_ip_surface`` depends on it)."""
+    ``seed``: the hand model's surface-sample seed (``synth --seed``; ``d_ip_surface`` depends on it). ``hand`` (a
+    ``HandModel`` of ``spec`` and ``seed``) and ``bases`` (a ``BaseCache`` of ``config``): reused across calls when
+    given (a job's units), built here otherwise."""
     from adfg_warp.hands.model import HandModel
     from adfg_warp.synthesis.batch import _records
     from adfg_warp.synthesis.context import SynthContext
@@ -245,9 +252,9 @@ def grasp_records(spec, objects: Sequence[ObjectAsset], sizes: Sequence[float], 
     q = np.asarray(q, np.float32)
     entry = np.asarray(grasp_entry, np.int32)
     finger, option = np.asarray(finger, np.int32), np.asarray(option, np.int32)
-    hand = HandModel.from_spec(spec, device, seed=seed)
-    bases = BaseCache(config, device)  # the samples and SDF grids synthesis derives every scale from
-    for base in objects:
+    hand = HandModel.from_spec(spec, device, seed=seed) if hand is None else hand
+    bases = BaseCache(config, device) if bases is None else bases  # the bases synthesis derives every scale from
+    for base in objects:  # computed once per object (BaseCache.add is idempotent)
         bases.add(base)
     assets = [base.scaled(float(size)) for base, size in zip(objects, sizes, strict=True)]
     ctx = SynthContext.build(hand, spec, assets, config, device, bases=bases.lookup(assets))

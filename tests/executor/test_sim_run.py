@@ -242,13 +242,13 @@ def test_closing_as_the_test_closes(dataset):
     spec = load_hand_spec("shadow")
     flex = np.asarray(hand_arrays_from_spec(spec).flexion_dof, np.float64)
     q = np.asarray(g["q"][row], np.float64)
-    paper = Closing("flex_extra", spec, flex, 0.2, asset, "cpu").targets(q)
+    paper = Closing("flex_extra", spec, 0.2, asset, "cpu").targets(q)
     np.testing.assert_array_equal(paper, np.asarray(layout.joints(q)) + 0.2 * flex)
-    test = Closing("test", spec, flex, 0.2, asset, "cpu").targets(q)
+    test = Closing("test", spec, 0.2, asset, "cpu").targets(q)
     ref = squeeze_targets(spec, q.astype(np.float32)[None], [squeeze_object(vertices, faces, factor)],
                           np.zeros(1, np.int64), six_axis_config())[0]
     np.testing.assert_allclose(test, ref, atol=1e-6)  # the test's targets (samples scaled before or after: rounding)
     assert not np.allclose(test, paper, atol=1e-3)  # the contact squeeze is not a uniform +0.2 rad
     np.testing.assert_array_equal(test[flex == 0], np.asarray(layout.joints(q))[flex == 0])  # only flexion moves
     with pytest.raises(Exception, match="pipeline.closing"):
-        Closing("bogus", spec, flex, 0.2, asset, "cpu")
+        Closing("bogus", spec, 0.2, asset, "cpu")
